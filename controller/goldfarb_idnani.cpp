@@ -28,11 +28,11 @@ struct Givens {
 };
 
 // Columns are contiguous in Eigen's default storage: a vectorisable loop.
-void RotateColumns(Eigen::MatrixXd* M, int i, int j, const Givens& g) {
-  double* __restrict a = M->col(i).data();
-  double* __restrict b = M->col(j).data();
+void RotateColumns(Eigen::Block<Eigen::MatrixXd> M, int i, int j, const Givens& g) {
+  double* __restrict a = M.col(i).data();
+  double* __restrict b = M.col(j).data();
   const double c = g.c, s = g.s;
-  for (Eigen::Index r = 0; r < M->rows(); ++r) {
+  for (Eigen::Index r = 0; r < M.rows(); ++r) {
     const double ta = a[r], tb = b[r];
     a[r] = c * ta + s * tb;
     b[r] = -s * ta + c * tb;
@@ -52,41 +52,42 @@ const char* ToString(QpStatus s) {
   return "unknown";
 }
 
-GoldfarbIdnani::GoldfarbIdnani(int num_variables, int num_rows, GoldfarbIdnaniOptions options)
-    : n_(num_variables),
-      m_(num_rows),
+GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOptions options)
+    : max_n_(max_variables),
+      max_m_(max_rows),
       options_(options),
-      llt_(num_variables),
-      J_(num_variables, num_variables),
-      R_(num_variables, num_variables),
-      x_(num_variables),
-      x_unconstrained_(num_variables),
-      d_(num_variables),
-      step_(num_variables),
-      r_(num_variables),
-      u_(num_variables),
-      row_norm_(num_rows),
-      row_slack_(num_rows),
-      householder_(num_variables),
-      jv_(num_variables),
-      tmp_(num_variables),
-      active_(static_cast<size_t>(num_variables)),
-      is_active_(static_cast<size_t>(2 * num_variables + num_rows)) {}
+      L_(max_variables, max_variables),
+      J_(max_variables, max_variables),
+      R_(max_variables, max_variables),
+      x_(max_variables),
+      x_unconstrained_(max_variables),
+      d_(max_variables),
+      step_(max_variables),
+      r_(max_variables),
+      u_(max_variables),
+      row_norm_(max_rows),
+      row_slack_(max_rows),
+      householder_(max_variables),
+      jv_(max_variables),
+      tmp_(max_variables),
+      active_(static_cast<size_t>(max_variables)),
+      is_active_(static_cast<size_t>(2 * max_variables + max_rows)) {}
 
-double GoldfarbIdnani::Slack(const QpProblem& qp, int c) const {
+double GoldfarbIdnani::Slack(const QpView& qp, int c) const {
   if (c < n_) return x_[c] - qp.lb[c];
   if (c < 2 * n_) return qp.ub[c - n_] - x_[c - n_];
   const int r = c - 2 * n_;
-  return qp.d[r] - qp.C.row(r).dot(x_);
+  return qp.d[r] - qp.C.row(r).dot(x_.head(n_));
 }
 
-void GoldfarbIdnani::NormalTimesJ(const QpProblem& qp, int c) {
+void GoldfarbIdnani::NormalTimesJ(const QpView& qp, int c) {
+  auto d = d_.head(n_);
   if (c < n_) {
-    d_ = J_.row(c).transpose();
+    d = J().row(c).transpose();
   } else if (c < 2 * n_) {
-    d_ = -J_.row(c - n_).transpose();
+    d = -J().row(c - n_).transpose();
   } else {
-    d_.noalias() = -(J_.transpose() * qp.C.row(c - 2 * n_).transpose());
+    d.noalias() = -(J().transpose() * qp.C.row(c - 2 * n_).transpose());
   }
 }
 
@@ -97,7 +98,7 @@ void GoldfarbIdnani::AddToFactors() {
   // (a product and a rank-one update) instead of n - q rotations.
   const int free = n_ - q_;
   if (free > 1) {
-    auto d2 = d_.tail(free);
+    auto d2 = d_.segment(q_, free);
     const double norm = d2.norm();
     const double beta = d2[0] >= 0.0 ? -norm : norm;  // the sign that avoids cancellation in v
     auto v = householder_.head(free);
@@ -105,9 +106,10 @@ void GoldfarbIdnani::AddToFactors() {
     v[0] -= beta;
     const double vtv = v.squaredNorm();
     if (vtv > 0.0) {
-      auto J2 = J_.rightCols(free);
-      jv_.noalias() = J2 * v;
-      J2.noalias() -= (2.0 / vtv) * jv_ * v.transpose();
+      auto J2 = J().rightCols(free);
+      auto jv = jv_.head(n_);
+      jv.noalias() = J2 * v;
+      J2.noalias() -= (2.0 / vtv) * jv * v.transpose();
     }
     d2.setZero();
     d2[0] = beta;
@@ -124,7 +126,7 @@ void GoldfarbIdnani::DropFromFactors(int k) {
     R_(j, j) = g.h;
     R_(j + 1, j) = 0.0;
     for (int col = j + 1; col < q_ - 1; ++col) g.Apply(&R_(j, col), &R_(j + 1, col));
-    RotateColumns(&J_, j, j + 1, g);
+    RotateColumns(J(), j, j + 1, g);
   }
   is_active_[static_cast<size_t>(active_[k])] = 0;
   for (int j = k; j < q_ - 1; ++j) {
@@ -134,22 +136,23 @@ void GoldfarbIdnani::DropFromFactors(int k) {
   --q_;
 }
 
-bool GoldfarbIdnani::Admissible(const QpProblem& qp, int c) const {
+bool GoldfarbIdnani::Admissible(const QpView& qp, int c) const {
   if (c < 0 || c >= 2 * n_ + m_ || is_active_[static_cast<size_t>(c)]) return false;
   if (c < n_) return std::isfinite(qp.lb[c]);
   if (c < 2 * n_) return std::isfinite(qp.ub[c - n_]);
   return std::isfinite(qp.d[c - 2 * n_]);
 }
 
-int GoldfarbIdnani::WarmStart(const QpProblem& qp, const int* guess, int count) {
+int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count) {
   const double dep_tol = 1e3 * std::numeric_limits<double>::epsilon();
+  const int n = n_;
   int changes = 0;
-  for (int i = 0; i < count && q_ < n_; ++i) {
+  for (int i = 0; i < count && q_ < n; ++i) {
     const int c = guess[i];
     if (!Admissible(qp, c)) continue;
     NormalTimesJ(qp, c);
-    const int free = n_ - q_;
-    if (d_.tail(free).squaredNorm() <= dep_tol * d_.squaredNorm()) continue;  // dependent: skip
+    const int free = n - q_;
+    if (d_.segment(q_, free).squaredNorm() <= dep_tol * d_.head(n).squaredNorm()) continue;  // dependent: skip
     AddToFactors();
     active_[q_] = c;
     is_active_[static_cast<size_t>(c)] = 1;
@@ -159,16 +162,18 @@ int GoldfarbIdnani::WarmStart(const QpProblem& qp, const int* guess, int count) 
   // The minimum on the guessed set as equalities, x = x_u + J_1 w with
   // R^T w = b - N^T x_u, and its multipliers u = R^{-1} J_1^T (H x + g);
   // drop the most negative multiplier until none is.
+  auto x = x_.head(n);
   while (q_ > 0) {
-    x_ = x_unconstrained_;
+    x = x_unconstrained_.head(n);
     for (int j = 0; j < q_; ++j) r_[j] = -Slack(qp, active_[j]);
     auto w = r_.head(q_);
     R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().transpose().solveInPlace(w);
-    x_.noalias() += J_.leftCols(q_) * w;
-    step_ = qp.g;
-    step_.noalias() += qp.H * x_;
-    u_.head(q_).noalias() = J_.leftCols(q_).transpose() * step_;
+    x.noalias() += J().leftCols(q_) * w;
+    auto gradient = step_.head(n);
+    gradient = qp.g;
+    gradient.noalias() += qp.H * x;
     auto u = u_.head(q_);
+    u.noalias() = J().leftCols(q_).transpose() * gradient;
     R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(u);
     // Drop every negative multiplier of this round at once (from the back,
     // so that positions stay valid), then re-solve; usually one round.
@@ -183,62 +188,81 @@ int GoldfarbIdnani::WarmStart(const QpProblem& qp, const int* guess, int count) 
     if (dropped == 0) break;
     changes += dropped;
   }
-  if (q_ == 0) x_ = x_unconstrained_;
+  if (q_ == 0) x = x_unconstrained_.head(n);
   return changes;
 }
 
-QpStatus GoldfarbIdnani::Solve(const QpProblem& qp, QpSolution* out, const int* guess, int guess_count) {
-  const int n = n_;
+QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* guess, int guess_count) {
+  n_ = qp.num_variables();
+  m_ = qp.num_rows();
+  const int n = n_, m = m_;
+  q_ = 0;
   out->iterations = 0;
   out->active_count = 0;
+  auto x = x_.head(n);
   auto finish = [&](QpStatus status) {
-    out->z = x_;
-    out->lambda_lower.setZero();
-    out->lambda_upper.setZero();
-    out->lambda_rows.setZero();
+    out->z.head(n) = x;
+    out->lambda_lower.head(n).setZero();
+    out->lambda_upper.head(n).setZero();
+    out->lambda_rows.head(m).setZero();
     for (int j = 0; j < q_; ++j) {
       const int c = active_[j];
       if (c < n) out->lambda_lower[c] = u_[j];
       else if (c < 2 * n) out->lambda_upper[c - n] = u_[j];
       else out->lambda_rows[c - 2 * n] = u_[j];
     }
-    tmp_.noalias() = qp.H * x_;
-    out->objective = 0.5 * x_.dot(tmp_) + qp.g.dot(x_);
+    auto hx = tmp_.head(n);
+    hx.noalias() = qp.H * x;
+    out->objective = 0.5 * x.dot(hx) + qp.g.dot(x);
     out->active_count = q_;
     for (int j = 0; j < q_; ++j) out->active[static_cast<size_t>(j)] = active_[j];
     out->status = status;
     return status;
   };
+  if (n < 1 || n > max_n_ || m > max_m_) {  // a caller's sizing error: report, never write out of range
+    out->status = QpStatus::kNonFinite;
+    return out->status;
+  }
 
-  q_ = 0;
-  std::fill(is_active_.begin(), is_active_.end(), 0);
+  std::fill(is_active_.begin(), is_active_.begin() + 2 * n + m, 0);
   if (!qp.H.allFinite() || !qp.g.allFinite() || !qp.C.allFinite() || qp.d.hasNaN() ||
       qp.lb.hasNaN() || qp.ub.hasNaN()) {
-    x_.setZero();
+    x.setZero();
     return finish(QpStatus::kNonFinite);
   }
 
-  // Unconstrained minimum from H = L L^T and J = L^{-T}.
-  llt_.compute(qp.H);
+  // Unconstrained minimum from H = L L^T (in place, no allocation) and J = L^{-T}.
+  auto L = L_.topLeftCorner(n, n);
+  L = qp.H;
+  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(L);
   const double diag_max = qp.H.diagonal().cwiseAbs().maxCoeff();
-  if (llt_.info() != Eigen::Success ||
-      llt_.matrixLLT().diagonal().minCoeff() <= 1e-12 * std::sqrt(std::max(diag_max, 1e-300))) {
-    x_.setZero();
+  if (llt.info() != Eigen::Success ||
+      L.diagonal().minCoeff() <= 1e-12 * std::sqrt(std::max(diag_max, 1e-300))) {
+    x.setZero();
     return finish(QpStatus::kNotConvex);
   }
-  J_.setIdentity();
-  llt_.matrixU().solveInPlace(J_);
-  tmp_.noalias() = J_.transpose() * qp.g;
-  x_.noalias() = -(J_ * tmp_);
+  auto J = this->J();
+  // J = L^{-T} is upper triangular: column j solves L^T x = e_j on its leading
+  // j + 1 rows only, n^3/6 operations instead of a full triangular solve's n^3/2.
+  J.setZero();
+  for (int j = 0; j < n; ++j) {
+    auto column = J.col(j).head(j + 1);
+    column[j] = 1.0;
+    L.topLeftCorner(j + 1, j + 1).triangularView<Eigen::Lower>().transpose().solveInPlace(column);
+  }
+  auto jg = tmp_.head(n);
+  jg.noalias() = J.transpose() * qp.g;
+  x.noalias() = -(J * jg);
 
-  for (int r = 0; r < m_; ++r) {
+  for (int r = 0; r < m; ++r) {
     const double norm = qp.C.row(r).norm();
     row_norm_[r] = norm > 0.0 ? norm : 1.0;
   }
-  x_unconstrained_ = x_;
+  x_unconstrained_.head(n) = x;
   if (guess && guess_count > 0) out->iterations += WarmStart(qp, guess, guess_count);
   const double tol = options_.feasibility_tol;
   const double dep_tol = 1e3 * std::numeric_limits<double>::epsilon();
+  auto row_slack = row_slack_.head(m);
 
   for (;;) {
     // Step 1: the most violated constraint, by normalised violation.
@@ -247,26 +271,26 @@ QpStatus GoldfarbIdnani::Solve(const QpProblem& qp, QpSolution* out, const int* 
     for (int c = 0; c < n; ++c) {
       if (is_active_[c]) continue;
       if (std::isfinite(qp.lb[c])) {
-        const double s = x_[c] - qp.lb[c];
+        const double s = x[c] - qp.lb[c];
         if (s < -tol * (1.0 + std::abs(qp.lb[c])) && s < worst) { worst = s; p = c; }
       }
     }
     for (int c = 0; c < n; ++c) {
       if (is_active_[n + c]) continue;
       if (std::isfinite(qp.ub[c])) {
-        const double s = qp.ub[c] - x_[c];
+        const double s = qp.ub[c] - x[c];
         if (s < -tol * (1.0 + std::abs(qp.ub[c])) && s < worst) { worst = s; p = n + c; }
       }
     }
     // All row slacks in one column-major product: C is stored by columns,
     // so row-by-row dot products would walk it with a stride of m.
-    if (m_ > 0) {
-      row_slack_ = qp.d;
-      row_slack_.noalias() -= qp.C * x_;
+    if (m > 0) {
+      row_slack = qp.d;
+      row_slack.noalias() -= qp.C * x;
     }
-    for (int r = 0; r < m_; ++r) {
+    for (int r = 0; r < m; ++r) {
       if (is_active_[2 * n + r] || !std::isfinite(qp.d[r])) continue;
-      const double s = row_slack_[r] / row_norm_[r];
+      const double s = row_slack[r] / row_norm_[r];
       if (s < -tol * (1.0 + std::abs(qp.d[r]) / row_norm_[r]) && s < worst) { worst = s; p = 2 * n + r; }
     }
     if (p < 0) return finish(QpStatus::kOptimal);
@@ -277,9 +301,12 @@ QpStatus GoldfarbIdnani::Solve(const QpProblem& qp, QpSolution* out, const int* 
       if (out->iterations >= options_.max_iterations) return finish(QpStatus::kIterationLimit);
       NormalTimesJ(qp, p);
       const int free = n - q_;
-      step_.noalias() = J_.rightCols(free) * d_.tail(free);  // primal direction z
+      auto step = step_.head(n);
+      step.noalias() = J.rightCols(free) * d_.segment(q_, free);  // primal direction z
       if (q_ > 0) {
-        r_.head(q_) = R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solve(d_.head(q_));
+        auto r = r_.head(q_);
+        r = d_.head(q_);
+        R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(r);
       }
       double t1 = kInf;
       int k = -1;
@@ -290,9 +317,9 @@ QpStatus GoldfarbIdnani::Solve(const QpProblem& qp, QpSolution* out, const int* 
         }
       }
       // z^T n_p = |d_2|^2 exactly; computing it so avoids a cancellation.
-      const double zn = d_.tail(free).squaredNorm();
+      const double zn = d_.segment(q_, free).squaredNorm();
       double t2 = kInf;
-      if (zn > dep_tol * d_.squaredNorm()) t2 = -Slack(qp, p) / zn;
+      if (zn > dep_tol * d_.head(n).squaredNorm()) t2 = -Slack(qp, p) / zn;
 
       if (t1 == kInf && t2 == kInf) return finish(QpStatus::kInfeasible);
       ++out->iterations;
@@ -304,10 +331,10 @@ QpStatus GoldfarbIdnani::Solve(const QpProblem& qp, QpSolution* out, const int* 
         continue;
       }
       const double t = std::min(t1, t2);
-      x_.noalias() += t * step_;
+      x.noalias() += t * step;
       u_.head(q_) -= t * r_.head(q_);
       u_p += t;
-      if (!x_.allFinite()) return finish(QpStatus::kNonFinite);
+      if (!x.allFinite()) return finish(QpStatus::kNonFinite);
       if (t2 <= t1) {
         AddToFactors();
         active_[q_] = p;

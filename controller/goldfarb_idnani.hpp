@@ -12,7 +12,8 @@
 // (normalised by its row norm), and drops constraints whose multiplier would
 // turn negative. Bounds cost O(n) per step (a row of J), not O(n^2).
 //
-// All storage is sized at construction for (n, m); Solve allocates nothing.
+// All storage is sized at construction for at most (n, m); Solve takes any
+// problem up to that size (a QpView of blocks) and allocates nothing.
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -29,14 +30,16 @@ struct GoldfarbIdnaniOptions {
 
 class GoldfarbIdnani {
  public:
-  GoldfarbIdnani(int num_variables, int num_rows, GoldfarbIdnaniOptions options = {});
+  GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOptions options = {});
 
   // `guess` (optional): constraints believed active, e.g. the previous QP's.
   // They are put into the factors first and the multipliers of the resulting
   // equality-constrained minimum made non-negative by dropping; the dual
   // method then goes on from that dual-feasible point, so the result is the
   // same optimum, reached in fewer active-set changes.
-  QpStatus Solve(const QpProblem& qp, QpSolution* out, const int* guess = nullptr, int guess_count = 0);
+  // The problem may be smaller than the solver's capacity; `out` must hold at
+  // least its (n, m), and only the leading n (m) entries are written.
+  QpStatus Solve(const QpView& qp, QpSolution* out, const int* guess = nullptr, int guess_count = 0);
 
   const GoldfarbIdnaniOptions& options() const { return options_; }
   void set_max_iterations(int n) { options_.max_iterations = n; }
@@ -44,18 +47,21 @@ class GoldfarbIdnani {
  private:
   // Constraint index c: [0, n) lower bound on z_c; [n, 2n) upper bound on
   // z_{c-n}; [2n, 2n+m) general row c-2n. Each is written n_c^T z >= b_c.
-  double Slack(const QpProblem& qp, int c) const;  // n_c^T z - b_c
-  void NormalTimesJ(const QpProblem& qp, int c);   // d_ = J^T n_c
+  // n_ and m_ are the current problem's size; storage is for the capacity.
+  double Slack(const QpView& qp, int c) const;  // n_c^T z - b_c
+  void NormalTimesJ(const QpView& qp, int c);   // d_ = J^T n_c
   void AddToFactors();          // append the constraint whose J^T n is in d_
   void DropFromFactors(int k);  // remove active position k
-  bool Admissible(const QpProblem& qp, int c) const;
-  int WarmStart(const QpProblem& qp, const int* guess, int count);  // returns changes made
+  bool Admissible(const QpView& qp, int c) const;
+  int WarmStart(const QpView& qp, const int* guess, int count);  // returns changes made
+  Eigen::Block<Eigen::MatrixXd> J() { return J_.topLeftCorner(n_, n_); }
 
-  int n_, m_;
+  int max_n_, max_m_;
+  int n_ = 0, m_ = 0;
   GoldfarbIdnaniOptions options_;
-  Eigen::LLT<Eigen::MatrixXd> llt_;
-  Eigen::MatrixXd J_;       // n x n
-  Eigen::MatrixXd R_;       // n x n, leading q x q upper triangle used
+  Eigen::MatrixXd L_;       // Cholesky factor of H, in place (leading n x n)
+  Eigen::MatrixXd J_;       // leading n x n used
+  Eigen::MatrixXd R_;       // leading q x q upper triangle used
   Eigen::VectorXd x_, x_unconstrained_, d_, step_, r_, u_, row_norm_, row_slack_, householder_, jv_, tmp_;
   std::vector<int> active_;  // constraint index of each active position
   std::vector<char> is_active_;

@@ -29,6 +29,25 @@ struct QpProblem {
   Eigen::VectorXd d;
 };
 
+// A read-only view of a QP in the same form, whose matrices may be blocks of
+// larger storage (a solver sized for n variables can then solve a smaller
+// problem without allocating). Bind only to contiguous-column blocks, or
+// Eigen::Ref makes a copy.
+struct QpView {
+  using MatrixRef = Eigen::Ref<const Eigen::MatrixXd>;
+  using VectorRef = Eigen::Ref<const Eigen::VectorXd>;
+  QpView(const QpProblem& qp) : QpView(qp.H, qp.g, qp.lb, qp.ub, qp.C, qp.d) {}  // NOLINT: implicit on purpose
+  QpView(MatrixRef H_, VectorRef g_, VectorRef lb_, VectorRef ub_, MatrixRef C_, VectorRef d_)
+      : H(H_), g(g_), lb(lb_), ub(ub_), C(C_), d(d_) {}
+  int num_variables() const { return static_cast<int>(g.size()); }
+  int num_rows() const { return static_cast<int>(d.size()); }
+
+  MatrixRef H;
+  VectorRef g, lb, ub;
+  MatrixRef C;
+  VectorRef d;
+};
+
 enum class QpStatus {
   kOptimal,
   kInfeasible,      // the constraints admit no point (detected by the dual)

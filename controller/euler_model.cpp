@@ -14,25 +14,33 @@ State EulerModel::Step(const State& x, double u) const {
 void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateMatrix* A,
                                    State* B) const {
   // x_{i+1} = x_i + delta g(x_i, u): the chain rule through the substeps gives
-  // A <- (I + delta G_x) A and B <- (I + delta G_x) B + delta G_u.
+  // [A B] <- (I + delta G_x) [A B] + [0 delta G_u]. G_x's rows for p and theta
+  // are unit rows (pdot = v, thetadot = omega) and its rows for v and omega do
+  // not depend on p, so the product is done by rows: 14 multiply-adds a
+  // column instead of a dense 4 x 4 product's 16 and the identity's sum.
+  Eigen::Matrix<double, 4, 5> ab;  // [A B]
+  ab.leftCols<4>().setIdentity();
+  ab.col(4).setZero();
   State xi = x;
-  StateMatrix a = StateMatrix::Identity();
-  State b = State::Zero();
   State xdot, gu;
   StateMatrix gx;
   for (int i = 0; i < substeps_; ++i) {
     CartPoleRhsJacobians(constants_, xi, u, &xdot, &gx, &gu);
-    StateMatrix step = StateMatrix::Identity();
-    step.noalias() += delta_ * gx;
-    const StateMatrix a_next = step * a;
-    const State b_next = step * b + delta_ * gu;
-    a = a_next;
-    b = b_next;
+    const Eigen::Matrix<double, 1, 5> dv = gx(kV, kTheta) * ab.row(kTheta) + gx(kV, kV) * ab.row(kV) +
+                                           gx(kV, kOmega) * ab.row(kOmega);
+    const Eigen::Matrix<double, 1, 5> dw = gx(kOmega, kTheta) * ab.row(kTheta) +
+                                           gx(kOmega, kV) * ab.row(kV) + gx(kOmega, kOmega) * ab.row(kOmega);
+    ab.row(kP) += delta_ * ab.row(kV);
+    ab.row(kTheta) += delta_ * ab.row(kOmega);
+    ab.row(kV) += delta_ * dv;
+    ab.row(kOmega) += delta_ * dw;
+    ab(kV, 4) += delta_ * gu[kV];
+    ab(kOmega, 4) += delta_ * gu[kOmega];
     xi += delta_ * xdot;
   }
   *next = xi;
-  *A = a;
-  *B = b;
+  *A = ab.leftCols<4>();
+  *B = ab.col(4);
 }
 
 }  // namespace nmpc

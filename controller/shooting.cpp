@@ -1,5 +1,7 @@
 #include "controller/shooting.hpp"
 
+#include <algorithm>
+
 namespace nmpc {
 
 CostWeights CostWeightsOf(const NmpcConfig& config) {
@@ -62,30 +64,39 @@ void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
   // dV/du_j = 2 r u_j + 2 B_j^T mu_{j+1}
   for (int j = 0; j < n; ++j) ws->gradient[j] = 2.0 * (w.r * u[j] + ws->B[j].dot(ws->adjoint[j + 1]));
 
-  // Hessian column by column, upper triangle from the recursion, mirrored.
+  // The Hessian's column i and the position sensitivities' row i share one
+  // backward recursion from j = i: V <- A_{j+1}^T V with V_i = [P_{i+1} B_i, e_p],
+  // H(j, i) = 2 B_j^T V.col(0) and S(i, j) = d p_{i+1} / d u_j = B_j^T V.col(1).
+  // Four values of i go together, so that each step is one 4 x 4 by 4 x 8
+  // product (independent columns, not a chain of dependent 4 x 4 ones).
   Eigen::MatrixXd& H = ws->hessian;
-  for (int i = 0; i < n; ++i) {
-    State gamma = ws->P[i + 1] * ws->B[i];
-    H(i, i) = 2.0 * (ws->B[i].dot(gamma) + w.r);
-    for (int j = i - 1; j >= 0; --j) {
-      const State g_next = ws->A[j + 1].transpose() * gamma;
-      gamma = g_next;
-      const double h = 2.0 * ws->B[j].dot(gamma);
-      H(j, i) = h;
-      H(i, j) = h;
-    }
-  }
-
-  // Position rows of S: row k-1 holds d p_k / d u_j = e_p^T A_{k-1} ... A_{j+1} B_j.
   Eigen::MatrixXd& S = ws->position_sensitivity;
-  for (int k = 1; k <= n; ++k) {
-    Eigen::Matrix<double, 1, 4> rho = Eigen::Matrix<double, 1, 4>::Unit(kP);
-    for (int j = k - 1; j >= 0; --j) {
-      S(k - 1, j) = rho.dot(ws->B[j].transpose());
-      const Eigen::Matrix<double, 1, 4> rho_next = rho * ws->A[j];
-      rho = rho_next;
+  S.setZero();
+  constexpr int kBlock = 4;
+  using Block = Eigen::Matrix<double, 4, 2 * kBlock>;
+  for (int i0 = 0; i0 < n; i0 += kBlock) {
+    const int width = std::min(kBlock, n - i0);
+    const int i_end = i0 + width - 1;
+    Block V = Block::Zero();  // columns of values of i not started yet stay zero
+    for (int j = i_end; j >= 0; --j) {
+      if (j < i_end) {
+        const Block next = ws->A[static_cast<size_t>(j + 1)].transpose() * V;
+        V = next;
+      }
+      if (j >= i0) {
+        const int c = j - i0;
+        V.col(2 * c) = ws->P[static_cast<size_t>(j + 1)] * ws->B[static_cast<size_t>(j)];
+        V.col(2 * c + 1) = State::Unit(kP);
+      }
+      const Eigen::Matrix<double, 1, 2 * kBlock> bv = ws->B[static_cast<size_t>(j)].transpose() * V;
+      for (int c = std::max(0, j - i0); c < width; ++c) {
+        const int i = i0 + c;
+        const double h = 2.0 * bv[2 * c] + (i == j ? 2.0 * w.r : 0.0);
+        H(j, i) = h;
+        H(i, j) = h;
+        S(i, j) = bv[2 * c + 1];
+      }
     }
-    for (int j = k; j < n; ++j) S(k - 1, j) = 0.0;
   }
 }
 

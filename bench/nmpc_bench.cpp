@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "controller/nmpc_controller.hpp"
+#include "controller/reduced_qp.hpp"
 #include "controller/shooting.hpp"
 #include "plant/physical_parameters.hpp"
 
@@ -59,11 +60,10 @@ void BM_Linearize(benchmark::State& state) {
   }
 }
 
-void BM_QpSolve(benchmark::State& state) {
-  // The first QP of the mid-swing step.
+// The first QP of the mid-swing step (the inputs start at zero).
+QpProblem MidSwingQp() {
   const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
-  NmpcConfig cfg;
-  cfg.max_sqp_iterations = 1;
+  const NmpcConfig cfg;
   const EulerModel model(c, cfg.sample_s, cfg.euler_substeps);
   ShootingWorkspace ws(cfg.horizon);
   const CostWeights w = CostWeightsOf(cfg);
@@ -89,14 +89,39 @@ void BM_QpSolve(benchmark::State& state) {
     qp.d[k] = cfg.p_max - ws.x(0, k + 1);
     qp.d[n + k] = cfg.p_max + ws.x(0, k + 1);
   }
-  GoldfarbIdnani solver(n + 1, 2 * n, {2000, 1e-9});
-  QpSolution sol(n + 1, 2 * n);
+  return qp;
+}
+
+// Goldfarb-Idnani on all 61 variables from a cold start.
+void BM_QpSolve(benchmark::State& state) {
+  const QpProblem qp = MidSwingQp();
+  const int n = qp.num_variables(), m = qp.num_rows();
+  GoldfarbIdnani solver(n, m, {2000, 1e-9});
+  QpSolution sol(n, m);
   int it = 0;
   for (auto _ : state) {
     solver.Solve(qp, &sol);
     it = sol.iterations;
   }
   state.counters["active_set_changes"] = it;
+}
+
+// The reduced-space solver given the optimal active set (the best case of a
+// warm start: one round over the free inputs).
+void BM_ReducedQpSolve(benchmark::State& state) {
+  const QpProblem qp = MidSwingQp();
+  const int n = qp.num_variables(), m = qp.num_rows();
+  GoldfarbIdnani full(n, m, {2000, 1e-9});
+  QpSolution cold(n, m), sol(n, m);
+  full.Solve(qp, &cold);
+  ReducedQpSolver solver(n, m, n - 1, {{2000, 1e-9}});
+  int rounds = 0;
+  for (auto _ : state) {
+    solver.Solve(qp, &sol, cold.active.data(), cold.active_count);
+    rounds = solver.rounds();
+  }
+  state.counters["rounds"] = rounds;
+  state.counters["active"] = cold.active_count;
 }
 
 #define NMPC_PER_CALL(fn)                                                         \
@@ -113,6 +138,7 @@ NMPC_PER_CALL_CAPTURE(BM_ControlStep, swing, Swing());
 NMPC_PER_CALL_CAPTURE(BM_ControlStep, upright, Upright());
 NMPC_PER_CALL(BM_Linearize);
 NMPC_PER_CALL(BM_QpSolve);
+NMPC_PER_CALL(BM_ReducedQpSolve);
 
 }  // namespace
 }  // namespace nmpc

@@ -57,6 +57,7 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       max_m_(max_rows),
       options_(options),
       L_(max_variables, max_variables),
+      M_(max_variables, max_variables),
       J_(max_variables, max_variables),
       R_(max_variables, max_variables),
       x_(max_variables),
@@ -143,7 +144,30 @@ bool GoldfarbIdnani::Admissible(const QpView& qp, int c) const {
   return std::isfinite(qp.d[c - 2 * n_]);
 }
 
+void GoldfarbIdnani::FormJ() {
+  if (j_formed_) return;
+  // M = L^{-1} column by column (forward substitution as column updates,
+  // contiguous in column-major storage; n^3/6 multiply-adds), then J = M^T.
+  const int n = n_;
+  auto L = L_.topLeftCorner(n, n);
+  auto M = M_.topLeftCorner(n, n);
+  for (int j = 0; j < n; ++j) {
+    auto y = M.col(j);
+    y.head(j).setZero();
+    y.tail(n - j).setZero();
+    y[j] = 1.0;
+    for (int k = j; k < n; ++k) {
+      y[k] /= L(k, k);
+      const int below = n - k - 1;
+      if (below > 0) y.tail(below) -= y[k] * L.col(k).tail(below);
+    }
+  }
+  J() = M.transpose();
+  j_formed_ = true;
+}
+
 int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count) {
+  FormJ();
   const double dep_tol = 1e3 * std::numeric_limits<double>::epsilon();
   const int n = n_;
   int changes = 0;
@@ -231,7 +255,7 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     return finish(QpStatus::kNonFinite);
   }
 
-  // Unconstrained minimum from H = L L^T (in place, no allocation) and J = L^{-T}.
+  // H = L L^T, in place (no allocation).
   auto L = L_.topLeftCorner(n, n);
   L = qp.H;
   const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(L);
@@ -241,23 +265,18 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     x.setZero();
     return finish(QpStatus::kNotConvex);
   }
-  auto J = this->J();
-  // J = L^{-T} is upper triangular: column j solves L^T x = e_j on its leading
-  // j + 1 rows only, n^3/6 operations instead of a full triangular solve's n^3/2.
-  J.setZero();
-  for (int j = 0; j < n; ++j) {
-    auto column = J.col(j).head(j + 1);
-    column[j] = 1.0;
-    L.topLeftCorner(j + 1, j + 1).triangularView<Eigen::Lower>().transpose().solveInPlace(column);
-  }
-  auto jg = tmp_.head(n);
-  jg.noalias() = J.transpose() * qp.g;
-  x.noalias() = -(J * jg);
+  // x_u = -H^{-1} g by two triangular solves; J = L^{-T} is formed only when a
+  // constraint first enters (an unconstrained answer never needs it).
+  x = -qp.g;
+  L.triangularView<Eigen::Lower>().solveInPlace(x);
+  L.triangularView<Eigen::Lower>().transpose().solveInPlace(x);
+  j_formed_ = false;
 
-  for (int r = 0; r < m; ++r) {
-    const double norm = qp.C.row(r).norm();
-    row_norm_[r] = norm > 0.0 ? norm : 1.0;
-  }
+  // Row norms by columns: C is stored by columns.
+  auto row_norm = row_norm_.head(m);
+  row_norm.setZero();
+  for (int j = 0; j < n; ++j) row_norm += qp.C.col(j).cwiseAbs2();
+  for (int r = 0; r < m; ++r) row_norm_[r] = row_norm_[r] > 0.0 ? std::sqrt(row_norm_[r]) : 1.0;
   x_unconstrained_.head(n) = x;
   if (guess && guess_count > 0) out->iterations += WarmStart(qp, guess, guess_count);
   const double tol = options_.feasibility_tol;
@@ -296,6 +315,8 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     if (p < 0) return finish(QpStatus::kOptimal);
 
     // Step 2: move towards satisfying constraint p, dropping blockers.
+    FormJ();
+    auto J = this->J();
     double u_p = 0.0;
     for (;;) {
       if (out->iterations >= options_.max_iterations) return finish(QpStatus::kIterationLimit);

@@ -50,6 +50,7 @@ class GoldfarbIdnani {
   // n_ and m_ are the current problem's size; storage is for the capacity.
   double Slack(const QpView& qp, int c) const;  // n_c^T z - b_c
   void NormalTimesJ(const QpView& qp, int c);   // d_ = J^T n_c
+  void FormJ();                 // J = L^{-T}, once per solve, on first need
   void AddToFactors();          // append the constraint whose J^T n is in d_
   void DropFromFactors(int k);  // remove active position k
   bool Admissible(const QpView& qp, int c) const;
@@ -60,7 +61,9 @@ class GoldfarbIdnani {
   int n_ = 0, m_ = 0;
   GoldfarbIdnaniOptions options_;
   Eigen::MatrixXd L_;       // Cholesky factor of H, in place (leading n x n)
+  Eigen::MatrixXd M_;       // scratch for L^{-1}
   Eigen::MatrixXd J_;       // leading n x n used
+  bool j_formed_ = false;
   Eigen::MatrixXd R_;       // leading q x q upper triangle used
   Eigen::VectorXd x_, x_unconstrained_, d_, step_, r_, u_, row_norm_, row_slack_, householder_, jv_, tmp_;
   std::vector<int> active_;  // constraint index of each active position

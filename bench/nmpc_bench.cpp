@@ -13,6 +13,7 @@
 #include "controller/reduced_qp.hpp"
 #include "controller/shooting.hpp"
 #include "plant/physical_parameters.hpp"
+#include "plant/reference_plant.hpp"
 
 namespace nmpc {
 namespace {
@@ -124,6 +125,37 @@ void BM_ReducedQpSolve(benchmark::State& state) {
   state.counters["active"] = cold.active_count;
 }
 
+// One control step of a running closed loop: the swing-up from hanging at
+// rest on the CVODE plant, ideal measurements, the command applied at once.
+// Each repetition is the next sample of the same run (400 repetitions =
+// 10 s), so the median and max are over the steps of a real swing-up and
+// balance, warm starts and all.
+void BM_ClosedLoopStep(benchmark::State& state) {
+  struct Loop {
+    Loop() : plant(DeriveLumpedConstants(PhysicalParameters{})),
+             ctl(DeriveLumpedConstants(PhysicalParameters{}), NmpcConfig{}) {
+      State x0;
+      x0 << 0.0, M_PI, 0.0, 0.0;
+      plant.Reset(x0);
+    }
+    ReferencePlant plant;
+    NmpcController ctl;
+    double u = 0.0;
+  };
+  static Loop loop;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const State x = loop.plant.state();
+    state.ResumeTiming();
+    const ControlRecord& r = loop.ctl.Step(x[kP], x[kTheta]);
+    state.PauseTiming();
+    loop.u = r.u;
+    loop.plant.Advance(NmpcConfig{}.sample_s, loop.u);
+    state.counters["sqp_iterations"] = r.sqp_iterations;
+    state.ResumeTiming();
+  }
+}
+
 #define NMPC_PER_CALL(fn)                                                         \
   BENCHMARK(fn)->Unit(benchmark::kMicrosecond)->Iterations(1)->Repetitions(300)   \
       ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true)
@@ -139,6 +171,8 @@ NMPC_PER_CALL_CAPTURE(BM_ControlStep, upright, Upright());
 NMPC_PER_CALL(BM_Linearize);
 NMPC_PER_CALL(BM_QpSolve);
 NMPC_PER_CALL(BM_ReducedQpSolve);
+BENCHMARK(BM_ClosedLoopStep)->Unit(benchmark::kMicrosecond)->Iterations(1)->Repetitions(400)
+    ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true);
 
 }  // namespace
 }  // namespace nmpc

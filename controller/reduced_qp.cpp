@@ -7,10 +7,10 @@
 
 namespace nmpc {
 
-ReducedQpSolver::ReducedQpSolver(int num_variables, int num_rows, int fixable, ReducedQpOptions options)
+ReducedQpSolver::ReducedQpSolver(int num_variables, int num_rows, int slack_begin, ReducedQpOptions options)
     : n_(num_variables),
       m_(num_rows),
-      fixable_(std::clamp(fixable, 0, num_variables)),
+      slack_begin_(std::clamp(slack_begin, 0, num_variables)),
       options_(options),
       inner_solver_(num_variables, num_rows, options.inner),
       inner_(num_variables, num_rows),
@@ -89,7 +89,7 @@ QpStatus ReducedQpSolver::Solve(const QpProblem& qp, QpSolution* out, const int*
     return out->status;
   }
 
-  // The guess: fixable bounds are fixed, the rest goes to the inner solver.
+  // The guess: its bounds are fixed, the rest goes to the inner solver.
   std::fill(fixed_.begin(), fixed_.end(), 0);
   active_full_count_ = 0;
   for (int i = 0; i < guess_count && guess; ++i) {
@@ -99,7 +99,7 @@ QpStatus ReducedQpSolver::Solve(const QpProblem& qp, QpSolution* out, const int*
       const bool upper = c >= n;
       const int v = upper ? c - n : c;
       const double bound = upper ? qp.ub[v] : qp.lb[v];
-      if (v < fixable_ && std::isfinite(bound)) {
+      if (std::isfinite(bound)) {
         if (fixed_[static_cast<size_t>(v)] == 0) {
           fixed_[static_cast<size_t>(v)] = upper ? 1 : -1;
           ++out->iterations;
@@ -152,8 +152,14 @@ QpStatus ReducedQpSolver::Solve(const QpProblem& qp, QpSolution* out, const int*
       }
     }
     if (status == QpStatus::kInfeasible && any_fixed) {
-      // The fixing, not the problem, may be at fault: next round is the full one.
-      rounds_ = std::max(rounds_, options_.max_rounds);
+      // The fixing, not the problem, may be at fault: free the slacks first;
+      // when none was fixed, the next round is the full one.
+      bool freed = false;
+      for (int v = slack_begin_; v < n; ++v) {
+        freed = freed || fixed_[static_cast<size_t>(v)] != 0;
+        fixed_[static_cast<size_t>(v)] = 0;
+      }
+      if (!freed) rounds_ = std::max(rounds_, options_.max_rounds);
       continue;
     }
 

@@ -14,10 +14,14 @@
 // of the last and the rounds end; after max_rounds the last round frees
 // everything and is the full Goldfarb-Idnani solve, warm-started with all
 // that was learnt. A reduced problem made infeasible by the fixing (the full
-// one need not be) also falls through to the full solve.
+// one need not be) frees its slacks, or, with none fixed, falls through to
+// the full solve.
 //
-// Only the first `fixable` variables are ever fixed: in the NMPC the rest is
-// the slack, which must stay free for the reduced rows to stay feasible.
+// Variables from `slack_begin` on are slacks (the NMPC's one): fixed like the
+// others when guessed, but freed first when the fixing leaves the reduced
+// rows infeasible, which freeing the slack always cures in the NMPC. Fixing
+// it matters: with the slack at zero and no input at a bound, a balancing QP
+// is the unconstrained minimum of the inputs, one Cholesky factorisation.
 //
 // The answer is the full problem's optimum with its multipliers and active
 // set, as GoldfarbIdnani::Solve gives it. All storage is sized at
@@ -42,7 +46,7 @@ struct ReducedQpOptions {
 
 class ReducedQpSolver {
  public:
-  ReducedQpSolver(int num_variables, int num_rows, int fixable, ReducedQpOptions options = {});
+  ReducedQpSolver(int num_variables, int num_rows, int slack_begin, ReducedQpOptions options = {});
 
   // Same contract as GoldfarbIdnani::Solve: `guess` lists the constraints
   // believed active (the bounds among them are fixed), in the numbering of
@@ -59,7 +63,7 @@ class ReducedQpSolver {
   // The inner warm start: `active_full_` mapped to the reduced numbering.
   int MapGuess(int n_free);
 
-  int n_, m_, fixable_;
+  int n_, m_, slack_begin_;
   ReducedQpOptions options_;
   GoldfarbIdnani inner_solver_;
   QpSolution inner_;

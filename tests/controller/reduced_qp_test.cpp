@@ -150,8 +150,27 @@ TEST(ReducedQp, ReportsATrulyInfeasibleProblem) {
   EXPECT_EQ(solver.Solve(qp, &sol), QpStatus::kInfeasible);
 }
 
-TEST(ReducedQp, NeverFixesTheVariablesBeyondFixable) {
-  // The NMPC's slack: the last variable, with its lower bound in the guess.
+TEST(ReducedQp, FreesTheSlackFirstWhenTheFixingLeavesTheRowsInfeasible) {
+  // z = (u0, u1, s): u in [-1, 1], s >= 0, u1 + s >= 2. The guess fixes u0
+  // (rightly) and s at zero, which leaves u1 >= 2: infeasible until s is freed.
+  QpProblem qp(3, 1);
+  qp.H = Eigen::Matrix3d::Identity();
+  qp.g << 5.0, 0.0, 10.0;
+  qp.lb << -1.0, -1.0, 0.0;
+  qp.ub << 1.0, 1.0, kInf;
+  qp.C << 0.0, -1.0, -1.0;
+  qp.d << -2.0;
+  ReducedQpSolver solver(3, 1, 2);
+  QpSolution sol(3, 1);
+  const int guess[] = {0, 2};  // u0 and s at their lower bounds
+  ASSERT_EQ(solver.Solve(qp, &sol, guess, 2), QpStatus::kOptimal);
+  EXPECT_EQ(solver.rounds(), 2);
+  EXPECT_FALSE(solver.used_full_solve());  // u0 stayed fixed
+  EXPECT_LT((sol.z - SolveByEnumeration(qp)).lpNorm<Eigen::Infinity>(), 1e-12);
+  EXPECT_NEAR(sol.z[2], 1.0, 1e-12);
+}
+
+TEST(ReducedQp, AGuessedSlackIsReleasedLikeAnyVariable) {
   std::mt19937 rng(3);
   for (int trial = 0; trial < 30; ++trial) {
     const int n = 4, m = 3;

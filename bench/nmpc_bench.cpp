@@ -50,7 +50,7 @@ void BM_Linearize(benchmark::State& state) {
   const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
   const NmpcConfig cfg;
   const EulerModel model(c, cfg.sample_s, cfg.euler_substeps);
-  ShootingWorkspace ws(cfg.horizon);
+  ShootingWorkspace ws(cfg.horizon, cfg.euler_substeps);
   const CostWeights w = CostWeightsOf(cfg);
   State x0;
   x0 << 0.3, 2.2, 1.0, -3.0;
@@ -66,7 +66,7 @@ QpProblem MidSwingQp() {
   const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
   const NmpcConfig cfg;
   const EulerModel model(c, cfg.sample_s, cfg.euler_substeps);
-  ShootingWorkspace ws(cfg.horizon);
+  ShootingWorkspace ws(cfg.horizon, cfg.euler_substeps);
   const CostWeights w = CostWeightsOf(cfg);
   State x0;
   x0 << 0.36, 2.05, 2.4, -6.0;

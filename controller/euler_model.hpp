@@ -13,8 +13,16 @@ class EulerModel {
 
   // x_{k+1} = f(x_k, u_k)
   State Step(const State& x, double u) const;
-  // Same, with A = df/dx and B = df/du.
-  void StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B) const;
+  // Same, writing the state entering each substep to entering[0..M) (4 x M,
+  // column-major), for JacobiansAlong.
+  State Step(const State& x, double u, double* entering) const;
+  // A = df/dx and B = df/du along substep states recorded by Step: the
+  // substeps' Jacobians are independent of each other here, unlike in
+  // StepWithJacobians, where each waits for the state before it.
+  void JacobiansAlong(const double* entering, double u, StateMatrix* A, State* B) const;
+  // Same, with A = df/dx and B = df/du (and the substep states, when given).
+  void StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B,
+                         double* entering = nullptr) const;
 
   const LumpedConstants& constants() const { return constants_; }
   double sample_s() const { return sample_s_; }

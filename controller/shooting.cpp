@@ -3,6 +3,11 @@
 #include <algorithm>
 
 namespace nmpc {
+namespace {
+// Gradient, Hessian and position sensitivities from the trajectory and the
+// A_k, B_k in ws.
+void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws);
+}  // namespace
 
 CostWeights CostWeightsOf(const NmpcConfig& config) {
   CostWeights w;
@@ -11,9 +16,10 @@ CostWeights CostWeightsOf(const NmpcConfig& config) {
   return w;
 }
 
-ShootingWorkspace::ShootingWorkspace(int n)
+ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
     : horizon(n),
       x(4, n + 1),
+      substeps(4, n * substeps_per_sample),
       A(static_cast<size_t>(n)),
       B(static_cast<size_t>(n)),
       P(static_cast<size_t>(n) + 1),
@@ -23,12 +29,15 @@ ShootingWorkspace::ShootingWorkspace(int n)
       position_sensitivity(n, n) {}
 
 double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
-               const Eigen::Ref<const Eigen::VectorXd>& u, Trajectory* x) {
+               const Eigen::Ref<const Eigen::VectorXd>& u, Trajectory* x,
+               SubstepStates* substeps) {
   const Eigen::Index n = u.size();
+  const int m = model.substeps();
   x->col(0) = x0;
   double cost = 0.0;
   for (Eigen::Index k = 0; k < n; ++k) {
-    const State next = model.Step(x->col(k), u[k]);
+    const State next = substeps ? model.Step(x->col(k), u[k], substeps->col(k * m).data())
+                                : model.Step(x->col(k), u[k]);
     x->col(k + 1) = next;
     cost += (next - w.reference).cwiseAbs2().dot(w.q) + w.r * u[k] * u[k];
   }
@@ -38,17 +47,24 @@ double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
 void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws) {
   const int n = ws->horizon;
-  const auto Q = w.q.asDiagonal();
+  const int m = model.substeps();
   ws->x.col(0) = x0;
   double cost = 0.0;
   for (int k = 0; k < n; ++k) {
     State next;
-    model.StepWithJacobians(ws->x.col(k), u[k], &next, &ws->A[k], &ws->B[k]);
+    model.StepWithJacobians(ws->x.col(k), u[k], &next, &ws->A[static_cast<size_t>(k)],
+                            &ws->B[static_cast<size_t>(k)], ws->substeps.col(k * m).data());
     ws->x.col(k + 1) = next;
     cost += (next - w.reference).cwiseAbs2().dot(w.q) + w.r * u[k] * u[k];
   }
   ws->cost = cost;
+  Condense(w, u, ws);
+}
 
+namespace {
+void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws) {
+  const int n = ws->horizon;
+  const auto Q = w.q.asDiagonal();
   // Adjoint mu_k = Q x_k + A_k^T mu_{k+1} and Riccati-like P_k, k = N..1.
   ws->adjoint[n] = Q * (ws->x.col(n) - w.reference);
   ws->P[n] = Q;
@@ -98,6 +114,21 @@ void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
       }
     }
   }
+}
+}  // namespace
+
+void LinearizeAlong(const EulerModel& model, const CostWeights& w,
+                    const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws) {
+  const int n = ws->horizon;
+  const int m = model.substeps();
+  double cost = 0.0;
+  for (int k = 0; k < n; ++k) {
+    model.JacobiansAlong(ws->substeps.col(k * m).data(), u[k], &ws->A[static_cast<size_t>(k)],
+                         &ws->B[static_cast<size_t>(k)]);
+    cost += (ws->x.col(k + 1) - w.reference).cwiseAbs2().dot(w.q) + w.r * u[k] * u[k];
+  }
+  ws->cost = cost;
+  Condense(w, u, ws);
 }
 
 Eigen::MatrixXd DenseSensitivities(const EulerModel& model, const State& x0,

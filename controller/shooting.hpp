@@ -23,6 +23,8 @@
 namespace nmpc {
 
 using Trajectory = Eigen::Matrix<double, 4, Eigen::Dynamic>;  // column k = x_k
+// Column k M + i: the state entering substep i of sample k (M substeps).
+using SubstepStates = Eigen::Matrix<double, 4, Eigen::Dynamic>;
 
 struct CostWeights {
   State q = State::Zero();          // diag(Q)
@@ -35,9 +37,10 @@ CostWeights CostWeightsOf(const NmpcConfig& config);
 
 // Everything one linearisation produces; sized once for a horizon N.
 struct ShootingWorkspace {
-  explicit ShootingWorkspace(int horizon);
+  ShootingWorkspace(int horizon, int substeps_per_sample);
   int horizon;
   Trajectory x;                        // 4 x (N+1)
+  SubstepStates substeps;              // 4 x (N M)
   std::vector<StateMatrix> A;          // N, A_k = df/dx at (x_k, u_k)
   std::vector<State> B;                // N
   std::vector<StateMatrix> P;          // N+1 (entries 1..N used)
@@ -48,13 +51,20 @@ struct ShootingWorkspace {
   double cost = 0.0;
 };
 
-// Rollout and cost only; fills `x` (4 x (N+1)). Allocates nothing.
+// Rollout and cost only; fills `x` (4 x (N+1)) and, when given, the substep
+// states (4 x N M). Allocates nothing.
 double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
-               const Eigen::Ref<const Eigen::VectorXd>& u, Trajectory* x);
+               const Eigen::Ref<const Eigen::VectorXd>& u, Trajectory* x,
+               SubstepStates* substeps = nullptr);
 
 // Rollout, cost, gradient, Gauss-Newton Hessian and position sensitivities.
 void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws);
+
+// The same from a rollout of u already in ws->x and ws->substeps (as Rollout
+// leaves them): no state recursion, and the substeps' Jacobians independent.
+void LinearizeAlong(const EulerModel& model, const CostWeights& w,
+                    const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws);
 
 // The full sensitivity matrix S (4N x N): block (k-1, j) = d x_k / d u_j, by the
 // chain rule (14) written out densely. For tests and reference solvers; it

@@ -26,7 +26,7 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       config_(config),
       weights_(CostWeightsOf(config)),
       n_(config.horizon),
-      shooting_(config.horizon),
+      shooting_(config.horizon, config.euler_substeps),
       qp_(config.horizon + 1, 2 * config.horizon),
       qp_solution_(config.horizon + 1, 2 * config.horizon),
       qp_solver_(config.horizon + 1, 2 * config.horizon, config.horizon,
@@ -34,6 +34,7 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       trial_(config.horizon + 1),
       start_(config.horizon + 1),
       trial_x_(4, config.horizon + 1),
+      trial_substeps_(4, config.horizon * config.euler_substeps),
       predicted_(4, config.horizon + 1),
       hz_(config.horizon + 1),
       trace_(static_cast<size_t>(config.max_sqp_iterations)),
@@ -126,7 +127,7 @@ double Sqp::Violation(const Eigen::VectorXd& z, const Trajectory& x, double* max
 
 double Sqp::Objective(const State& x0, const Eigen::VectorXd& z) {
   const auto t0 = std::chrono::steady_clock::now();
-  const double f = Rollout(model_, weights_, x0, z.head(n_), &trial_x_) + SlackCost(z[n_]);
+  const double f = Rollout(model_, weights_, x0, z.head(n_), &trial_x_, &trial_substeps_) + SlackCost(z[n_]);
   cost_eval_time_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ++cost_evals_;
   return f;
@@ -189,9 +190,14 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
   // needs no extra rollout: the linearisation's, then each accepted trial's.
   const Trajectory* z_rollout = nullptr;
   double z_objective = 0.0;
+  bool rollout_in_workspace = false;  // shooting_ holds z's rollout (an accepted trial's)
 
   for (int it = 0; it < config_.max_sqp_iterations; ++it) {
-    Linearize(model_, weights_, x0, z.head(n_), &shooting_);
+    if (rollout_in_workspace) {
+      LinearizeAlong(model_, weights_, z.head(n_), &shooting_);
+    } else {
+      Linearize(model_, weights_, x0, z.head(n_), &shooting_);
+    }
     if (!std::isfinite(shooting_.cost) || !shooting_.hessian.allFinite() ||
         !shooting_.position_sensitivity.allFinite() || !shooting_.gradient.allFinite()) {
       result.status = SqpStatus::kNonFinite;
@@ -278,7 +284,12 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
       break;
     }
     z = trial_;
-    z_rollout = &trial_x_;  // the accepted trial was the last rollout
+    // The accepted trial was the last rollout: it becomes the next
+    // linearisation's trajectory (swapped, not copied).
+    shooting_.x.swap(trial_x_);
+    shooting_.substeps.swap(trial_substeps_);
+    rollout_in_workspace = true;
+    z_rollout = &shooting_.x;
     z_objective = trial_objective_;
     ++result.accepted_steps;
     result.status = SqpStatus::kIterationLimit;

@@ -105,6 +105,7 @@ class Sqp {
   Eigen::VectorXd trial_;
   Eigen::VectorXd start_;
   Trajectory trial_x_;
+  SubstepStates trial_substeps_;  // with trial_x_: what the next LinearizeAlong needs
   double trial_objective_ = 0.0;  // f at trial_, from its rollout
   Trajectory predicted_;
   Eigen::VectorXd hz_;

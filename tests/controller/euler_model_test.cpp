@@ -51,5 +51,29 @@ TEST(EulerModel, IsMExplicitEulerSubsteps) {
   EXPECT_LT((model.Step(x, 0.3) - y).lpNorm<Eigen::Infinity>(), 1e-15);
 }
 
+TEST(EulerModel, JacobiansAlongRecordedSubstepsMatchTheChainedOnes) {
+  // Two ways to one answer: Jacobians chained while stepping, and Jacobians
+  // from the substep states a recording Step left behind. Both are checked
+  // against finite differences above; here they must agree to rounding, and
+  // the recording Step must be the plain Step.
+  const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
+  for (int substeps : {1, 4, 10}) {
+    const EulerModel model(c, 0.025, substeps);
+    State x;
+    x << -0.2, 2.5, 1.1, -4.0;
+    const double u = -0.35;
+    State next, B, B_along;
+    StateMatrix A, A_along;
+    model.StepWithJacobians(x, u, &next, &A, &B);
+    Eigen::Matrix<double, 4, Eigen::Dynamic> entering(4, substeps);
+    EXPECT_EQ(model.Step(x, u, entering.data()), model.Step(x, u));
+    EXPECT_EQ(entering.col(0), x);
+    model.JacobiansAlong(entering.data(), u, &A_along, &B_along);
+    EXPECT_LT((A_along - A).lpNorm<Eigen::Infinity>(), 1e-14 * (1.0 + A.lpNorm<Eigen::Infinity>())) << substeps;
+    EXPECT_LT((B_along - B).lpNorm<Eigen::Infinity>(), 1e-14 * (1.0 + B.lpNorm<Eigen::Infinity>())) << substeps;
+    EXPECT_LT((next - model.Step(x, u)).lpNorm<Eigen::Infinity>(), 1e-14);
+  }
+}
+
 }  // namespace
 }  // namespace nmpc

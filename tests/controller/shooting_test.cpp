@@ -59,7 +59,7 @@ TEST(Shooting, DenseSensitivitiesMatchCentralDifferences) {
 TEST(Shooting, GradientMatchesCentralDifferencesOfTheCost) {
   Fixture f;
   f.w.reference[kP] = 0.3;  // with a cart set-point
-  ShootingWorkspace ws(f.n);
+  ShootingWorkspace ws(f.n, f.model.substeps());
   Linearize(f.model, f.w, f.x0, f.u, &ws);
   Trajectory x(4, f.n + 1);
   EXPECT_DOUBLE_EQ(ws.cost, Rollout(f.model, f.w, f.x0, f.u, &x));
@@ -75,7 +75,7 @@ TEST(Shooting, GradientMatchesCentralDifferencesOfTheCost) {
 
 TEST(Shooting, StructuredHessianEqualsDenseGaussNewtonProduct) {
   Fixture f;
-  ShootingWorkspace ws(f.n);
+  ShootingWorkspace ws(f.n, f.model.substeps());
   Linearize(f.model, f.w, f.x0, f.u, &ws);
   const Eigen::MatrixXd S = DenseSensitivities(f.model, f.x0, f.u);
   Eigen::VectorXd qbar(4 * f.n);
@@ -92,6 +92,24 @@ TEST(Shooting, StructuredHessianEqualsDenseGaussNewtonProduct) {
   for (int k = 1; k <= f.n; ++k) xs.segment<4>(4 * (k - 1)) = ws.x.col(k);
   const Eigen::VectorXd g = 2.0 * (S.transpose() * qbar.asDiagonal() * xs + f.w.r * f.u);
   EXPECT_LT((ws.gradient - g).lpNorm<Eigen::Infinity>(), 1e-9 * (1.0 + g.lpNorm<Eigen::Infinity>()));
+}
+
+TEST(Shooting, LinearizingAlongARecordedRolloutEqualsAFreshLinearization) {
+  // The SQP linearises the accepted trial point along the rollout its line
+  // search already made; that must be the linearisation of the same point.
+  Fixture f;
+  ShootingWorkspace fresh(f.n, f.model.substeps()), along(f.n, f.model.substeps());
+  Linearize(f.model, f.w, f.x0, f.u, &fresh);
+  const double cost = Rollout(f.model, f.w, f.x0, f.u, &along.x, &along.substeps);
+  LinearizeAlong(f.model, f.w, f.u, &along);
+  EXPECT_EQ(along.cost, cost);
+  EXPECT_EQ(along.x, fresh.x);
+  EXPECT_EQ(along.substeps, fresh.substeps);
+  const double hs = fresh.hessian.lpNorm<Eigen::Infinity>();
+  EXPECT_LT((along.hessian - fresh.hessian).lpNorm<Eigen::Infinity>(), 1e-13 * hs);
+  EXPECT_LT((along.gradient - fresh.gradient).lpNorm<Eigen::Infinity>(),
+            1e-13 * (1.0 + fresh.gradient.lpNorm<Eigen::Infinity>()));
+  EXPECT_LT((along.position_sensitivity - fresh.position_sensitivity).lpNorm<Eigen::Infinity>(), 1e-13);
 }
 
 }  // namespace

@@ -86,6 +86,8 @@ QpProblem MidSwingQp() {
   qp.C.topLeftCorner(n, n) = ws.position_sensitivity;
   qp.C.bottomLeftCorner(n, n) = -ws.position_sensitivity;
   qp.C.col(n).setConstant(-1.0);
+  qp.mirrored_pairs = n;  // as the SQP poses it
+  qp.mirrored_columns = n;
   for (int k = 0; k < n; ++k) {
     qp.d[k] = cfg.p_max - ws.x(0, k + 1);
     qp.d[n + k] = cfg.p_max + ws.x(0, k + 1);

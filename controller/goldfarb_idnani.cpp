@@ -68,6 +68,8 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       u_(max_variables),
       row_norm_(max_rows),
       row_slack_(max_rows),
+      pair_opposite_(max_rows),
+      pair_equal_(max_rows),
       householder_(max_variables),
       jv_(max_variables),
       tmp_(max_variables),
@@ -303,7 +305,17 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     }
     // All row slacks in one column-major product: C is stored by columns,
     // so row-by-row dot products would walk it with a stride of m.
-    if (m > 0) {
+    // With mirrored pairs, half the product: the pair's shared parts once.
+    const int pairs = qp.mirrored_pairs;
+    if (pairs > 0 && 2 * pairs == m && qp.mirrored_columns >= 0 && qp.mirrored_columns <= n) {
+      const int mc = qp.mirrored_columns;
+      auto opposite = pair_opposite_.head(pairs);
+      auto equal = pair_equal_.head(pairs);
+      opposite.noalias() = qp.C.topLeftCorner(pairs, mc) * x.head(mc);
+      equal.noalias() = qp.C.topRightCorner(pairs, n - mc) * x.tail(n - mc);
+      row_slack.head(pairs) = qp.d.head(pairs) - opposite - equal;
+      row_slack.tail(pairs) = qp.d.tail(pairs) + opposite - equal;
+    } else if (m > 0) {
       row_slack = qp.d;
       row_slack.noalias() -= qp.C * x;
     }

@@ -65,7 +65,7 @@ class GoldfarbIdnani {
   Eigen::MatrixXd J_;       // leading n x n used
   bool j_formed_ = false;
   Eigen::MatrixXd R_;       // leading q x q upper triangle used
-  Eigen::VectorXd x_, x_unconstrained_, d_, step_, r_, u_, row_norm_, row_slack_, householder_, jv_, tmp_;
+  Eigen::VectorXd x_, x_unconstrained_, d_, step_, r_, u_, row_norm_, row_slack_, pair_opposite_, pair_equal_, householder_, jv_, tmp_;
   std::vector<int> active_;  // constraint index of each active position
   std::vector<char> is_active_;
   int q_ = 0;

@@ -27,6 +27,12 @@ struct QpProblem {
   Eigen::VectorXd lb, ub;
   Eigen::MatrixXd C;
   Eigen::VectorXd d;
+  // Optional structure, a promise about C: rows r and r + P (r < P, 2P rows
+  // in all) have opposite coefficients on the first mirrored_columns columns
+  // and equal ones on the rest, as the NMPC's rows +-p_k - s <= p_max do. A
+  // solver may then evaluate each pair with one product. P = 0: no promise.
+  int mirrored_pairs = 0;
+  int mirrored_columns = 0;
 };
 
 // A read-only view of a QP in the same form, whose matrices may be blocks of
@@ -36,7 +42,11 @@ struct QpProblem {
 struct QpView {
   using MatrixRef = Eigen::Ref<const Eigen::MatrixXd>;
   using VectorRef = Eigen::Ref<const Eigen::VectorXd>;
-  QpView(const QpProblem& qp) : QpView(qp.H, qp.g, qp.lb, qp.ub, qp.C, qp.d) {}  // NOLINT: implicit on purpose
+  QpView(const QpProblem& qp)  // NOLINT: implicit on purpose
+      : QpView(qp.H, qp.g, qp.lb, qp.ub, qp.C, qp.d) {
+    mirrored_pairs = qp.mirrored_pairs;
+    mirrored_columns = qp.mirrored_columns;
+  }
   QpView(MatrixRef H_, VectorRef g_, VectorRef lb_, VectorRef ub_, MatrixRef C_, VectorRef d_)
       : H(H_), g(g_), lb(lb_), ub(ub_), C(C_), d(d_) {}
   int num_variables() const { return static_cast<int>(g.size()); }
@@ -46,6 +56,8 @@ struct QpView {
   VectorRef g, lb, ub;
   MatrixRef C;
   VectorRef d;
+  int mirrored_pairs = 0;  // as in QpProblem
+  int mirrored_columns = 0;
 };
 
 enum class QpStatus {

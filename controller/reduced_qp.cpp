@@ -143,8 +143,14 @@ QpStatus ReducedQpSolver::Solve(const QpProblem& qp, QpSolution* out, const int*
         status = QpStatus::kIterationLimit;
       } else {
         inner_solver_.set_max_iterations(remaining);
-        const QpView reduced(H_r_.topLeftCorner(nf, nf), g_r_.head(nf), lb_r_.head(nf), ub_r_.head(nf),
-                             C_r_.topLeftCorner(m, nf), d_r_.head(m));
+        QpView reduced(H_r_.topLeftCorner(nf, nf), g_r_.head(nf), lb_r_.head(nf), ub_r_.head(nf),
+                       C_r_.topLeftCorner(m, nf), d_r_.head(m));
+        // Free variables keep their order, so the mirrored columns still come first.
+        reduced.mirrored_pairs = qp.mirrored_pairs;
+        reduced.mirrored_columns = 0;
+        while (reduced.mirrored_columns < nf &&
+               free_[static_cast<size_t>(reduced.mirrored_columns)] < qp.mirrored_columns)
+          ++reduced.mirrored_columns;
         const int count = MapGuess(nf);
         status = inner_solver_.Solve(reduced, &inner_, inner_guess_.data(), count);
         inner_changes += inner_.iterations;

@@ -48,6 +48,8 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
   qp_.H(n_, n_) = 2.0 * config_.slack_l2;
   qp_.C.col(n_).setConstant(-1.0);
   qp_.ub[n_] = kInf;
+  qp_.mirrored_pairs = n_;  // rows +-(p_k + S_k du) - (s + ds) <= ...: opposite in du, equal in ds
+  qp_.mirrored_columns = n_;
 }
 
 void Sqp::ShiftWarmStart(int samples) {

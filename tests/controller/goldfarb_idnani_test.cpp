@@ -216,3 +216,56 @@ TEST(GoldfarbIdnani, SolvesAProblemSmallerThanItsCapacityThroughAView) {
 
 }  // namespace
 }  // namespace nmpc
+
+namespace nmpc {
+namespace {
+
+// Rows in mirrored pairs, as the NMPC's: C = [A  b; -A  b].
+QpProblem MirroredQp(std::mt19937& rng, int n, int pairs, int mirrored_columns) {
+  std::normal_distribution<double> N01;
+  QpProblem base = RandomQp(rng, n, pairs, 0.7);
+  QpProblem qp(n, 2 * pairs);
+  qp.H = base.H;
+  qp.g = 3.0 * base.g;
+  qp.lb = base.lb;
+  qp.ub = base.ub;
+  for (int r = 0; r < pairs; ++r) {
+    for (int j = 0; j < n; ++j) {
+      const double c = N01(rng);
+      qp.C(r, j) = c;
+      qp.C(pairs + r, j) = j < mirrored_columns ? -c : c;
+    }
+    qp.d[r] = 0.5 + std::abs(N01(rng));
+    qp.d[pairs + r] = 0.5 + std::abs(N01(rng));  // z = 0 is strictly feasible
+  }
+  qp.lb = qp.lb.cwiseMin(-0.1);
+  qp.ub = qp.ub.cwiseMax(0.1);
+  return qp;
+}
+
+TEST(GoldfarbIdnani, MirroredRowPairsGiveTheSameAnswerAsPlainRows) {
+  std::mt19937 rng(64);
+  int with_rows_active = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int n = 3 + trial % 10, pairs = 1 + trial % 7, mc = trial % (n + 1);
+    QpProblem qp = MirroredQp(rng, n, pairs, mc);
+    GoldfarbIdnani solver(n, 2 * pairs, {1000, 1e-10});
+    QpSolution plain(n, 2 * pairs), mirrored(n, 2 * pairs);
+    ASSERT_EQ(solver.Solve(qp, &plain), QpStatus::kOptimal) << trial;
+    qp.mirrored_pairs = pairs;
+    qp.mirrored_columns = mc;
+    ASSERT_EQ(solver.Solve(qp, &mirrored), QpStatus::kOptimal) << trial;
+    EXPECT_LT((mirrored.z - plain.z).lpNorm<Eigen::Infinity>(), 1e-9) << trial;
+    const Kkt k = KktResiduals(qp, mirrored);
+    EXPECT_LT(k.primal, 1e-9) << trial;
+    EXPECT_LT(k.stationarity, 1e-8 * (1.0 + qp.g.lpNorm<Eigen::Infinity>())) << trial;
+    if (n <= 5 && pairs <= 2) {
+      EXPECT_LT((mirrored.z - SolveByEnumeration(qp)).lpNorm<Eigen::Infinity>(), 1e-8) << trial;
+    }
+    for (int r = 0; r < 2 * pairs; ++r) with_rows_active += mirrored.lambda_rows[r] > 0.0;
+  }
+  EXPECT_GT(with_rows_active, 20);  // the rows mattered
+}
+
+}  // namespace
+}  // namespace nmpc

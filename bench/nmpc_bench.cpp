@@ -45,33 +45,33 @@ void BM_ControlStep(benchmark::State& state, Situation s) {
   state.counters["sqp_iterations"] = iters;
 }
 
+// The default rig's model and weights with a workspace for them.
+struct Shooting {
+  NmpcConfig cfg;
+  EulerModel model{DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps};
+  ShootingWorkspace ws{cfg.horizon, cfg.euler_substeps};
+  CostWeights w = CostWeightsOf(cfg);
+};
 
 void BM_Linearize(benchmark::State& state) {
-  const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
-  const NmpcConfig cfg;
-  const EulerModel model(c, cfg.sample_s, cfg.euler_substeps);
-  ShootingWorkspace ws(cfg.horizon, cfg.euler_substeps);
-  const CostWeights w = CostWeightsOf(cfg);
+  Shooting s;
   State x0;
   x0 << 0.3, 2.2, 1.0, -3.0;
-  Eigen::VectorXd u = Eigen::VectorXd::Constant(cfg.horizon, 0.3);
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(s.cfg.horizon, 0.3);
   for (auto _ : state) {
-    Linearize(model, w, x0, u, &ws);
-    benchmark::DoNotOptimize(ws.hessian.data());
+    Linearize(s.model, s.w, x0, u, &s.ws);
+    benchmark::DoNotOptimize(s.ws.hessian.data());
   }
 }
 
 // The first QP of the mid-swing step (the inputs start at zero).
 QpProblem MidSwingQp() {
-  const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
-  const NmpcConfig cfg;
-  const EulerModel model(c, cfg.sample_s, cfg.euler_substeps);
-  ShootingWorkspace ws(cfg.horizon, cfg.euler_substeps);
-  const CostWeights w = CostWeightsOf(cfg);
+  Shooting s;
+  const NmpcConfig& cfg = s.cfg;
+  const ShootingWorkspace& ws = s.ws;
   State x0;
   x0 << 0.36, 2.05, 2.4, -6.0;
-  const Eigen::VectorXd u = Eigen::VectorXd::Zero(cfg.horizon);
-  Linearize(model, w, x0, u, &ws);
+  Linearize(s.model, s.w, x0, Eigen::VectorXd::Zero(cfg.horizon), &s.ws);
   const int n = cfg.horizon;
   QpProblem qp(n + 1, 2 * n);
   qp.H.setZero();

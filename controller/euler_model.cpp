@@ -5,16 +5,10 @@ namespace nmpc {
 EulerModel::EulerModel(const LumpedConstants& constants, double sample_s, int substeps)
     : constants_(constants), sample_s_(sample_s), substeps_(substeps), delta_(sample_s / substeps) {}
 
-State EulerModel::Step(const State& x, double u) const {
-  State xi = x;
-  for (int i = 0; i < substeps_; ++i) xi += delta_ * CartPoleRhs(constants_, xi, u);
-  return xi;
-}
-
 State EulerModel::Step(const State& x, double u, double* entering) const {
   State xi = x;
   for (int i = 0; i < substeps_; ++i) {
-    Eigen::Map<State>(entering + 4 * i) = xi;
+    if (entering) Eigen::Map<State>(entering + 4 * i) = xi;
     xi += delta_ * CartPoleRhs(constants_, xi, u);
   }
   return xi;

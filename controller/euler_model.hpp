@@ -11,11 +11,9 @@ class EulerModel {
  public:
   EulerModel(const LumpedConstants& constants, double sample_s, int substeps);
 
-  // x_{k+1} = f(x_k, u_k)
-  State Step(const State& x, double u) const;
-  // Same, writing the state entering each substep to entering[0..M) (4 x M,
-  // column-major), for JacobiansAlong.
-  State Step(const State& x, double u, double* entering) const;
+  // x_{k+1} = f(x_k, u_k); when `entering` is given, the state entering each
+  // substep goes there (4 x M, column-major), for JacobiansAlong.
+  State Step(const State& x, double u, double* entering = nullptr) const;
   // A = df/dx and B = df/du along substep states recorded by Step: the
   // substeps' Jacobians are independent of each other here, unlike in
   // StepWithJacobians, where each waits for the state before it.

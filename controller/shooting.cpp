@@ -4,6 +4,11 @@
 
 namespace nmpc {
 namespace {
+// x_{k+1}'s and u_k's share of V(u), the same wherever a cost is summed.
+double StageCost(const CostWeights& w, const State& x_next, double u) {
+  return (x_next - w.reference).cwiseAbs2().dot(w.q) + w.r * u * u;
+}
+
 // Gradient, Hessian and position sensitivities from the trajectory and the
 // A_k, B_k in ws.
 void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws);
@@ -36,10 +41,9 @@ double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
   x->col(0) = x0;
   double cost = 0.0;
   for (Eigen::Index k = 0; k < n; ++k) {
-    const State next = substeps ? model.Step(x->col(k), u[k], substeps->col(k * m).data())
-                                : model.Step(x->col(k), u[k]);
+    const State next = model.Step(x->col(k), u[k], substeps ? substeps->col(k * m).data() : nullptr);
     x->col(k + 1) = next;
-    cost += (next - w.reference).cwiseAbs2().dot(w.q) + w.r * u[k] * u[k];
+    cost += StageCost(w, next, u[k]);
   }
   return cost;
 }
@@ -55,7 +59,7 @@ void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
     model.StepWithJacobians(ws->x.col(k), u[k], &next, &ws->A[static_cast<size_t>(k)],
                             &ws->B[static_cast<size_t>(k)], ws->substeps.col(k * m).data());
     ws->x.col(k + 1) = next;
-    cost += (next - w.reference).cwiseAbs2().dot(w.q) + w.r * u[k] * u[k];
+    cost += StageCost(w, next, u[k]);
   }
   ws->cost = cost;
   Condense(w, u, ws);
@@ -125,7 +129,7 @@ void LinearizeAlong(const EulerModel& model, const CostWeights& w,
   for (int k = 0; k < n; ++k) {
     model.JacobiansAlong(ws->substeps.col(k * m).data(), u[k], &ws->A[static_cast<size_t>(k)],
                          &ws->B[static_cast<size_t>(k)]);
-    cost += (ws->x.col(k + 1) - w.reference).cwiseAbs2().dot(w.q) + w.r * u[k] * u[k];
+    cost += StageCost(w, ws->x.col(k + 1), u[k]);
   }
   ws->cost = cost;
   Condense(w, u, ws);

@@ -8,6 +8,18 @@
 
 namespace nmpc {
 
+// How a step's SQP is started from the previous plan. kShift is the paper's:
+// the inputs shifted by the samples elapsed, the last one repeated. kFeedback
+// shifts them too but rolls them out from the new estimate with the
+// time-varying LQR gains of the last linearisation, u_k = u*_{k+s} +
+// K_{k+s} (x_k - x*_{k+s}): the system is unstable (time constant ~0.15 s
+// against a 1.5 s horizon), so an open-loop shift turns an estimate error of
+// a millirad into a predicted fall at the horizon's end, and the SQP starts
+// far from the answer every sample. The feedback is used only while the last
+// plan stays within feedback_angle_rad of upright (balancing); a swing-up
+// keeps the plain shift.
+enum class WarmStart { kShift, kFeedback };
+
 struct NmpcConfig {
   int horizon = 60;            // N
   double sample_s = 0.025;     // Delta
@@ -27,6 +39,8 @@ struct NmpcConfig {
   // ahead under the previous command; 0 plans from the sample itself, as
   // the paper does.
   double delay_compensation_s = 0.0;
+  WarmStart warm_start = WarmStart::kFeedback;
+  double feedback_angle_rad = 0.6;
   int max_sqp_iterations = 4;   // 1 = real-time iteration; large = until converged
   double kkt_tolerance = 1e-6;  // early exit once the scaled KKT residual is below this
   int max_qp_iterations = 400;  // active-set changes per QP

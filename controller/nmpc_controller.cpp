@@ -29,13 +29,16 @@ NmpcController::NmpcController(const LumpedConstants& model_constants, const Nmp
       sqp_(model_, config_),
       estimator_(config.sample_s),
       plan_(Eigen::VectorXd::Zero(config.horizon + 1)),
-      shifted_(Eigen::VectorXd::Zero(config.horizon + 1)) {}
+      shifted_(Eigen::VectorXd::Zero(config.horizon + 1)),
+      gains_(static_cast<size_t>(config.horizon), Eigen::RowVector4d::Zero()),
+      planned_(Trajectory::Zero(4, config.horizon + 1)) {}
 
 void NmpcController::Reset() {
   estimator_.Reset();
   plan_.setZero();
   shifted_.setZero();
   has_plan_ = false;
+  has_gains_ = false;
   sqp_.ResetWarmStart();
   last_u_ = 0.0;
   record_ = ControlRecord{};
@@ -50,20 +53,6 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
   rec = ControlRecord{};
   ++counters_.steps;
 
-  // Warm start: the previous plan shifted by the samples elapsed, its last
-  // input repeated.
-  if (has_plan_) {
-    const double ratio = dt > 0.0 ? dt / config_.sample_s : 1.0;
-    const int shift = std::clamp(static_cast<int>(std::lround(std::isfinite(ratio) ? ratio : 1.0)), 1, n);
-    for (int k = 0; k < n; ++k) shifted_[k] = plan_[std::min(k + shift, n - 1)];
-    shifted_[n] = plan_[n];
-    sqp_.ShiftWarmStart(shift);
-  } else {
-    shifted_.setZero();
-    sqp_.ResetWarmStart();
-  }
-  if (!shifted_.allFinite()) shifted_.setZero();
-
   State x0 = estimator_.Update(p_measured, theta_measured, dt);
   if (config_.delay_compensation_s > 0.0 && x0.allFinite()) {
     // Predict over the loop delay with the command now on the motor.
@@ -73,6 +62,33 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
     const double h = config_.delay_compensation_s / steps;
     for (int i = 0; i < steps; ++i) x0 += h * CartPoleRhs(model_.constants(), x0, u_now);
   }
+
+  // Warm start: the previous plan shifted by the samples elapsed, its last
+  // input repeated; with WarmStart::kFeedback rolled out from the new
+  // estimate under the last plan's LQR gains, so that the predicted
+  // trajectory follows the last one instead of diverging from it.
+  if (has_plan_) {
+    const double ratio = dt > 0.0 ? dt / config_.sample_s : 1.0;
+    const int shift = std::clamp(static_cast<int>(std::lround(std::isfinite(ratio) ? ratio : 1.0)), 1, n);
+    if (config_.warm_start == WarmStart::kFeedback && has_gains_ && x0.allFinite()) {
+      State x = x0;
+      for (int k = 0; k < n; ++k) {
+        const int i = std::min(k + shift, n - 1);
+        const double u = plan_[i] + gains_[static_cast<size_t>(i)].dot(x - planned_.col(std::min(k + shift, n)));
+        shifted_[k] = std::clamp(u, -config_.u_max, config_.u_max);
+        x = model_.Step(x, shifted_[k]);
+      }
+    } else {
+      for (int k = 0; k < n; ++k) shifted_[k] = plan_[std::min(k + shift, n - 1)];
+    }
+    shifted_[n] = plan_[n];
+    sqp_.ShiftWarmStart(shift);
+  } else {
+    shifted_.setZero();
+    sqp_.ResetWarmStart();
+  }
+  if (!shifted_.allFinite()) shifted_.setZero();
+
   rec.estimate = x0;
   bool usable = false;
   if (x0.allFinite()) {
@@ -91,9 +107,25 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
     const bool failed = r.status == SqpStatus::kNonFinite ||
                         (r.status == SqpStatus::kQpFailed && r.accepted_steps == 0);
     usable = !failed && plan_.allFinite() && std::isfinite(r.objective);
+    // The gains and states the next warm start follows; none after a
+    // failure, whose fallback plan they would not belong to.
+    // The gains and states the next warm start follows: only in the
+    // balancing regime (the whole plan within feedback_angle_rad of
+    // upright), where the linearisation along the plan describes its
+    // neighbours; a swing-up's plan, clipped and far from converged, is not
+    // worth tracking. None after a failure, whose fallback plan they would
+    // not belong to.
+    has_gains_ = usable && config_.warm_start == WarmStart::kFeedback;
+    for (int k = 0; k <= n && has_gains_; ++k)
+      has_gains_ = std::abs(std::remainder(sqp_.predicted()(kTheta, k), 2.0 * M_PI)) < config_.feedback_angle_rad;
+    if (has_gains_) {
+      sqp_.FeedbackGains(&gains_);
+      planned_ = sqp_.predicted();
+    }
   } else {
     rec.status = SqpStatus::kNonFinite;
     ++counters_.non_finite;
+    has_gains_ = false;
   }
 
   if (!usable) {

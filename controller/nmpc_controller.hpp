@@ -10,6 +10,7 @@
 // and counts it.
 
 #include <chrono>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -60,6 +61,8 @@ class NmpcController {
   const Eigen::VectorXd& plan() const { return plan_; }
   // Predicted states x_0..x_N of that plan.
   const Trajectory& predicted() const { return sqp_.predicted(); }
+  // The warm start the last step's SQP began from (NmpcConfig::warm_start).
+  const Eigen::VectorXd& warm_start() const { return shifted_; }
   const ControllerCounters& counters() const { return counters_; }
   const NmpcConfig& config() const { return config_; }
   const Sqp& sqp() const { return sqp_; }
@@ -71,7 +74,10 @@ class NmpcController {
   StateEstimator estimator_;
   Eigen::VectorXd plan_;
   Eigen::VectorXd shifted_;
+  std::vector<Eigen::RowVector4d> gains_;  // along the last plan
+  Trajectory planned_;                     // the last plan's predicted states
   bool has_plan_ = false;
+  bool has_gains_ = false;
   double last_u_ = 0.0;
   ControlRecord record_;
   ControllerCounters counters_;

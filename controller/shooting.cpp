@@ -152,4 +152,21 @@ Eigen::MatrixXd DenseSensitivities(const EulerModel& model, const State& x0,
   return S;
 }
 
+void LqrGains(const ShootingWorkspace& ws, const CostWeights& w, std::vector<Eigen::RowVector4d>* gains) {
+  // P_N = Q; K_k = -(r + B^T P B)^{-1} B^T P A and
+  // P_k = Q + A^T P A - A^T P B (r + B^T P B)^{-1} B^T P A, with P = P_{k+1}.
+  StateMatrix P = w.q.asDiagonal();
+  for (int k = ws.horizon - 1; k >= 0; --k) {
+    const StateMatrix& A = ws.A[static_cast<size_t>(k)];
+    const State& B = ws.B[static_cast<size_t>(k)];
+    const State pb = P * B;
+    const double s = w.r + B.dot(pb);
+    const Eigen::RowVector4d bpa = pb.transpose() * A;
+    (*gains)[static_cast<size_t>(k)] = -bpa / s;
+    StateMatrix next = A.transpose() * P * A - bpa.transpose() * bpa / s;
+    next.diagonal() += w.q;
+    P = 0.5 * (next + next.transpose());  // symmetric against rounding
+  }
+}
+
 }  // namespace nmpc

@@ -66,6 +66,13 @@ void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
 void LinearizeAlong(const EulerModel& model, const CostWeights& w,
                     const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws);
 
+// Time-varying LQR gains along the linearisation in ws (its A_k, B_k) for
+// the weights w: from any stage k on, u_j = K_j dx_j minimises the linear-
+// quadratic problem dx_{j+1} = A_j dx_j + B_j u_j with cost sum_{j>k}
+// dx_j^T Q dx_j + r u_j^2 (the Riccati recursion, O(N) 4x4 products).
+// `gains` must hold N entries; allocates nothing.
+void LqrGains(const ShootingWorkspace& ws, const CostWeights& w, std::vector<Eigen::RowVector4d>* gains);
+
 // The full sensitivity matrix S (4N x N): block (k-1, j) = d x_k / d u_j, by the
 // chain rule (14) written out densely. For tests and reference solvers; it
 // allocates and is not on the control path.

@@ -52,6 +52,8 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
   qp_.mirrored_columns = n_;
 }
 
+void Sqp::FeedbackGains(std::vector<Eigen::RowVector4d>* gains) const { LqrGains(shooting_, weights_, gains); }
+
 void Sqp::ShiftWarmStart(int samples) {
   // Numbering of the QP (n = N + 1 variables, 2N rows): lower bounds [0, n),
   // upper bounds [n, 2n), rows [2n, 2n + N) for +p and [2n + N, 2n + 2N) for -p.

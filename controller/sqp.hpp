@@ -75,6 +75,9 @@ class Sqp {
   void ResetWarmStart() { warm_count_ = 0; }
   // Wall time spent in cost-function evaluations (rollouts) by the last
   // Solve, and their number: the paper's Fig. 7 (bottom).
+  // Time-varying LQR gains along the last linearisation (u_k = u_k* + K_k
+  // (x_k - x_k*) keeps a rollout near the planned one); O(N) 4x4 products.
+  void FeedbackGains(std::vector<Eigen::RowVector4d>* gains) const;
   double cost_eval_time_s() const { return cost_eval_time_s_; }
   int cost_evals() const { return cost_evals_; }
 

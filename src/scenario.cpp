@@ -200,6 +200,9 @@ Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& s
     k.slack_l1 = r.Number("slack_l1", k.slack_l1, Range::Positive());
     k.slack_l2 = r.Number("slack_l2", k.slack_l2, Range::Positive());
     k.delay_compensation_s = r.Number("delay_compensation_s", k.delay_compensation_s, Range{0.0, 1.0, false, true});
+    k.warm_start = r.Choice("warm_start", "feedback", {"feedback", "shift"}) == "shift" ? WarmStart::kShift
+                                                                                      : WarmStart::kFeedback;
+    k.feedback_angle_rad = r.Number("feedback_angle_rad", k.feedback_angle_rad, Range{0.0, M_PI, true, false});
     k.max_sqp_iterations = r.Integer("max_sqp_iterations", k.max_sqp_iterations, 1, 1000);
     k.kkt_tolerance = r.Number("kkt_tolerance", k.kkt_tolerance, Range::NonNegative());
     k.max_qp_iterations = r.Integer("max_qp_iterations", k.max_qp_iterations, 1, 100000);
@@ -314,6 +317,8 @@ std::string ResolvedScenarioYaml(const Scenario& sc) {
   y << YAML::Key << "slack_l1" << YAML::Value << c.slack_l1;
   y << YAML::Key << "slack_l2" << YAML::Value << c.slack_l2;
   y << YAML::Key << "delay_compensation_s" << YAML::Value << c.delay_compensation_s;
+  y << YAML::Key << "warm_start" << YAML::Value << (c.warm_start == WarmStart::kShift ? "shift" : "feedback");
+  y << YAML::Key << "feedback_angle_rad" << YAML::Value << c.feedback_angle_rad;
   y << YAML::Key << "max_sqp_iterations" << YAML::Value << c.max_sqp_iterations;
   y << YAML::Key << "kkt_tolerance" << YAML::Value << c.kkt_tolerance;
   y << YAML::Key << "max_qp_iterations" << YAML::Value << c.max_qp_iterations;

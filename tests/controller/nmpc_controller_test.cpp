@@ -124,10 +124,43 @@ TEST(NmpcController, ZeroQpBudgetFallsBackAndStaysBounded) {
   EXPECT_GT(ctl.counters().qp_failures, 0);
 }
 
+// How far the warm start's rollout from the step's estimate strays from the
+// previous plan's prediction, in theta.
+double WarmStartDrift(WarmStart mode) {
+  NmpcConfig c;
+  c.warm_start = mode;
+  NmpcController ctl(Model(), c);
+  const EulerModel model(Model(), c.sample_s, c.euler_substeps);
+  ctl.Step(0.0, 0.02);
+  ctl.Step(0.001, 0.021);
+  const Trajectory before = ctl.predicted();
+  // The next frame, off the prediction by about two encoder counts.
+  State x = ctl.Step(before(kP, 1), before(kTheta, 1) + 3e-3).estimate;
+  double drift = 0.0;
+  for (int k = 0; k + 1 < c.horizon; ++k) {
+    x = model.Step(x, ctl.warm_start()[k]);
+    drift = std::max(drift, std::abs(x[kTheta] - before(kTheta, k + 2)));
+  }
+  return drift;
+}
+
+TEST(NmpcController, FeedbackWarmStartFollowsThePreviousPlan) {
+  // Balancing is unstable: the paper's open-loop shift, rolled out from an
+  // estimate a few millirad off the prediction, drifts away from the plan it
+  // came from; under the plan's LQR gains the rollout stays near it.
+  const double open = WarmStartDrift(WarmStart::kShift);
+  const double feedback = WarmStartDrift(WarmStart::kFeedback);
+  EXPECT_LT(feedback, 0.02);
+  EXPECT_GT(open, 10.0 * feedback) << "open " << open << " feedback " << feedback;
+}
+
 TEST(NmpcController, RejectsUnusableConfiguration) {
   NmpcConfig c;
   c.r = 0.0;
   EXPECT_THROW(NmpcController(Model(), c), std::invalid_argument);
+  NmpcConfig d;
+  d.feedback_angle_rad = 0.0;
+  EXPECT_THROW(NmpcController(Model(), d), std::invalid_argument);
 }
 
 }  // namespace

@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
 #include <random>
+#include <vector>
 
 #include "plant/physical_parameters.hpp"
 
@@ -110,6 +112,42 @@ TEST(Shooting, LinearizingAlongARecordedRolloutEqualsAFreshLinearization) {
   EXPECT_LT((along.gradient - fresh.gradient).lpNorm<Eigen::Infinity>(),
             1e-13 * (1.0 + fresh.gradient.lpNorm<Eigen::Infinity>()));
   EXPECT_LT((along.position_sensitivity - fresh.position_sensitivity).lpNorm<Eigen::Infinity>(), 1e-13);
+}
+
+TEST(Shooting, LqrGainsMatchTheBatchLeastSquaresSolution) {
+  // Independent truth: the linear-quadratic problem from stage k0 written as
+  // one least-squares problem in all its inputs (dx_j = Phi_j dx_k0 + sum_i
+  // G_ji u_i, stacked with sqrt(r) u) and solved by QR for each unit dx_k0;
+  // the first input's answer is K_k0's column.
+  Fixture f;
+  ShootingWorkspace ws(f.n, f.model.substeps());
+  Linearize(f.model, f.w, f.x0, f.u, &ws);
+  std::vector<Eigen::RowVector4d> gains(static_cast<size_t>(f.n));
+  LqrGains(ws, f.w, &gains);
+  for (int k0 : {0, 20, 45, f.n - 1}) {
+    const int nu = f.n - k0;
+    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(4 * nu + nu, nu);
+    Eigen::MatrixXd Phi = Eigen::MatrixXd::Zero(4 * nu + nu, 4);
+    const State sq = f.w.q.cwiseSqrt();
+    StateMatrix phi = StateMatrix::Identity();
+    std::vector<Eigen::Matrix<double, 4, Eigen::Dynamic>> g(static_cast<size_t>(nu));
+    Eigen::Matrix<double, 4, Eigen::Dynamic> cols = Eigen::Matrix<double, 4, Eigen::Dynamic>::Zero(4, nu);
+    for (int j = k0; j < f.n; ++j) {  // dx_{j+1} = A_j dx_j + B_j u_j
+      const int row = 4 * (j - k0);
+      phi = ws.A[static_cast<size_t>(j)] * phi;
+      cols = ws.A[static_cast<size_t>(j)] * cols;
+      cols.col(j - k0) = ws.B[static_cast<size_t>(j)];
+      Phi.middleRows(row, 4) = sq.asDiagonal() * phi;
+      G.middleRows(row, 4) = sq.asDiagonal() * cols;
+    }
+    G.bottomRows(nu) = std::sqrt(f.w.r) * Eigen::MatrixXd::Identity(nu, nu);
+    const Eigen::HouseholderQR<Eigen::MatrixXd> qr(G);
+    Eigen::RowVector4d K;
+    for (int c = 0; c < 4; ++c) K[c] = qr.solve(-Phi.col(c))[0];
+    const Eigen::RowVector4d& Kr = gains[static_cast<size_t>(k0)];
+    EXPECT_LT((Kr - K).lpNorm<Eigen::Infinity>(), 1e-10 * K.lpNorm<Eigen::Infinity>())
+        << "k0 " << k0 << "\nRiccati " << Kr << "\nbatch   " << K;
+  }
 }
 
 }  // namespace

@@ -56,6 +56,8 @@ TEST(Scenario, BadInputNamesFileLineAndColumn) {
       {"plant: {model: mujoco, parameters: p.yaml}\n", "s.yaml:1:16: 'plant.model' = 'mujoco' is not one of"},
       {"plant: {model: reference, parameters: missing.yaml}\n", "s.yaml:1:39: parameter file"},
       {"plant: {model: reference, parameters: p.yaml}\ncontroller:\n  q: [1, 2]\n", "s.yaml:3:6: 'controller.q' must be a list of 4"},
+      {"plant: {model: reference, parameters: p.yaml}\ncontroller:\n  warm_start: closed_loop\n",
+       "s.yaml:3:15: 'controller.warm_start' = 'closed_loop' is not one of"},
       {"plant: [1, 2\n", "s.yaml:"},
   };
   for (const Bad& b : cases) {

@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "controller/nmpc_controller.hpp"
-#include "controller/reduced_qp.hpp"
 #include "controller/shooting.hpp"
 #include "plant/physical_parameters.hpp"
 #include "plant/reference_plant.hpp"
@@ -109,21 +108,21 @@ void BM_QpSolve(benchmark::State& state) {
   state.counters["active_set_changes"] = it;
 }
 
-// The reduced-space solver given the optimal active set (the best case of a
-// warm start: one round over the free inputs).
-void BM_ReducedQpSolve(benchmark::State& state) {
+// The same QP warm-started with its own optimal active set (a warm start's
+// best case: the guessed bounds' inputs eliminated, no change needed).
+void BM_QpSolveWarm(benchmark::State& state) {
   const QpProblem qp = MidSwingQp();
   const int n = qp.num_variables(), m = qp.num_rows();
-  GoldfarbIdnani full(n, m, {2000, 1e-9});
+  GoldfarbIdnani solver(n, m, {2000, 1e-9});
   QpSolution cold(n, m), sol(n, m);
-  full.Solve(qp, &cold);
-  ReducedQpSolver solver(n, m, n - 1, {{2000, 1e-9}});
-  int rounds = 0;
+  solver.Solve(qp, &cold);
+  int freed = 0;
   for (auto _ : state) {
     solver.Solve(qp, &sol, cold.active.data(), cold.active_count);
-    rounds = solver.rounds();
+    freed = solver.freed();
   }
-  state.counters["rounds"] = rounds;
+  state.counters["fixed"] = solver.fixed_by_guess();
+  state.counters["freed"] = freed;
   state.counters["active"] = cold.active_count;
 }
 
@@ -172,7 +171,7 @@ NMPC_PER_CALL_CAPTURE(BM_ControlStep, swing, Swing());
 NMPC_PER_CALL_CAPTURE(BM_ControlStep, upright, Upright());
 NMPC_PER_CALL(BM_Linearize);
 NMPC_PER_CALL(BM_QpSolve);
-NMPC_PER_CALL(BM_ReducedQpSolve);
+NMPC_PER_CALL(BM_QpSolveWarm);
 BENCHMARK(BM_ClosedLoopStep)->Unit(benchmark::kMicrosecond)->Iterations(1)->Repetitions(400)
     ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true);
 

@@ -5,7 +5,6 @@ add_library(controller
   euler_model.cpp
   shooting.cpp
   goldfarb_idnani.cpp
-  reduced_qp.cpp
   sqp.cpp
   state_estimator.cpp
   nmpc_controller.cpp)

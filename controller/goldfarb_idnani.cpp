@@ -1,5 +1,7 @@
 #include "controller/goldfarb_idnani.hpp"
 
+#include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -41,6 +43,7 @@ void RotateColumns(Eigen::Block<Eigen::MatrixXd> M, int i, int j, const Givens& 
 
 }  // namespace
 
+
 const char* ToString(QpStatus s) {
   switch (s) {
     case QpStatus::kOptimal: return "optimal";
@@ -73,8 +76,19 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       householder_(max_variables),
       jv_(max_variables),
       tmp_(max_variables),
+      u_fixed_(max_variables),
+      r_fixed_(max_variables),
+      hz_(max_variables),
+      row_weight_(max_variables),
+      cz_opposite_(max_rows),
+      cz_equal_(max_rows),
       active_(static_cast<size_t>(max_variables)),
-      is_active_(static_cast<size_t>(2 * max_variables + max_rows)) {}
+      is_active_(static_cast<size_t>(2 * max_variables + max_rows)),
+      free_(static_cast<size_t>(max_variables)),
+      position_(static_cast<size_t>(max_variables)),
+      fixed_list_(static_cast<size_t>(max_variables)),
+      side_(static_cast<size_t>(max_variables)),
+      row_index_(static_cast<size_t>(max_variables)) {}
 
 double GoldfarbIdnani::Slack(const QpView& qp, int c) const {
   if (c < n_) return x_[c] - qp.lb[c];
@@ -83,14 +97,34 @@ double GoldfarbIdnani::Slack(const QpView& qp, int c) const {
   return qp.d[r] - qp.C.row(r).dot(x_.head(n_));
 }
 
+double GoldfarbIdnani::NormalOn(const QpView& qp, int c, int v) const {
+  if (c < n_) return c == v ? 1.0 : 0.0;
+  if (c < 2 * n_) return c - n_ == v ? -1.0 : 0.0;
+  return -qp.C(c - 2 * n_, v);
+}
+
+int GoldfarbIdnani::FixedBound(int b) const {
+  const int v = fixed_list_[static_cast<size_t>(b)];
+  return side_[static_cast<size_t>(v)] < 0 ? v : n_ + v;
+}
+
 void GoldfarbIdnani::NormalTimesJ(const QpView& qp, int c) {
-  auto d = d_.head(n_);
-  if (c < n_) {
-    d = J().row(c).transpose();
-  } else if (c < 2 * n_) {
-    d = -J().row(c - n_).transpose();
+  auto d = d_.head(nf_);
+  if (c < 2 * n_) {
+    const int v = c < n_ ? c : c - n_;
+    const int pos = position_[static_cast<size_t>(v)];
+    if (pos < 0) {
+      d.setZero();  // a bound of a fixed variable: no component on the free ones
+    } else if (c < n_) {
+      d = J().row(pos).transpose();
+    } else {
+      d = -J().row(pos).transpose();
+    }
   } else {
-    d.noalias() = -(J().transpose() * qp.C.row(c - 2 * n_).transpose());
+    const int r = c - 2 * n_;
+    auto row = tmp_.head(nf_);
+    for (int j = 0; j < nf_; ++j) row[j] = qp.C(r, free_[static_cast<size_t>(j)]);
+    d.noalias() = -(J().transpose() * row);
   }
 }
 
@@ -99,7 +133,7 @@ void GoldfarbIdnani::AddToFactors() {
   // to the columns of J_2, so that d = J^T n keeps holding: an orthogonal
   // update like Powell's rotations, in two vectorised passes over J_2
   // (a product and a rank-one update) instead of n - q rotations.
-  const int free = n_ - q_;
+  const int free = nf_ - q_;
   if (free > 1) {
     auto d2 = d_.segment(q_, free);
     const double norm = d2.norm();
@@ -110,7 +144,7 @@ void GoldfarbIdnani::AddToFactors() {
     const double vtv = v.squaredNorm();
     if (vtv > 0.0) {
       auto J2 = J().rightCols(free);
-      auto jv = jv_.head(n_);
+      auto jv = jv_.head(nf_);
       jv.noalias() = J2 * v;
       J2.noalias() -= (2.0 / vtv) * jv * v.transpose();
     }
@@ -139,6 +173,160 @@ void GoldfarbIdnani::DropFromFactors(int k) {
   --q_;
 }
 
+bool GoldfarbIdnani::FreeVariable(const QpView& qp, int b) {
+  // Appending variable v to H_FF = L L^T: L' = [L 0; l^T lambda] with
+  // l = L^{-1} h, lambda^2 = eta - l^T l. With J = L^{-T} Q, Q^T l = J^T h =: y,
+  // so J' = [J, -J y / lambda; 0, 1/lambda] keeps J'^T H' J' = I without L,
+  // and the active normals gain the row w^T = (n_v^T - y_1^T R) / lambda
+  // below [R; 0]. Rotating that row into rows 0..q-1 (applied to the columns
+  // of J' as well) restores the triangle.
+  const int v = fixed_list_[static_cast<size_t>(b)];
+  const int k = nf_;
+  auto h = tmp_.head(k);
+  for (int j = 0; j < k; ++j) h[j] = qp.H(free_[static_cast<size_t>(j)], v);
+  auto y = jv_.head(k);
+  y.noalias() = J().transpose() * h;
+  const double eta = qp.H(v, v);
+  const double lambda2 = eta - y.squaredNorm();
+  if (!(lambda2 > 1e-24 * std::abs(eta)) || !std::isfinite(lambda2)) return false;
+  const double lambda = std::sqrt(lambda2);
+  auto column = householder_.head(k);
+  column.noalias() = J() * y;
+  J_.col(k).head(k) = -column / lambda;
+  J_.row(k).head(k).setZero();
+  J_(k, k) = 1.0 / lambda;
+  auto w = r_fixed_.head(q_);  // scratch: the fixed directions are recomputed before use
+  for (int j = 0; j < q_; ++j) {
+    w[j] = (NormalOn(qp, active_[static_cast<size_t>(j)], v) - y.head(j + 1).dot(R_.col(j).head(j + 1))) / lambda;
+  }
+  nf_ = k + 1;
+  for (int j = 0; j < q_; ++j) {
+    const Givens g(R_(j, j), w[j]);
+    R_(j, j) = g.h;
+    w[j] = 0.0;
+    for (int col = j + 1; col < q_; ++col) g.Apply(&R_(j, col), &w[col]);
+    RotateColumns(J(), j, k, g);
+  }
+  free_[static_cast<size_t>(k)] = v;
+  position_[static_cast<size_t>(v)] = k;
+  is_active_[static_cast<size_t>(FixedBound(b))] = 0;
+  side_[static_cast<size_t>(v)] = 0;
+  --nb_;
+  fixed_list_[static_cast<size_t>(b)] = fixed_list_[static_cast<size_t>(nb_)];
+  u_fixed_[b] = u_fixed_[nb_];
+  r_fixed_[b] = r_fixed_[nb_];
+  ++freed_;
+  return true;
+}
+
+void GoldfarbIdnani::FixVariable(const QpView& qp, int p, double u_p) {
+  // Added the usual way, n_p = +-e_v would be the q-th active normal. Made
+  // the first instead (R's new column moved to the front and the triangle
+  // restored by rotations of rows (i-1, i), i = q..1), J^T n_p = R e_1 says
+  // that row v of J vanishes beyond column 0: deleting that row, column 0 of
+  // J and row and column 0 of R leaves the factors of the problem without v.
+  const int v = p < n_ ? p : p - n_;
+  const int pos = position_[static_cast<size_t>(v)];
+  const int q = q_;
+  AddToFactors();  // R_.col(q) = d_(0..q)
+  for (int col = q; col >= 1; --col) R_.col(col).head(col) = R_.col(col - 1).head(col);
+  for (int col = 1; col <= q; ++col) R_(col, col) = 0.0;
+  R_.col(0).head(q + 1) = d_.head(q + 1);
+  for (int i = q; i >= 1; --i) {
+    const Givens g(R_(i - 1, 0), R_(i, 0));
+    R_(i - 1, 0) = g.h;
+    R_(i, 0) = 0.0;
+    // Columns before i are zero in rows i-1 and i (and not stored below
+    // their diagonal).
+    for (int col = i; col <= q; ++col) g.Apply(&R_(i - 1, col), &R_(i, col));
+    RotateColumns(J(), i - 1, i, g);
+  }
+  // Drop row and column 0 of R (q+1 square, upper triangular).
+  for (int col = 0; col < q; ++col) R_.col(col).head(col + 1) = R_.col(col + 1).segment(1, col + 1);
+  // Drop column 0 of J: the active columns move down one; the last null
+  // column (their order is free) fills the gap.
+  const int k = nf_;
+  for (int col = 0; col < q; ++col) J_.col(col).head(k) = J_.col(col + 1).head(k);
+  if (k - 1 > q) J_.col(q).head(k) = J_.col(k - 1).head(k);
+  // Drop row pos: the last row takes its place.
+  const int last = k - 1;
+  if (pos != last) {
+    J_.row(pos).head(last) = J_.row(last).head(last);
+    const int moved = free_[static_cast<size_t>(last)];
+    free_[static_cast<size_t>(pos)] = moved;
+    position_[static_cast<size_t>(moved)] = pos;
+  }
+  nf_ = last;
+  x_[v] = p < n_ ? qp.lb[v] : qp.ub[v];
+  position_[static_cast<size_t>(v)] = -1;
+  side_[static_cast<size_t>(v)] = p < n_ ? -1 : 1;
+  fixed_list_[static_cast<size_t>(nb_)] = v;
+  u_fixed_[nb_] = u_p;
+  ++nb_;
+  is_active_[static_cast<size_t>(p)] = 1;
+}
+
+void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
+  // From n_p - H z = N r, the row of a fixed bound v (normal s e_v, s = +-1):
+  // r_v = s ((n_p)_v - (H z)_v - sum over active rows of r_c (n_c)_v).
+  // (H z)_B = H_BF z_F by axpys of H's (contiguous) free columns.
+  auto hz = hz_.head(n_);
+  hz.setZero();
+  for (int j = 0; j < nf_; ++j) hz += step_[j] * qp.H.col(free_[static_cast<size_t>(j)]);
+  int rows = 0;
+  for (int j = 0; j < q_; ++j) {
+    const int c = active_[static_cast<size_t>(j)];
+    if (c >= 2 * n_) {
+      row_index_[static_cast<size_t>(rows)] = c - 2 * n_;
+      row_weight_[rows++] = r_[j];
+    }
+  }
+  const int p_row = p >= 2 * n_ ? p - 2 * n_ : -1;
+  for (int b = 0; b < nb_; ++b) {
+    const int v = fixed_list_[static_cast<size_t>(b)];
+    const double* cv = qp.C.col(v).data();
+    double acc = -hz[v];
+    if (p_row >= 0) acc -= cv[p_row];
+    else if (p == v) acc += 1.0;
+    else if (p == n_ + v) acc -= 1.0;
+    for (int j = 0; j < rows; ++j) acc += row_weight_[j] * cv[row_index_[static_cast<size_t>(j)]];
+    r_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? acc : -acc;
+  }
+}
+
+void GoldfarbIdnani::FixedMultipliers(const QpView& qp, int p, double u_p) {
+  // Stationarity H x + g = sum u_c n_c (+ u_p n_p), read at a fixed variable.
+  for (int b = 0; b < nb_; ++b) {
+    const int v = fixed_list_[static_cast<size_t>(b)];
+    double acc = qp.H.col(v).dot(x_.head(n_)) + qp.g[v];
+    for (int j = 0; j < q_; ++j) {
+      const int c = active_[static_cast<size_t>(j)];
+      if (c >= 2 * n_) acc += u_[j] * qp.C(c - 2 * n_, v);
+    }
+    if (p >= 0) acc -= u_p * NormalOn(qp, p, v);
+    u_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? acc : -acc;
+  }
+}
+
+void GoldfarbIdnani::UnconstrainedMinimum(const QpView& qp) {
+  // x_F = -H_FF^{-1} (g_F + H_FB x_B), with H_FF^{-1} = J J^T.
+  auto rhs = tmp_.head(nf_);
+  for (int j = 0; j < nf_; ++j) {
+    const int v = free_[static_cast<size_t>(j)];
+    double acc = qp.g[v];
+    for (int b = 0; b < nb_; ++b) {
+      const int f = fixed_list_[static_cast<size_t>(b)];
+      acc += qp.H(v, f) * x_unconstrained_[f];
+    }
+    rhs[j] = acc;
+  }
+  auto y = jv_.head(nf_);
+  y.noalias() = J().transpose() * rhs;
+  auto xf = householder_.head(nf_);
+  xf.noalias() = -(J() * y);
+  for (int j = 0; j < nf_; ++j) x_unconstrained_[free_[static_cast<size_t>(j)]] = xf[j];
+}
+
 bool GoldfarbIdnani::Admissible(const QpView& qp, int c) const {
   if (c < 0 || c >= 2 * n_ + m_ || is_active_[static_cast<size_t>(c)]) return false;
   if (c < n_) return std::isfinite(qp.lb[c]);
@@ -150,7 +338,7 @@ void GoldfarbIdnani::FormJ() {
   if (j_formed_) return;
   // M = L^{-1} column by column (forward substitution as column updates,
   // contiguous in column-major storage; n^3/6 multiply-adds), then J = M^T.
-  const int n = n_;
+  const int n = nf_;
   auto L = L_.topLeftCorner(n, n);
   auto M = M_.topLeftCorner(n, n);
   for (int j = 0; j < n; ++j) {
@@ -168,42 +356,54 @@ void GoldfarbIdnani::FormJ() {
   j_formed_ = true;
 }
 
-int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count) {
-  FormJ();
+int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count, bool* not_convex) {
+  // J is formed only when a guessed row enters or a variable must be freed:
+  // a guess of bounds alone that is right costs one Cholesky factorisation.
   const double dep_tol = 1e3 * std::numeric_limits<double>::epsilon();
-  const int n = n_;
   int changes = 0;
-  for (int i = 0; i < count && q_ < n; ++i) {
+  for (int i = 0; i < count && q_ < nf_; ++i) {
     const int c = guess[i];
-    if (!Admissible(qp, c)) continue;
+    if (!Admissible(qp, c) || c < 2 * n_) continue;  // bounds were fixed, not added
+    FormJ();
     NormalTimesJ(qp, c);
-    const int free = n - q_;
-    if (d_.segment(q_, free).squaredNorm() <= dep_tol * d_.head(n).squaredNorm()) continue;  // dependent: skip
+    const int free = nf_ - q_;
+    if (d_.segment(q_, free).squaredNorm() <= dep_tol * d_.head(nf_).squaredNorm()) continue;  // dependent: skip
     AddToFactors();
     active_[q_] = c;
     is_active_[static_cast<size_t>(c)] = 1;
     ++q_;
     ++changes;
   }
-  // The minimum on the guessed set as equalities, x = x_u + J_1 w with
-  // R^T w = b - N^T x_u, and its multipliers u = R^{-1} J_1^T (H x + g);
-  // drop the most negative multiplier until none is.
-  auto x = x_.head(n);
-  while (q_ > 0) {
-    x = x_unconstrained_.head(n);
-    for (int j = 0; j < q_; ++j) r_[j] = -Slack(qp, active_[j]);
-    auto w = r_.head(q_);
-    R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().transpose().solveInPlace(w);
-    x.noalias() += J().leftCols(q_) * w;
-    auto gradient = step_.head(n);
-    gradient = qp.g;
-    gradient.noalias() += qp.H * x;
-    auto u = u_.head(q_);
-    u.noalias() = J().leftCols(q_).transpose() * gradient;
-    R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(u);
+  // The minimum with the fixed variables at their bounds and the guessed rows
+  // as equalities, x = x_u + J_1 w with R^T w = b - N^T x_u, its multipliers
+  // u = R^{-1} J_1^T (H x + g) and the fixed bounds' from stationarity; drop
+  // (or free) every negative one and repeat until none is.
+  for (;;) {
+    x_.head(n_) = x_unconstrained_.head(n_);
+    if (q_ > 0) {
+      for (int j = 0; j < q_; ++j) r_[j] = -Slack(qp, active_[j]);
+      auto w = r_.head(q_);
+      R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().transpose().solveInPlace(w);
+      auto dx = d_.head(nf_);
+      dx.noalias() = J().leftCols(q_) * w;
+      for (int j = 0; j < nf_; ++j) x_[free_[static_cast<size_t>(j)]] += dx[j];
+      auto gradient = step_.head(nf_);
+      for (int j = 0; j < nf_; ++j) {
+        const int v = free_[static_cast<size_t>(j)];
+        gradient[j] = qp.H.col(v).dot(x_.head(n_)) + qp.g[v];
+      }
+      auto u = u_.head(q_);
+      u.noalias() = J().leftCols(q_).transpose() * gradient;
+      R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(u);
+    }
+    FixedMultipliers(qp, -1, 0.0);
+    double largest = 0.0;
+    for (int j = 0; j < q_; ++j) largest = std::max(largest, std::abs(u_[j]));
+    for (int b = 0; b < nb_; ++b) largest = std::max(largest, std::abs(u_fixed_[b]));
+    const double threshold = -1e-12 * (1.0 + largest);
+
     // Drop every negative multiplier of this round at once (from the back,
     // so that positions stay valid), then re-solve; usually one round.
-    const double threshold = -1e-12 * (1.0 + u.cwiseAbs().maxCoeff());
     int dropped = 0;
     for (int j = q_ - 1; j >= 0; --j) {
       if (u_[j] < threshold) {
@@ -211,11 +411,76 @@ int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count) {
         ++dropped;
       }
     }
+    bool freed = false;
+    for (int b = nb_ - 1; b >= 0; --b) {
+      if (u_fixed_[b] < threshold) {
+        FormJ();
+        if (!FreeVariable(qp, b)) {
+          *not_convex = true;
+          return changes;
+        }
+        freed = true;
+        ++dropped;
+      }
+    }
     if (dropped == 0) break;
+    if (freed) UnconstrainedMinimum(qp);
     changes += dropped;
   }
-  if (q_ == 0) x = x_unconstrained_.head(n);
   return changes;
+}
+
+void GoldfarbIdnani::ExactRowSlacks(const QpView& qp) {
+  // All row slacks in one column-major product: C is stored by columns,
+  // so row-by-row dot products would walk it with a stride of m.
+  // With mirrored pairs, half the product: the pair's shared parts once.
+  const int n = n_, m = m_;
+  auto x = x_.head(n);
+  auto row_slack = row_slack_.head(m);
+  const int pairs = qp.mirrored_pairs;
+  if (Mirrored(qp)) {
+    const int mc = qp.mirrored_columns;
+    auto opposite = pair_opposite_.head(pairs);
+    auto equal = pair_equal_.head(pairs);
+    opposite.noalias() = qp.C.topLeftCorner(pairs, mc) * x.head(mc);
+    equal.noalias() = qp.C.topRightCorner(pairs, n - mc) * x.tail(n - mc);
+    row_slack.head(pairs) = qp.d.head(pairs) - opposite - equal;
+    row_slack.tail(pairs) = qp.d.tail(pairs) + opposite - equal;
+  } else if (m > 0) {
+    row_slack = qp.d;
+    row_slack.noalias() -= qp.C * x;
+  }
+}
+
+void GoldfarbIdnani::CarryRowSlacks(const QpView& qp, double t) {
+  // slack -= t C_F z, by axpys of C's free columns (m n_F, or half that with
+  // mirrored pairs) instead of the m n product.
+  const int m = m_;
+  if (Mirrored(qp)) {
+    const int pairs = qp.mirrored_pairs, mc = qp.mirrored_columns;
+    auto opposite = cz_opposite_.head(pairs);
+    auto equal = cz_equal_.head(pairs);
+    opposite.setZero();
+    equal.setZero();
+    for (int j = 0; j < nf_; ++j) {
+      const int v = free_[static_cast<size_t>(j)];
+      const double a = t * step_[j];
+      if (v < mc) opposite += a * qp.C.col(v).head(pairs);
+      else equal += a * qp.C.col(v).head(pairs);
+    }
+    row_slack_.head(pairs) -= opposite + equal;
+    row_slack_.segment(pairs, pairs) -= equal - opposite;
+  } else {
+    auto cz = cz_opposite_.head(m);
+    cz.setZero();
+    for (int j = 0; j < nf_; ++j) cz += (t * step_[j]) * qp.C.col(free_[static_cast<size_t>(j)]);
+    row_slack_.head(m) -= cz;
+  }
+}
+
+bool GoldfarbIdnani::Mirrored(const QpView& qp) const {
+  const int pairs = qp.mirrored_pairs;
+  return pairs > 0 && 2 * pairs == m_ && qp.mirrored_columns >= 0 && qp.mirrored_columns <= n_;
 }
 
 QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* guess, int guess_count) {
@@ -223,33 +488,49 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
   m_ = qp.num_rows();
   const int n = n_, m = m_;
   q_ = 0;
+  nb_ = 0;
+  nf_ = 0;
+  fixed_by_guess_ = 0;
+  freed_ = 0;
   out->iterations = 0;
   out->active_count = 0;
+  if (n < 1 || n > max_n_ || m > max_m_) {  // a caller's sizing error: report, never write out of range
+    out->status = QpStatus::kNonFinite;
+    return out->status;
+  }
   auto x = x_.head(n);
   auto finish = [&](QpStatus status) {
     out->z.head(n) = x;
     out->lambda_lower.head(n).setZero();
     out->lambda_upper.head(n).setZero();
     out->lambda_rows.head(m).setZero();
+    int count = 0;
     for (int j = 0; j < q_; ++j) {
       const int c = active_[j];
       if (c < n) out->lambda_lower[c] = u_[j];
       else if (c < 2 * n) out->lambda_upper[c - n] = u_[j];
       else out->lambda_rows[c - 2 * n] = u_[j];
+      out->active[static_cast<size_t>(count++)] = c;
+    }
+    if (status != QpStatus::kNonFinite && status != QpStatus::kNotConvex) {
+      // The fixed bounds' multipliers, fresh from stationarity at the answer
+      // (rounding can leave them a hair below zero).
+      FixedMultipliers(qp, -1, 0.0);
+      for (int b = 0; b < nb_; ++b) {
+        const int c = FixedBound(b);
+        const double u = std::max(u_fixed_[b], 0.0);
+        if (c < n) out->lambda_lower[c] = u;
+        else out->lambda_upper[c - n] = u;
+        out->active[static_cast<size_t>(count++)] = c;
+      }
     }
     auto hx = tmp_.head(n);
     hx.noalias() = qp.H * x;
     out->objective = 0.5 * x.dot(hx) + qp.g.dot(x);
-    out->active_count = q_;
-    for (int j = 0; j < q_; ++j) out->active[static_cast<size_t>(j)] = active_[j];
+    out->active_count = count;
     out->status = status;
     return status;
   };
-  if (n < 1 || n > max_n_ || m > max_m_) {  // a caller's sizing error: report, never write out of range
-    out->status = QpStatus::kNonFinite;
-    return out->status;
-  }
-
   std::fill(is_active_.begin(), is_active_.begin() + 2 * n + m, 0);
   if (!qp.H.allFinite() || !qp.g.allFinite() || !qp.C.allFinite() || qp.d.hasNaN() ||
       qp.lb.hasNaN() || qp.ub.hasNaN()) {
@@ -257,33 +538,84 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     return finish(QpStatus::kNonFinite);
   }
 
-  // H = L L^T, in place (no allocation).
-  auto L = L_.topLeftCorner(n, n);
-  L = qp.H;
-  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(L);
-  const double diag_max = qp.H.diagonal().cwiseAbs().maxCoeff();
-  if (llt.info() != Eigen::Success ||
-      L.diagonal().minCoeff() <= 1e-12 * std::sqrt(std::max(diag_max, 1e-300))) {
-    x.setZero();
-    return finish(QpStatus::kNotConvex);
+  // The guess's finite bounds fix their variables.
+  std::fill(side_.begin(), side_.begin() + n, 0);
+  for (int i = 0; i < guess_count && guess; ++i) {
+    const int c = guess[i];
+    if (c < 0 || c >= 2 * n) continue;
+    const bool upper = c >= n;
+    const int v = upper ? c - n : c;
+    const double bound = upper ? qp.ub[v] : qp.lb[v];
+    if (!std::isfinite(bound) || side_[static_cast<size_t>(v)] != 0) continue;
+    side_[static_cast<size_t>(v)] = upper ? 1 : -1;
+    is_active_[static_cast<size_t>(c)] = 1;
+    fixed_list_[static_cast<size_t>(nb_++)] = v;
+    x_unconstrained_[v] = bound;
   }
-  // x_u = -H^{-1} g by two triangular solves; J = L^{-T} is formed only when a
-  // constraint first enters (an unconstrained answer never needs it).
-  x = -qp.g;
-  L.triangularView<Eigen::Lower>().solveInPlace(x);
-  L.triangularView<Eigen::Lower>().transpose().solveInPlace(x);
+  fixed_by_guess_ = nb_;
+  out->iterations = nb_;
+  for (int v = 0; v < n; ++v) {
+    if (side_[static_cast<size_t>(v)] != 0) {
+      position_[static_cast<size_t>(v)] = -1;
+    } else {
+      position_[static_cast<size_t>(v)] = nf_;
+      free_[static_cast<size_t>(nf_++)] = v;
+    }
+  }
+
+  // H_FF = L L^T, in place (no allocation).
+  const double diag_max = qp.H.diagonal().cwiseAbs().maxCoeff();
+  auto L = L_.topLeftCorner(nf_, nf_);
+  if (nf_ > 0) {
+    if (nf_ == n) {
+      L = qp.H;
+    } else {
+      for (int j = 0; j < nf_; ++j)
+        for (int i = 0; i < nf_; ++i) L(i, j) = qp.H(free_[static_cast<size_t>(i)], free_[static_cast<size_t>(j)]);
+    }
+    const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(L);
+    if (llt.info() != Eigen::Success ||
+        L.diagonal().minCoeff() <= 1e-12 * std::sqrt(std::max(diag_max, 1e-300))) {
+      x.setZero();
+      return finish(QpStatus::kNotConvex);
+    }
+  }
+  // x_u = -H_FF^{-1} (g_F + H_FB x_B) by two triangular solves; J = L^{-T} is
+  // formed only when a constraint first enters (an unconstrained answer
+  // never needs it).
+  {
+    auto xf = householder_.head(nf_);
+    for (int j = 0; j < nf_; ++j) {
+      const int v = free_[static_cast<size_t>(j)];
+      double acc = qp.g[v];
+      for (int b = 0; b < nb_; ++b) {
+        const int f = fixed_list_[static_cast<size_t>(b)];
+        acc += qp.H(v, f) * x_unconstrained_[f];
+      }
+      xf[j] = -acc;
+    }
+    L.triangularView<Eigen::Lower>().solveInPlace(xf);
+    L.triangularView<Eigen::Lower>().transpose().solveInPlace(xf);
+    for (int j = 0; j < nf_; ++j) x_unconstrained_[free_[static_cast<size_t>(j)]] = xf[j];
+  }
   j_formed_ = false;
+  x = x_unconstrained_.head(n);
 
   // Row norms by columns: C is stored by columns.
   auto row_norm = row_norm_.head(m);
   row_norm.setZero();
   for (int j = 0; j < n; ++j) row_norm += qp.C.col(j).cwiseAbs2();
   for (int r = 0; r < m; ++r) row_norm_[r] = row_norm_[r] > 0.0 ? std::sqrt(row_norm_[r]) : 1.0;
-  x_unconstrained_.head(n) = x;
-  if (guess && guess_count > 0) out->iterations += WarmStart(qp, guess, guess_count);
+  if (nb_ > 0 || (guess && guess_count > 0)) {
+    bool not_convex = false;
+    out->iterations += WarmStart(qp, guess, guess && guess_count > 0 ? guess_count : 0, &not_convex);
+    if (not_convex) return finish(QpStatus::kNotConvex);
+  }
   const double tol = options_.feasibility_tol;
   const double dep_tol = 1e3 * std::numeric_limits<double>::epsilon();
   auto row_slack = row_slack_.head(m);
+  bool slack_fresh = false;  // row_slack_ valid for the current x
+  bool slack_exact = false;  // ... and computed, not carried
 
   for (;;) {
     // Step 1: the most violated constraint, by normalised violation.
@@ -303,72 +635,77 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
         if (s < -tol * (1.0 + std::abs(qp.ub[c])) && s < worst) { worst = s; p = n + c; }
       }
     }
-    // All row slacks in one column-major product: C is stored by columns,
-    // so row-by-row dot products would walk it with a stride of m.
-    // With mirrored pairs, half the product: the pair's shared parts once.
-    const int pairs = qp.mirrored_pairs;
-    if (pairs > 0 && 2 * pairs == m && qp.mirrored_columns >= 0 && qp.mirrored_columns <= n) {
-      const int mc = qp.mirrored_columns;
-      auto opposite = pair_opposite_.head(pairs);
-      auto equal = pair_equal_.head(pairs);
-      opposite.noalias() = qp.C.topLeftCorner(pairs, mc) * x.head(mc);
-      equal.noalias() = qp.C.topRightCorner(pairs, n - mc) * x.tail(n - mc);
-      row_slack.head(pairs) = qp.d.head(pairs) - opposite - equal;
-      row_slack.tail(pairs) = qp.d.tail(pairs) + opposite - equal;
-    } else if (m > 0) {
-      row_slack = qp.d;
-      row_slack.noalias() -= qp.C * x;
+    // The row slacks are carried along the steps (below) and recomputed in
+    // full only to confirm an apparent optimum, so rounding cannot end the
+    // solve early.
+    if (!slack_fresh) {
+      ExactRowSlacks(qp);
+      slack_fresh = slack_exact = true;
     }
     for (int r = 0; r < m; ++r) {
       if (is_active_[2 * n + r] || !std::isfinite(qp.d[r])) continue;
       const double s = row_slack[r] / row_norm_[r];
       if (s < -tol * (1.0 + std::abs(qp.d[r]) / row_norm_[r]) && s < worst) { worst = s; p = 2 * n + r; }
     }
+    if (p < 0 && !slack_exact) {
+      slack_fresh = false;
+      continue;
+    }
     if (p < 0) return finish(QpStatus::kOptimal);
 
-    // Step 2: move towards satisfying constraint p, dropping blockers.
+    // Step 2: move towards satisfying constraint p, dropping (or freeing) blockers.
     FormJ();
-    auto J = this->J();
     double u_p = 0.0;
     for (;;) {
       if (out->iterations >= options_.max_iterations) return finish(QpStatus::kIterationLimit);
       NormalTimesJ(qp, p);
-      const int free = n - q_;
-      auto step = step_.head(n);
-      step.noalias() = J.rightCols(free) * d_.segment(q_, free);  // primal direction z
+      const int free = nf_ - q_;
+      auto step = step_.head(nf_);
+      step.noalias() = J().rightCols(free) * d_.segment(q_, free);  // primal direction z on the free variables
       if (q_ > 0) {
         auto r = r_.head(q_);
         r = d_.head(q_);
         R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(r);
       }
+      if (nb_ > 0) FixedDualDirection(qp, p);
       double t1 = kInf;
-      int k = -1;
+      int k = -1;     // blocking active position, or
+      int kb = -1;    // blocking fixed bound
       for (int j = 0; j < q_; ++j) {
         if (r_[j] > dep_tol) {
           const double ratio = u_[j] / r_[j];
           if (ratio < t1) { t1 = ratio; k = j; }
         }
       }
+      for (int b = 0; b < nb_; ++b) {
+        if (r_fixed_[b] > dep_tol) {
+          const double ratio = std::max(u_fixed_[b], 0.0) / r_fixed_[b];
+          if (ratio < t1) { t1 = ratio; k = -1; kb = b; }
+        }
+      }
       // z^T n_p = |d_2|^2 exactly; computing it so avoids a cancellation.
       const double zn = d_.segment(q_, free).squaredNorm();
       double t2 = kInf;
-      if (zn > dep_tol * d_.head(n).squaredNorm()) t2 = -Slack(qp, p) / zn;
+      if (free > 0 && zn > dep_tol * d_.head(nf_).squaredNorm()) t2 = -Slack(qp, p) / zn;
 
       if (t1 == kInf && t2 == kInf) return finish(QpStatus::kInfeasible);
       ++out->iterations;
-      if (t2 == kInf) {
-        // n_p depends on the active normals: a pure dual step, then drop.
-        u_.head(q_) -= t1 * r_.head(q_);
-        u_p += t1;
-        DropFromFactors(k);
-        continue;
-      }
       const double t = std::min(t1, t2);
-      x.noalias() += t * step;
+      if (t2 != kInf) {
+        for (int j = 0; j < nf_; ++j) x_[free_[static_cast<size_t>(j)]] += t * step[j];
+        if (!x.allFinite()) return finish(QpStatus::kNonFinite);
+        CarryRowSlacks(qp, t);
+        slack_exact = false;
+      }
+      // (t2 == inf: n_p depends on the active normals, a pure dual step.)
       u_.head(q_) -= t * r_.head(q_);
+      u_fixed_.head(nb_) -= t * r_fixed_.head(nb_);
       u_p += t;
-      if (!x.allFinite()) return finish(QpStatus::kNonFinite);
-      if (t2 <= t1) {
+      if (t2 != kInf && t2 <= t1) {
+        if (p < 2 * n) {
+          FixVariable(qp, p, u_p);
+          break;
+        }
         AddToFactors();
         active_[q_] = p;
         u_[q_] = u_p;
@@ -376,7 +713,11 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
         ++q_;
         break;
       }
-      DropFromFactors(k);
+      if (kb >= 0) {
+        if (!FreeVariable(qp, kb)) return finish(QpStatus::kNotConvex);
+      } else {
+        DropFromFactors(k);
+      }
     }
   }
 }

@@ -2,8 +2,8 @@
 // The paper's SQP (Section III) for the NMPC problem over z = [u_0..u_{N-1}, s]:
 //   minimise  V(u) + l1 s + l2 s^2
 //   s.t.      |u_k| <= u_max,  |p_k(u)| <= p_max + s  (k = 1..N),  s >= 0,
-// with the Gauss-Newton Hessian (15), QP subproblems by Goldfarb-Idnani (over
-// the inputs not at a bound: reduced_qp.hpp), and a
+// with the Gauss-Newton Hessian (15), QP subproblems by Goldfarb-Idnani
+// (warm-started, the guessed bounds' inputs eliminated), and a
 // backtracking (Armijo) line search on the l1 merit function (8),
 //   phi(z) = f(z) + (1/mu) |c(z)^+|_1,  1/mu = |lambda|_inf + 0.1.
 // Model (EulerModel, NmpcConfig) and workspace (everything below) are apart;
@@ -13,7 +13,7 @@
 
 #include <Eigen/Core>
 
-#include "controller/reduced_qp.hpp"
+#include "controller/goldfarb_idnani.hpp"
 #include "controller/nmpc_config.hpp"
 #include "controller/shooting.hpp"
 
@@ -104,7 +104,7 @@ class Sqp {
   ShootingWorkspace shooting_;
   QpProblem qp_;
   QpSolution qp_solution_;
-  ReducedQpSolver qp_solver_;
+  GoldfarbIdnani qp_solver_;
   Eigen::VectorXd trial_;
   Eigen::VectorXd start_;
   Trajectory trial_x_;

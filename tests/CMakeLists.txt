@@ -26,7 +26,7 @@ nmpc_add_test(euler_model_test SOURCES controller/euler_model_test.cpp LIBS cont
 nmpc_add_test(shooting_test SOURCES controller/shooting_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_test SOURCES controller/goldfarb_idnani_test.cpp controller/qp_test_support.cpp
   LIBS controller LABELS unit)
-nmpc_add_test(reduced_qp_test SOURCES controller/reduced_qp_test.cpp controller/qp_test_support.cpp
+nmpc_add_test(goldfarb_idnani_warm_start_test SOURCES controller/goldfarb_idnani_warm_start_test.cpp controller/qp_test_support.cpp
   LIBS controller LABELS unit)
 nmpc_add_test(sqp_test SOURCES controller/sqp_test.cpp controller/ipopt_reference.cpp
               LIBS controller PkgConfig::IPOPT LABELS unit)

@@ -1,0 +1,252 @@
+// Goldfarb-Idnani warm-started with a guess whose bounds fix (eliminate)
+// their variables, against independent answers: the exact optimum by
+// enumeration on small problems, the cold solve and the KKT conditions on
+// NMPC-sized ones, whatever the guess. A wrong fixing must be undone by the
+// dual method itself (the variable freed), a right one must cost nothing.
+
+#include "controller/goldfarb_idnani.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "controller/nmpc_config.hpp"
+#include "controller/shooting.hpp"
+#include "plant/physical_parameters.hpp"
+#include "tests/controller/qp_test_support.hpp"
+
+namespace nmpc {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Every bound of the problem, lower then upper: the worst possible guess.
+std::vector<int> AllBounds(int n) {
+  std::vector<int> g;
+  for (int c = 0; c < 2 * n; ++c) g.push_back(c);
+  return g;
+}
+
+// The NMPC's QP in (du, ds) at the plan u from x0, as the SQP poses it:
+// 61 variables, input bounds, the 120 mirrored position rows.
+QpProblem NmpcQp(const State& x0, const Eigen::VectorXd& u) {
+  const NmpcConfig cfg;
+  const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps);
+  ShootingWorkspace ws(cfg.horizon, cfg.euler_substeps);
+  Linearize(model, CostWeightsOf(cfg), x0, u, &ws);
+  const int n = cfg.horizon;
+  QpProblem qp(n + 1, 2 * n);
+  qp.H.setZero();
+  qp.H.topLeftCorner(n, n) = ws.hessian;
+  qp.H(n, n) = 2.0 * cfg.slack_l2;
+  qp.g.head(n) = ws.gradient;
+  qp.g[n] = cfg.slack_l1;
+  qp.lb.head(n) = -cfg.u_max - u.array();
+  qp.ub.head(n) = cfg.u_max - u.array();
+  qp.lb[n] = 0.0;
+  qp.ub[n] = kInf;
+  qp.C.topLeftCorner(n, n) = ws.position_sensitivity;
+  qp.C.bottomLeftCorner(n, n) = -ws.position_sensitivity;
+  qp.C.col(n).setConstant(-1.0);
+  for (int k = 0; k < n; ++k) {
+    qp.d[k] = cfg.p_max - ws.x(kP, k + 1);
+    qp.d[n + k] = cfg.p_max + ws.x(kP, k + 1);
+  }
+  qp.mirrored_pairs = n;
+  qp.mirrored_columns = n;
+  return qp;
+}
+
+// The next SQP iterate's plan: the full step, clipped to the bounds.
+Eigen::VectorXd Stepped(const Eigen::VectorXd& u, const QpSolution& s) {
+  return (u + s.z.head(u.size())).cwiseMax(-NmpcConfig{}.u_max).cwiseMin(NmpcConfig{}.u_max);
+}
+
+TEST(GoldfarbIdnaniWarmStart, MatchesEnumerationWhateverTheGuess) {
+  std::mt19937 rng(31);
+  std::uniform_int_distribution<int> coin(0, 1);
+  int freed = 0;
+  for (int trial = 0; trial < 150; ++trial) {
+    const int n = 2 + trial % 4, m = trial % 5;
+    const QpProblem qp = RandomQp(rng, n, m, 0.7);
+    const Eigen::VectorXd truth = SolveByEnumeration(qp);
+    ASSERT_EQ(truth.size(), n);
+    std::vector<int> guess;
+    switch (trial % 3) {
+      case 0: break;                                  // cold
+      case 1: guess = AllBounds(n); break;            // every bound, half of them contradictory
+      default:                                        // a random subset, rows included
+        for (int c = 0; c < 2 * n + m; ++c) if (coin(rng)) guess.push_back(c);
+    }
+    GoldfarbIdnani solver(n, m);
+    QpSolution sol(n, m);
+    ASSERT_EQ(solver.Solve(qp, &sol, guess.data(), static_cast<int>(guess.size())), QpStatus::kOptimal) << trial;
+    EXPECT_LT((sol.z - truth).lpNorm<Eigen::Infinity>(), 1e-8) << trial;
+    const Kkt k = KktResiduals(qp, sol);  // the fixed bounds' multipliers included
+    EXPECT_LT(k.stationarity, 1e-8 * (1.0 + qp.g.lpNorm<Eigen::Infinity>())) << trial;
+    EXPECT_LT(k.dual, 1e-12) << trial;
+    EXPECT_LT(k.complementarity, 1e-8) << trial;
+    freed += solver.freed() > 0;
+  }
+  EXPECT_GT(freed, 20) << "the guesses never had to be corrected";
+}
+
+TEST(GoldfarbIdnaniWarmStart, MatchesTheColdSolveOnNmpcQps) {
+  // Mid-swing NMPC QPs, each warm-started with the active set of the QP at
+  // the previous SQP iterate (most inputs at a bound, many guessed wrong).
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  int corrected = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    State x0;
+    x0 << 0.3 * U(rng), M_PI * U(rng), 2.0 * U(rng), 6.0 * U(rng);
+    Eigen::VectorXd u(60);
+    for (int k = 0; k < 60; ++k) u[k] = 0.5 * U(rng);
+    const QpProblem first_qp = NmpcQp(x0, u);
+    const int n = first_qp.num_variables(), m = first_qp.num_rows();
+    GoldfarbIdnani cold(n, m, {2000, 1e-9}), warm(n, m, {2000, 1e-9});
+    QpSolution first(n, m), reference(n, m), sol(n, m);
+    ASSERT_EQ(cold.Solve(first_qp, &first), QpStatus::kOptimal);
+    const QpProblem qp = NmpcQp(x0, Stepped(u, first));
+    ASSERT_EQ(cold.Solve(qp, &reference), QpStatus::kOptimal);
+    ASSERT_EQ(warm.Solve(qp, &sol, first.active.data(), first.active_count), QpStatus::kOptimal) << trial;
+    EXPECT_GT(warm.fixed_by_guess(), 0) << trial;
+    EXPECT_LT((sol.z - reference.z).lpNorm<Eigen::Infinity>(), 1e-9) << trial;
+    EXPECT_NEAR(sol.objective, reference.objective, 1e-9 * (1.0 + std::abs(reference.objective))) << trial;
+    const Kkt k = KktResiduals(qp, sol);  // the fixed bounds' multipliers included
+    EXPECT_LT(k.stationarity, 1e-8 * (1.0 + qp.g.lpNorm<Eigen::Infinity>())) << trial;
+    EXPECT_LT(k.primal, 1e-8) << trial;
+    EXPECT_LT(k.dual, 1e-12) << trial;
+    corrected += warm.freed() > 0;
+  }
+  EXPECT_GT(corrected, 0) << "the test should exercise freeing";
+}
+
+TEST(GoldfarbIdnaniWarmStart, AChainOfWarmStartsStaysOnTheColdAnswers) {
+  // As in the SQP: each QP warm-started with the answer to the one before,
+  // so that fixings, freeings and re-fixings pile up.
+  State x0;
+  x0 << 0.36, 2.05, 2.4, -6.0;
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(60);
+  GoldfarbIdnani cold(61, 120, {2000, 1e-9}), warm(61, 120, {2000, 1e-9});
+  QpSolution reference(61, 120), sol(61, 120);
+  std::vector<int> guess;
+  int freed = 0;
+  for (int step = 0; step < 12; ++step) {
+    const QpProblem qp = NmpcQp(x0, u);
+    ASSERT_EQ(cold.Solve(qp, &reference), QpStatus::kOptimal);
+    ASSERT_EQ(warm.Solve(qp, &sol, guess.data(), static_cast<int>(guess.size())), QpStatus::kOptimal) << step;
+    EXPECT_LT((sol.z - reference.z).lpNorm<Eigen::Infinity>(), 1e-9) << step;
+    const Kkt k = KktResiduals(qp, sol);
+    EXPECT_LT(k.stationarity, 1e-8 * (1.0 + qp.g.lpNorm<Eigen::Infinity>())) << step;
+    EXPECT_LT(k.dual, 1e-12) << step;
+    freed += warm.freed();
+    guess.assign(sol.active.begin(), sol.active.begin() + sol.active_count);
+    u = Stepped(u, sol);
+  }
+  EXPECT_GT(freed, 12);
+}
+
+TEST(GoldfarbIdnaniWarmStart, ItsOwnActiveSetNeedsNoChange) {
+  std::mt19937 rng(17);
+  const int n = 61, m = 10;  // few rows, so that bounds make most of the active set
+  QpProblem qp = RandomQp(rng, n, m, 0.95);
+  qp.g *= 10.0;
+  GoldfarbIdnani solver(n, m);
+  QpSolution cold(n, m), warm(n, m);
+  ASSERT_EQ(solver.Solve(qp, &cold), QpStatus::kOptimal);
+  EXPECT_EQ(solver.fixed_by_guess(), 0);
+  int bounds = 0;
+  for (int j = 0; j < cold.active_count; ++j) bounds += cold.active[static_cast<size_t>(j)] < 2 * n;
+  ASSERT_GT(bounds, 10);
+  ASSERT_EQ(solver.Solve(qp, &warm, cold.active.data(), cold.active_count), QpStatus::kOptimal);
+  EXPECT_EQ(solver.fixed_by_guess(), bounds);
+  EXPECT_EQ(solver.freed(), 0);
+  EXPECT_EQ(warm.iterations, cold.active_count);  // one fixing or one add per active constraint, nothing else
+  EXPECT_LT((warm.z - cold.z).lpNorm<Eigen::Infinity>(), 1e-9);
+  EXPECT_EQ(warm.active_count, cold.active_count);
+}
+
+TEST(GoldfarbIdnaniWarmStart, AFixingThatMakesTheRowsInfeasibleIsUndone) {
+  // x in [-1, 1]^2 and x0 + x1 >= 1.5: feasible, but not with x0 fixed at -1.
+  QpProblem qp(2, 1);
+  qp.H = Eigen::Matrix2d::Identity();
+  qp.g << 1.0, 0.0;
+  qp.lb << -1.0, -1.0;
+  qp.ub << 1.0, 1.0;
+  qp.C << -1.0, -1.0;
+  qp.d << -1.5;
+  GoldfarbIdnani solver(2, 1);
+  QpSolution sol(2, 1);
+  const int guess[] = {0};  // x0 at its lower bound
+  ASSERT_EQ(solver.Solve(qp, &sol, guess, 1), QpStatus::kOptimal);
+  EXPECT_EQ(solver.freed(), 1);
+  const Eigen::VectorXd truth = SolveByEnumeration(qp);
+  EXPECT_LT((sol.z - truth).lpNorm<Eigen::Infinity>(), 1e-12);
+}
+
+TEST(GoldfarbIdnaniWarmStart, ReportsATrulyInfeasibleProblem) {
+  QpProblem qp(2, 1);
+  qp.H = Eigen::Matrix2d::Identity();
+  qp.g << 0.0, 0.0;
+  qp.lb << 0.0, 0.0;
+  qp.ub << kInf, kInf;
+  qp.C << 1.0, 1.0;
+  qp.d << -1.0;  // x0 + x1 <= -1 with x >= 0
+  GoldfarbIdnani solver(2, 1);
+  QpSolution sol(2, 1);
+  const int guess[] = {0, 1};  // everything fixed: no free variable at all
+  EXPECT_EQ(solver.Solve(qp, &sol, guess, 2), QpStatus::kInfeasible);
+  EXPECT_EQ(solver.Solve(qp, &sol), QpStatus::kInfeasible);
+}
+
+TEST(GoldfarbIdnaniWarmStart, FreesOnlyTheSlackWhenTheFixingLeavesTheRowsInfeasible) {
+  // z = (u0, u1, s): u in [-1, 1], s >= 0, u1 + s >= 2. The guess fixes u0
+  // (rightly) and s at zero, which leaves u1 >= 2: infeasible until s is freed.
+  QpProblem qp(3, 1);
+  qp.H = Eigen::Matrix3d::Identity();
+  qp.g << 5.0, 0.0, 10.0;
+  qp.lb << -1.0, -1.0, 0.0;
+  qp.ub << 1.0, 1.0, kInf;
+  qp.C << 0.0, -1.0, -1.0;
+  qp.d << -2.0;
+  GoldfarbIdnani solver(3, 1);
+  QpSolution sol(3, 1);
+  const int guess[] = {0, 2};  // u0 and s at their lower bounds
+  ASSERT_EQ(solver.Solve(qp, &sol, guess, 2), QpStatus::kOptimal);
+  EXPECT_EQ(solver.fixed_by_guess(), 2);
+  EXPECT_EQ(solver.freed(), 1);  // s; u0 stayed fixed
+  EXPECT_LT((sol.z - SolveByEnumeration(qp)).lpNorm<Eigen::Infinity>(), 1e-12);
+  EXPECT_NEAR(sol.z[2], 1.0, 1e-12);
+}
+
+TEST(GoldfarbIdnaniWarmStart, EveryBoundGuessedStillGivesTheOptimum) {
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 30; ++trial) {
+    const int n = 4, m = 3;
+    const QpProblem qp = RandomQp(rng, n, m, 0.8);
+    GoldfarbIdnani solver(n, m);
+    QpSolution sol(n, m);
+    const std::vector<int> guess = AllBounds(n);
+    ASSERT_EQ(solver.Solve(qp, &sol, guess.data(), static_cast<int>(guess.size())), QpStatus::kOptimal);
+    EXPECT_LT((sol.z - SolveByEnumeration(qp)).lpNorm<Eigen::Infinity>(), 1e-8) << trial;
+  }
+}
+
+TEST(GoldfarbIdnaniWarmStart, StopsAtTheIterationLimitWhateverTheGuess) {
+  std::mt19937 rng(9);
+  const int n = 61, m = 120;
+  QpProblem qp = RandomQp(rng, n, m, 0.95);
+  qp.g *= 10.0;
+  GoldfarbIdnani solver(n, m, {5, 1e-10});
+  QpSolution sol(n, m);
+  const std::vector<int> guess = AllBounds(n);
+  EXPECT_EQ(solver.Solve(qp, &sol, guess.data(), static_cast<int>(guess.size())), QpStatus::kIterationLimit);
+  EXPECT_EQ(solver.Solve(qp, &sol), QpStatus::kIterationLimit);
+}
+
+}  // namespace
+}  // namespace nmpc

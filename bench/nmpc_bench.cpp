@@ -87,6 +87,7 @@ QpProblem MidSwingQp() {
   qp.C.col(n).setConstant(-1.0);
   qp.mirrored_pairs = n;  // as the SQP poses it
   qp.mirrored_columns = n;
+  qp.mirrored_lower_triangular = true;
   for (int k = 0; k < n; ++k) {
     qp.d[k] = cfg.p_max - ws.x(0, k + 1);
     qp.d[n + k] = cfg.p_max + ws.x(0, k + 1);

@@ -70,6 +70,8 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       r_(max_variables),
       u_(max_variables),
       row_norm_(max_rows),
+      row_threshold_(max_rows),
+      bound_threshold_(2 * max_variables),
       row_slack_(max_rows),
       pair_opposite_(max_rows),
       pair_equal_(max_rows),
@@ -270,9 +272,20 @@ void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
   // From n_p - H z = N r, the row of a fixed bound v (normal s e_v, s = +-1):
   // r_v = s ((n_p)_v - (H z)_v - sum over active rows of r_c (n_c)_v).
   // (H z)_B = H_BF z_F by axpys of H's (contiguous) free columns.
+  // With few fixed, gathered dot products (nb n_F) instead.
   auto hz = hz_.head(n_);
-  hz.setZero();
-  for (int j = 0; j < nf_; ++j) hz += step_[j] * qp.H.col(free_[static_cast<size_t>(j)]);
+  if (2 * nb_ >= n_) {
+    hz.setZero();
+    for (int j = 0; j < nf_; ++j) hz += step_[j] * qp.H.col(free_[static_cast<size_t>(j)]);
+  } else {
+    for (int b = 0; b < nb_; ++b) {
+      const int v = fixed_list_[static_cast<size_t>(b)];
+      const double* hv = qp.H.col(v).data();
+      double acc = 0.0;
+      for (int j = 0; j < nf_; ++j) acc += hv[free_[static_cast<size_t>(j)]] * step_[j];
+      hz[v] = acc;
+    }
+  }
   int rows = 0;
   for (int j = 0; j < q_; ++j) {
     const int c = active_[static_cast<size_t>(j)];
@@ -442,7 +455,12 @@ void GoldfarbIdnani::ExactRowSlacks(const QpView& qp) {
     const int mc = qp.mirrored_columns;
     auto opposite = pair_opposite_.head(pairs);
     auto equal = pair_equal_.head(pairs);
-    opposite.noalias() = qp.C.topLeftCorner(pairs, mc) * x.head(mc);
+    if (qp.mirrored_lower_triangular && mc <= pairs) {
+      opposite.head(mc).noalias() = qp.C.topLeftCorner(mc, mc).triangularView<Eigen::Lower>() * x.head(mc);
+      opposite.tail(pairs - mc).noalias() = qp.C.block(mc, 0, pairs - mc, mc) * x.head(mc);
+    } else {
+      opposite.noalias() = qp.C.topLeftCorner(pairs, mc) * x.head(mc);
+    }
     equal.noalias() = qp.C.topRightCorner(pairs, n - mc) * x.tail(n - mc);
     row_slack.head(pairs) = qp.d.head(pairs) - opposite - equal;
     row_slack.tail(pairs) = qp.d.tail(pairs) + opposite - equal;
@@ -462,11 +480,14 @@ void GoldfarbIdnani::CarryRowSlacks(const QpView& qp, double t) {
     auto equal = cz_equal_.head(pairs);
     opposite.setZero();
     equal.setZero();
+    // A lower-triangular mirrored block has column v zero above row v.
+    const bool lower = qp.mirrored_lower_triangular && mc <= pairs;
     for (int j = 0; j < nf_; ++j) {
       const int v = free_[static_cast<size_t>(j)];
       const double a = t * step_[j];
-      if (v < mc) opposite += a * qp.C.col(v).head(pairs);
-      else equal += a * qp.C.col(v).head(pairs);
+      if (v >= mc) equal += a * qp.C.col(v).head(pairs);
+      else if (lower) opposite.tail(pairs - v) += a * qp.C.col(v).segment(v, pairs - v);
+      else opposite += a * qp.C.col(v).head(pairs);
     }
     row_slack_.head(pairs) -= opposite + equal;
     row_slack_.segment(pairs, pairs) -= equal - opposite;
@@ -605,13 +626,24 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
   auto row_norm = row_norm_.head(m);
   row_norm.setZero();
   for (int j = 0; j < n; ++j) row_norm += qp.C.col(j).cwiseAbs2();
-  for (int r = 0; r < m; ++r) row_norm_[r] = row_norm_[r] > 0.0 ? std::sqrt(row_norm_[r]) : 1.0;
+  // Per bound and row, once: the (normalised) violation that counts,
+  // -tol (1 + |b|) or -inf when absent, and the rows' 1 / norm, so that the
+  // scan of every iteration multiplies and compares only.
+  const double tol = options_.feasibility_tol;
+  for (int c = 0; c < n; ++c) {
+    bound_threshold_[c] = std::isfinite(qp.lb[c]) ? -tol * (1.0 + std::abs(qp.lb[c])) : -kInf;
+    bound_threshold_[n + c] = std::isfinite(qp.ub[c]) ? -tol * (1.0 + std::abs(qp.ub[c])) : -kInf;
+  }
+  for (int r = 0; r < m; ++r) {
+    const double norm = row_norm_[r] > 0.0 ? std::sqrt(row_norm_[r]) : 1.0;
+    row_norm_[r] = 1.0 / norm;
+    row_threshold_[r] = std::isfinite(qp.d[r]) ? -tol * (1.0 + std::abs(qp.d[r]) / norm) : -kInf;
+  }
   if (nb_ > 0 || (guess && guess_count > 0)) {
     bool not_convex = false;
     out->iterations += WarmStart(qp, guess, guess && guess_count > 0 ? guess_count : 0, &not_convex);
     if (not_convex) return finish(QpStatus::kNotConvex);
   }
-  const double tol = options_.feasibility_tol;
   const double dep_tol = 1e3 * std::numeric_limits<double>::epsilon();
   auto row_slack = row_slack_.head(m);
   bool slack_fresh = false;  // row_slack_ valid for the current x
@@ -622,18 +654,12 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     int p = -1;
     double worst = 0.0;
     for (int c = 0; c < n; ++c) {
-      if (is_active_[c]) continue;
-      if (std::isfinite(qp.lb[c])) {
-        const double s = x[c] - qp.lb[c];
-        if (s < -tol * (1.0 + std::abs(qp.lb[c])) && s < worst) { worst = s; p = c; }
-      }
+      const double s = x[c] - qp.lb[c];  // +inf for an absent bound
+      if (s < bound_threshold_[c] && s < worst && !is_active_[c]) { worst = s; p = c; }
     }
     for (int c = 0; c < n; ++c) {
-      if (is_active_[n + c]) continue;
-      if (std::isfinite(qp.ub[c])) {
-        const double s = qp.ub[c] - x[c];
-        if (s < -tol * (1.0 + std::abs(qp.ub[c])) && s < worst) { worst = s; p = n + c; }
-      }
+      const double s = qp.ub[c] - x[c];
+      if (s < bound_threshold_[n + c] && s < worst && !is_active_[n + c]) { worst = s; p = n + c; }
     }
     // The row slacks are carried along the steps (below) and recomputed in
     // full only to confirm an apparent optimum, so rounding cannot end the
@@ -643,9 +669,8 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
       slack_fresh = slack_exact = true;
     }
     for (int r = 0; r < m; ++r) {
-      if (is_active_[2 * n + r] || !std::isfinite(qp.d[r])) continue;
-      const double s = row_slack[r] / row_norm_[r];
-      if (s < -tol * (1.0 + std::abs(qp.d[r]) / row_norm_[r]) && s < worst) { worst = s; p = 2 * n + r; }
+      const double s = row_slack[r] * row_norm_[r];
+      if (s < row_threshold_[r] && s < worst && !is_active_[2 * n + r]) { worst = s; p = 2 * n + r; }
     }
     if (p < 0 && !slack_exact) {
       slack_fresh = false;

@@ -33,6 +33,9 @@ struct QpProblem {
   // solver may then evaluate each pair with one product. P = 0: no promise.
   int mirrored_pairs = 0;
   int mirrored_columns = 0;
+  // A further promise: the mirrored block is lower triangular, C(r, j) = 0
+  // for r < j < mirrored_columns (the NMPC's p_k depends on u_0..u_{k-1}).
+  bool mirrored_lower_triangular = false;
 };
 
 // A read-only view of a QP in the same form, whose matrices may be blocks of
@@ -46,6 +49,7 @@ struct QpView {
       : QpView(qp.H, qp.g, qp.lb, qp.ub, qp.C, qp.d) {
     mirrored_pairs = qp.mirrored_pairs;
     mirrored_columns = qp.mirrored_columns;
+    mirrored_lower_triangular = qp.mirrored_lower_triangular;
   }
   QpView(MatrixRef H_, VectorRef g_, VectorRef lb_, VectorRef ub_, MatrixRef C_, VectorRef d_)
       : H(H_), g(g_), lb(lb_), ub(ub_), C(C_), d(d_) {}
@@ -58,6 +62,7 @@ struct QpView {
   VectorRef d;
   int mirrored_pairs = 0;  // as in QpProblem
   int mirrored_columns = 0;
+  bool mirrored_lower_triangular = false;
 };
 
 enum class QpStatus {

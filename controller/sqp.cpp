@@ -49,6 +49,7 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
   qp_.ub[n_] = kInf;
   qp_.mirrored_pairs = n_;  // rows +-(p_k + S_k du) - (s + ds) <= ...: opposite in du, equal in ds
   qp_.mirrored_columns = n_;
+  qp_.mirrored_lower_triangular = true;  // row k-1 is d p_k / du: zero beyond u_{k-1}
 }
 
 void Sqp::FeedbackGains(std::vector<Eigen::RowVector4d>* gains) const { LqrGains(shooting_, weights_, gains); }

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <vector>
 
 namespace nmpc {
 namespace {
@@ -265,6 +266,35 @@ TEST(GoldfarbIdnani, MirroredRowPairsGiveTheSameAnswerAsPlainRows) {
     for (int r = 0; r < 2 * pairs; ++r) with_rows_active += mirrored.lambda_rows[r] > 0.0;
   }
   EXPECT_GT(with_rows_active, 20);  // the rows mattered
+}
+
+TEST(GoldfarbIdnani, LowerTriangularMirroredRowsGiveTheSameAnswerAsPlainRows) {
+  // The promise the NMPC makes (p_k depends on u_0..u_{k-1} only), used by
+  // the row scans; solved cold and warm-started with every bound guessed, so
+  // that the carried slacks see free variables in every order.
+  std::mt19937 rng(65);
+  int with_rows_active = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int pairs = 2 + trial % 9, n = 3 + trial % 8, mc = std::min(n, trial % (pairs + 2));
+    QpProblem qp = MirroredQp(rng, n, pairs, mc);
+    for (int r = 0; r < pairs; ++r)
+      for (int j = r + 1; j < mc; ++j) qp.C(r, j) = qp.C(pairs + r, j) = 0.0;
+    std::vector<int> guess;
+    for (int c = 0; c < 2 * n; ++c) guess.push_back(c);
+    GoldfarbIdnani solver(n, 2 * pairs, {1000, 1e-10});
+    QpSolution plain(n, 2 * pairs), cold(n, 2 * pairs), warm(n, 2 * pairs);
+    ASSERT_EQ(solver.Solve(qp, &plain), QpStatus::kOptimal) << trial;
+    qp.mirrored_pairs = pairs;
+    qp.mirrored_columns = mc;
+    qp.mirrored_lower_triangular = true;
+    ASSERT_EQ(solver.Solve(qp, &cold), QpStatus::kOptimal) << trial;
+    ASSERT_EQ(solver.Solve(qp, &warm, guess.data(), static_cast<int>(guess.size())), QpStatus::kOptimal) << trial;
+    EXPECT_LT((cold.z - plain.z).lpNorm<Eigen::Infinity>(), 1e-9) << trial;
+    EXPECT_LT((warm.z - plain.z).lpNorm<Eigen::Infinity>(), 1e-9) << trial;
+    EXPECT_LT(KktResiduals(qp, warm).primal, 1e-9) << trial;
+    for (int r = 0; r < 2 * pairs; ++r) with_rows_active += warm.lambda_rows[r] > 0.0;
+  }
+  EXPECT_GT(with_rows_active, 20);
 }
 
 }  // namespace

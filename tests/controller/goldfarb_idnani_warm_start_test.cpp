@@ -57,6 +57,7 @@ QpProblem NmpcQp(const State& x0, const Eigen::VectorXd& u) {
   }
   qp.mirrored_pairs = n;
   qp.mirrored_columns = n;
+  qp.mirrored_lower_triangular = true;
   return qp;
 }
 

@@ -109,6 +109,14 @@ bool Sqp::SecondOrderCorrection(const State& x0, const Eigen::VectorXd& z, const
   return true;
 }
 
+bool Sqp::RowsActive() const {
+  for (int r = 0; r < 2 * n_; ++r)
+    if (qp_solution_.lambda_rows[r] > 0.0) return true;
+  for (int j = 0; j < qp_solution_.active_count; ++j)
+    if (qp_solution_.active[static_cast<size_t>(j)] >= 2 * (n_ + 1)) return true;
+  return false;
+}
+
 double Sqp::Violation(const Eigen::VectorXd& z, const Trajectory& x, double* max_violation) const {
   const double s = z[n_];
   double sum = 0.0, worst = 0.0;
@@ -269,7 +277,8 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
       trial_ = z + alpha * dz;
       ClipToBounds(&trial_);
       const double f = Objective(x0, trial_);
-      const double merit = f + penalty * Violation(trial_, trial_x_, nullptr);
+      const double violation_trial = Violation(trial_, trial_x_, nullptr);
+      const double merit = f + penalty * violation_trial;
       if (std::isfinite(merit) && merit <= merit0 + config_.armijo_c1 * alpha * slope) {
         accepted = true;
         trial_objective_ = f;
@@ -277,7 +286,11 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
         tr.step_length = alpha;
         break;
       }
-      if (ls == 0 && SecondOrderCorrection(x0, z, dz, penalty, merit0 + config_.armijo_c1 * slope, &tr)) {
+      // The correction only moves the rows: with none active in the QP and
+      // none violated at the trial point, dz itself solves the corrected QP,
+      // and the corrected step would be this one again.
+      if (ls == 0 && (RowsActive() || violation_trial > 0.0) &&
+          SecondOrderCorrection(x0, z, dz, penalty, merit0 + config_.armijo_c1 * slope, &tr)) {
         accepted = true;
         break;
       }

@@ -95,6 +95,7 @@ class Sqp {
   bool SecondOrderCorrection(const State& x0, const Eigen::VectorXd& z, const Eigen::VectorXd& dz,
                              double penalty, double merit_bound, SqpIterate* tr);
   double KktResidual(const Eigen::VectorXd& z, double max_violation) const;
+  bool RowsActive() const;  // a position row is in the last QP's active set
 
   EulerModel model_;
   NmpcConfig config_;

@@ -107,8 +107,6 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
     const bool failed = r.status == SqpStatus::kNonFinite ||
                         (r.status == SqpStatus::kQpFailed && r.accepted_steps == 0);
     usable = !failed && plan_.allFinite() && std::isfinite(r.objective);
-    // The gains and states the next warm start follows; none after a
-    // failure, whose fallback plan they would not belong to.
     // The gains and states the next warm start follows: only in the
     // balancing regime (the whole plan within feedback_angle_rad of
     // upright), where the linearisation along the plan describes its

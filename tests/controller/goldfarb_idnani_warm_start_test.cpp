@@ -224,6 +224,28 @@ TEST(GoldfarbIdnaniWarmStart, FreesOnlyTheSlackWhenTheFixingLeavesTheRowsInfeasi
   EXPECT_NEAR(sol.z[2], 1.0, 1e-12);
 }
 
+TEST(GoldfarbIdnaniWarmStart, AFixedVariableWhoseOtherBoundIsViolatedIsInfeasible) {
+  // lb > ub on x0: fixing x0 at either bound leaves the other violated, and
+  // no freeing can help.
+  QpProblem qp(2, 0);
+  qp.H = Eigen::Matrix2d::Identity();
+  qp.g << 0.3, -0.2;
+  qp.lb << 1.0, -1.0;
+  qp.ub << 0.0, 1.0;
+  GoldfarbIdnani solver(2, 0);
+  QpSolution sol(2, 0);
+  for (const int fixed : {0, 2}) {  // x0 at its lower, then at its upper bound
+    EXPECT_EQ(solver.Solve(qp, &sol, &fixed, 1), QpStatus::kInfeasible) << fixed;
+  }
+  EXPECT_EQ(solver.Solve(qp, &sol), QpStatus::kInfeasible);
+  // An equality bound (lb = ub) is no contradiction.
+  qp.ub[0] = 1.0;
+  const int fixed = 2;
+  ASSERT_EQ(solver.Solve(qp, &sol, &fixed, 1), QpStatus::kOptimal);
+  EXPECT_EQ(sol.z[0], 1.0);
+  EXPECT_NEAR(sol.z[1], 0.2, 1e-15);
+}
+
 TEST(GoldfarbIdnaniWarmStart, EveryBoundGuessedStillGivesTheOptimum) {
   std::mt19937 rng(3);
   for (int trial = 0; trial < 30; ++trial) {

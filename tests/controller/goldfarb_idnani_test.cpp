@@ -188,8 +188,8 @@ namespace nmpc {
 namespace {
 
 TEST(GoldfarbIdnani, SolvesAProblemSmallerThanItsCapacityThroughAView) {
-  // The reduced-space solver's use: a QP held in the leading blocks of larger
-  // storage, solved by a solver sized for the larger one.
+  // A QP held in the leading blocks of larger storage (a horizon shorter than
+  // the one the solver was sized for), solved without allocating.
   std::mt19937 rng(41);
   const int cap_n = 12, cap_m = 9;
   GoldfarbIdnani big(cap_n, cap_m);

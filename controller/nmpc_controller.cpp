@@ -31,7 +31,15 @@ NmpcController::NmpcController(const LumpedConstants& model_constants, const Nmp
       plan_(Eigen::VectorXd::Zero(config.horizon + 1)),
       shifted_(Eigen::VectorXd::Zero(config.horizon + 1)),
       gains_(static_cast<size_t>(config.horizon), Eigen::RowVector4d::Zero()),
-      planned_(Trajectory::Zero(4, config.horizon + 1)) {}
+      planned_(Trajectory::Zero(4, config.horizon + 1)) {
+  // Warm-up: two control steps of a swing from hanging at rest, then Reset.
+  // They touch every page of the workspace and bind every library call, so
+  // that the first real step is not a cold one (1.9 ms instead of ~0.6 on
+  // this machine); Reset leaves nothing of them behind.
+  Step(0.0, M_PI);
+  Step(0.005, M_PI - 0.02);
+  Reset();
+}
 
 void NmpcController::Reset() {
   estimator_.Reset();

@@ -46,7 +46,9 @@ struct ControllerCounters {
 
 class NmpcController {
  public:
-  // Throws std::invalid_argument if the configuration is unusable.
+  // Throws std::invalid_argument if the configuration is unusable. Runs two
+  // warm-up steps (a few ms) and resets, so that the first real step finds
+  // its memory paged in.
   NmpcController(const LumpedConstants& model_constants, const NmpcConfig& config);
 
   void Reset();

@@ -154,6 +154,24 @@ TEST(NmpcController, FeedbackWarmStartFollowsThePreviousPlan) {
   EXPECT_GT(open, 10.0 * feedback) << "open " << open << " feedback " << feedback;
 }
 
+TEST(NmpcController, ResetLeavesNothingOfEarlierSteps) {
+  // What the constructor's warm-up relies on: after Reset, a controller that
+  // has run a swing and a balance commands exactly what a new one does.
+  const double frames[][2] = {{0.0, M_PI}, {0.01, 3.0}, {0.03, 2.7}, {0.1, 0.2}, {0.12, 0.18}};
+  NmpcController used(Model(), NmpcConfig{});
+  for (const auto& f : frames) used.Step(f[0], f[1]);
+  used.Reset();
+  NmpcController fresh(Model(), NmpcConfig{});
+  for (const auto& f : frames) {
+    const ControlRecord a = used.Step(f[0], f[1]);
+    const ControlRecord b = fresh.Step(f[0], f[1]);
+    EXPECT_EQ(a.u, b.u);
+    EXPECT_EQ(a.qp_iterations, b.qp_iterations);
+    EXPECT_TRUE(used.plan() == fresh.plan());
+    EXPECT_TRUE(used.predicted() == fresh.predicted());
+  }
+}
+
 TEST(NmpcController, RejectsUnusableConfiguration) {
   NmpcConfig c;
   c.r = 0.0;

@@ -11,6 +11,7 @@
 
 #include "controller/nmpc_controller.hpp"
 #include "controller/shooting.hpp"
+#include "controller/sqp.hpp"
 #include "plant/physical_parameters.hpp"
 #include "plant/reference_plant.hpp"
 
@@ -66,32 +67,11 @@ void BM_Linearize(benchmark::State& state) {
 // The first QP of the mid-swing step (the inputs start at zero).
 QpProblem MidSwingQp() {
   Shooting s;
-  const NmpcConfig& cfg = s.cfg;
-  const ShootingWorkspace& ws = s.ws;
   State x0;
   x0 << 0.36, 2.05, 2.4, -6.0;
-  Linearize(s.model, s.w, x0, Eigen::VectorXd::Zero(cfg.horizon), &s.ws);
-  const int n = cfg.horizon;
-  QpProblem qp(n + 1, 2 * n);
-  qp.H.setZero();
-  qp.H.topLeftCorner(n, n) = ws.hessian;
-  qp.H(n, n) = 2 * cfg.slack_l2;
-  qp.g.head(n) = ws.gradient;
-  qp.g[n] = cfg.slack_l1;
-  qp.lb.head(n).setConstant(-cfg.u_max);
-  qp.ub.head(n).setConstant(cfg.u_max);
-  qp.lb[n] = 0.0;
-  qp.ub[n] = INFINITY;
-  qp.C.topLeftCorner(n, n) = ws.position_sensitivity;
-  qp.C.bottomLeftCorner(n, n) = -ws.position_sensitivity;
-  qp.C.col(n).setConstant(-1.0);
-  qp.mirrored_pairs = n;  // as the SQP poses it
-  qp.mirrored_columns = n;
-  qp.mirrored_lower_triangular = true;
-  for (int k = 0; k < n; ++k) {
-    qp.d[k] = cfg.p_max - ws.x(0, k + 1);
-    qp.d[n + k] = cfg.p_max + ws.x(0, k + 1);
-  }
+  Linearize(s.model, s.w, x0, Eigen::VectorXd::Zero(s.cfg.horizon), &s.ws);
+  QpProblem qp(s.cfg.horizon + 1, 2 * s.cfg.horizon);
+  BuildNmpcQp(s.ws, s.cfg, Eigen::VectorXd::Zero(s.cfg.horizon + 1), &qp);
   return qp;
 }
 

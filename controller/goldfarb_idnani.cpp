@@ -307,8 +307,8 @@ void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
   }
 }
 
-void GoldfarbIdnani::FixedMultipliers(const QpView& qp, int p, double u_p) {
-  // Stationarity H x + g = sum u_c n_c (+ u_p n_p), read at a fixed variable.
+void GoldfarbIdnani::FixedMultipliers(const QpView& qp) {
+  // Stationarity H x + g = sum u_c n_c, read at a fixed variable.
   for (int b = 0; b < nb_; ++b) {
     const int v = fixed_list_[static_cast<size_t>(b)];
     double acc = qp.H.col(v).dot(x_.head(n_)) + qp.g[v];
@@ -316,14 +316,11 @@ void GoldfarbIdnani::FixedMultipliers(const QpView& qp, int p, double u_p) {
       const int c = active_[static_cast<size_t>(j)];
       if (c >= 2 * n_) acc += u_[j] * qp.C(c - 2 * n_, v);
     }
-    if (p >= 0) acc -= u_p * NormalOn(qp, p, v);
     u_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? acc : -acc;
   }
 }
 
-void GoldfarbIdnani::UnconstrainedMinimum(const QpView& qp) {
-  // x_F = -H_FF^{-1} (g_F + H_FB x_B), with H_FF^{-1} = J J^T.
-  auto rhs = tmp_.head(nf_);
+void GoldfarbIdnani::ReducedGradient(const QpView& qp, Eigen::Ref<Eigen::VectorXd> out) const {
   for (int j = 0; j < nf_; ++j) {
     const int v = free_[static_cast<size_t>(j)];
     double acc = qp.g[v];
@@ -331,8 +328,14 @@ void GoldfarbIdnani::UnconstrainedMinimum(const QpView& qp) {
       const int f = fixed_list_[static_cast<size_t>(b)];
       acc += qp.H(v, f) * x_unconstrained_[f];
     }
-    rhs[j] = acc;
+    out[j] = acc;
   }
+}
+
+void GoldfarbIdnani::UnconstrainedMinimum(const QpView& qp) {
+  // x_F = -H_FF^{-1} (g_F + H_FB x_B), with H_FF^{-1} = J J^T.
+  auto rhs = tmp_.head(nf_);
+  ReducedGradient(qp, rhs);
   auto y = jv_.head(nf_);
   y.noalias() = J().transpose() * rhs;
   auto xf = householder_.head(nf_);
@@ -409,7 +412,7 @@ int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count, boo
       u.noalias() = J().leftCols(q_).transpose() * gradient;
       R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(u);
     }
-    FixedMultipliers(qp, -1, 0.0);
+    FixedMultipliers(qp);
     double largest = 0.0;
     for (int j = 0; j < q_; ++j) largest = std::max(largest, std::abs(u_[j]));
     for (int b = 0; b < nb_; ++b) largest = std::max(largest, std::abs(u_fixed_[b]));
@@ -536,7 +539,7 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     if (status != QpStatus::kNonFinite && status != QpStatus::kNotConvex) {
       // The fixed bounds' multipliers, fresh from stationarity at the answer
       // (rounding can leave them a hair below zero).
-      FixedMultipliers(qp, -1, 0.0);
+      FixedMultipliers(qp);
       for (int b = 0; b < nb_; ++b) {
         const int c = FixedBound(b);
         const double u = std::max(u_fixed_[b], 0.0);
@@ -606,15 +609,8 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
   // never needs it).
   {
     auto xf = householder_.head(nf_);
-    for (int j = 0; j < nf_; ++j) {
-      const int v = free_[static_cast<size_t>(j)];
-      double acc = qp.g[v];
-      for (int b = 0; b < nb_; ++b) {
-        const int f = fixed_list_[static_cast<size_t>(b)];
-        acc += qp.H(v, f) * x_unconstrained_[f];
-      }
-      xf[j] = -acc;
-    }
+    ReducedGradient(qp, xf);
+    xf = -xf;
     L.triangularView<Eigen::Lower>().solveInPlace(xf);
     L.triangularView<Eigen::Lower>().transpose().solveInPlace(xf);
     for (int j = 0; j < nf_; ++j) x_unconstrained_[free_[static_cast<size_t>(j)]] = xf[j];

@@ -10,6 +10,35 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 }
 
+void BuildNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp) {
+  const int n = ws.horizon;
+  const double s = z[n];
+  qp->H.topLeftCorner(n, n) = ws.hessian;
+  qp->H.col(n).head(n).setZero();
+  qp->H.row(n).head(n).setZero();
+  qp->H(n, n) = 2.0 * config.slack_l2;
+  qp->g.head(n) = ws.gradient;
+  qp->g[n] = config.slack_l1 + 2.0 * config.slack_l2 * s;
+  for (int k = 0; k < n; ++k) {
+    qp->lb[k] = -config.u_max - z[k];
+    qp->ub[k] = config.u_max - z[k];
+  }
+  qp->lb[n] = -s;
+  qp->ub[n] = kInf;
+  // Rows k-1: p_k + S_k du - (s + ds) <= p_max, and N + k-1: -p_k - S_k du - (s + ds) <= p_max.
+  qp->C.topLeftCorner(n, n) = ws.position_sensitivity;
+  qp->C.bottomLeftCorner(n, n) = -ws.position_sensitivity;
+  qp->C.col(n).setConstant(-1.0);
+  for (int k = 1; k <= n; ++k) {
+    const double p = ws.x(kP, k);
+    qp->d[k - 1] = config.p_max - p + s;
+    qp->d[n + k - 1] = config.p_max + p + s;
+  }
+  qp->mirrored_pairs = n;  // opposite in du, equal in ds
+  qp->mirrored_columns = n;
+  qp->mirrored_lower_triangular = true;  // row k-1 is d p_k / du: zero beyond u_{k-1}
+}
+
 const char* ToString(SqpStatus s) {
   switch (s) {
     case SqpStatus::kConverged: return "converged";
@@ -40,17 +69,7 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       soc_solution_(config.horizon + 1, 2 * config.horizon),
       soc_remainder_(config.horizon),
       d_saved_(2 * config.horizon),
-      warm_active_(static_cast<size_t>(config.horizon + 1)) {
-  // The parts of the QP that never change: the slack's Hessian entry and
-  // column, and its bound.
-  qp_.H.setZero();
-  qp_.H(n_, n_) = 2.0 * config_.slack_l2;
-  qp_.C.col(n_).setConstant(-1.0);
-  qp_.ub[n_] = kInf;
-  qp_.mirrored_pairs = n_;  // rows +-(p_k + S_k du) - (s + ds) <= ...: opposite in du, equal in ds
-  qp_.mirrored_columns = n_;
-  qp_.mirrored_lower_triangular = true;  // row k-1 is d p_k / du: zero beyond u_{k-1}
-}
+      warm_active_(static_cast<size_t>(config.horizon + 1)) {}
 
 void Sqp::FeedbackGains(std::vector<Eigen::RowVector4d>* gains) const { LqrGains(shooting_, weights_, gains); }
 
@@ -110,8 +129,6 @@ bool Sqp::SecondOrderCorrection(const State& x0, const Eigen::VectorXd& z, const
 }
 
 bool Sqp::RowsActive() const {
-  for (int r = 0; r < 2 * n_; ++r)
-    if (qp_solution_.lambda_rows[r] > 0.0) return true;
   for (int j = 0; j < qp_solution_.active_count; ++j)
     if (qp_solution_.active[static_cast<size_t>(j)] >= 2 * (n_ + 1)) return true;
   return false;
@@ -145,25 +162,7 @@ double Sqp::Objective(const State& x0, const Eigen::VectorXd& z) {
   return f;
 }
 
-void Sqp::BuildQp(const Eigen::VectorXd& z) {
-  const double s = z[n_];
-  qp_.H.topLeftCorner(n_, n_) = shooting_.hessian;
-  qp_.g.head(n_) = shooting_.gradient;
-  qp_.g[n_] = config_.slack_l1 + 2.0 * config_.slack_l2 * s;
-  for (int k = 0; k < n_; ++k) {
-    qp_.lb[k] = -config_.u_max - z[k];
-    qp_.ub[k] = config_.u_max - z[k];
-  }
-  qp_.lb[n_] = -s;
-  // Rows k-1: p_k + S_k du - (s + ds) <= p_max, and N + k-1: -p_k - S_k du - (s + ds) <= p_max.
-  qp_.C.topLeftCorner(n_, n_) = shooting_.position_sensitivity;
-  qp_.C.bottomLeftCorner(n_, n_) = -shooting_.position_sensitivity;
-  for (int k = 1; k <= n_; ++k) {
-    const double p = shooting_.x(kP, k);
-    qp_.d[k - 1] = config_.p_max - p + s;
-    qp_.d[n_ + k - 1] = config_.p_max + p + s;
-  }
-}
+void Sqp::BuildQp(const Eigen::VectorXd& z) { BuildNmpcQp(shooting_, config_, z, &qp_); }
 
 double Sqp::KktResidual(const Eigen::VectorXd& z, double max_violation) const {
   // The QP's stationarity H dz + g + A^T lambda = 0 makes -H dz the gradient

@@ -29,6 +29,13 @@ enum class SqpStatus {
 
 const char* ToString(SqpStatus s);
 
+// The QP of an SQP iteration at the plan z = [u_0..u_{N-1}, s], in the step
+// (du, ds), from the linearisation in ws: bounds -u_max - u <= du <= u_max - u
+// and ds >= -s, rows +-(p_k + S_k du) - (s + ds) <= p_max in mirrored,
+// lower-triangular pairs. qp must be sized (N + 1, 2N); every entry is
+// written. Allocates nothing.
+void BuildNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp);
+
 struct SqpIterate {
   double merit_before = 0.0;  // phi at the start of the iteration
   double merit_after = 0.0;   // phi at the accepted point (same penalty)

@@ -15,6 +15,7 @@
 
 #include "controller/nmpc_config.hpp"
 #include "controller/shooting.hpp"
+#include "controller/sqp.hpp"
 #include "plant/physical_parameters.hpp"
 #include "tests/controller/qp_test_support.hpp"
 
@@ -30,34 +31,17 @@ std::vector<int> AllBounds(int n) {
   return g;
 }
 
-// The NMPC's QP in (du, ds) at the plan u from x0, as the SQP poses it:
+// The NMPC's QP at the plan u (slack zero) from x0, as the SQP poses it:
 // 61 variables, input bounds, the 120 mirrored position rows.
 QpProblem NmpcQp(const State& x0, const Eigen::VectorXd& u) {
   const NmpcConfig cfg;
   const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps);
   ShootingWorkspace ws(cfg.horizon, cfg.euler_substeps);
   Linearize(model, CostWeightsOf(cfg), x0, u, &ws);
-  const int n = cfg.horizon;
-  QpProblem qp(n + 1, 2 * n);
-  qp.H.setZero();
-  qp.H.topLeftCorner(n, n) = ws.hessian;
-  qp.H(n, n) = 2.0 * cfg.slack_l2;
-  qp.g.head(n) = ws.gradient;
-  qp.g[n] = cfg.slack_l1;
-  qp.lb.head(n) = -cfg.u_max - u.array();
-  qp.ub.head(n) = cfg.u_max - u.array();
-  qp.lb[n] = 0.0;
-  qp.ub[n] = kInf;
-  qp.C.topLeftCorner(n, n) = ws.position_sensitivity;
-  qp.C.bottomLeftCorner(n, n) = -ws.position_sensitivity;
-  qp.C.col(n).setConstant(-1.0);
-  for (int k = 0; k < n; ++k) {
-    qp.d[k] = cfg.p_max - ws.x(kP, k + 1);
-    qp.d[n + k] = cfg.p_max + ws.x(kP, k + 1);
-  }
-  qp.mirrored_pairs = n;
-  qp.mirrored_columns = n;
-  qp.mirrored_lower_triangular = true;
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(cfg.horizon + 1);
+  z.head(cfg.horizon) = u;
+  QpProblem qp(cfg.horizon + 1, 2 * cfg.horizon);
+  BuildNmpcQp(ws, cfg, z, &qp);
   return qp;
 }
 
@@ -95,6 +79,17 @@ TEST(GoldfarbIdnaniWarmStart, MatchesEnumerationWhateverTheGuess) {
   EXPECT_GT(freed, 20) << "the guesses never had to be corrected";
 }
 
+// A warm-started answer against the cold one and the KKT conditions (the
+// fixed bounds' multipliers included).
+void ExpectTheColdAnswer(const QpProblem& qp, const QpSolution& sol, const QpSolution& reference, int label) {
+  EXPECT_LT((sol.z - reference.z).lpNorm<Eigen::Infinity>(), 1e-9) << label;
+  EXPECT_NEAR(sol.objective, reference.objective, 1e-9 * (1.0 + std::abs(reference.objective))) << label;
+  const Kkt k = KktResiduals(qp, sol);
+  EXPECT_LT(k.stationarity, 1e-8 * (1.0 + qp.g.lpNorm<Eigen::Infinity>())) << label;
+  EXPECT_LT(k.primal, 1e-8) << label;
+  EXPECT_LT(k.dual, 1e-12) << label;
+}
+
 TEST(GoldfarbIdnaniWarmStart, MatchesTheColdSolveOnNmpcQps) {
   // Mid-swing NMPC QPs, each warm-started with the active set of the QP at
   // the previous SQP iterate (most inputs at a bound, many guessed wrong).
@@ -115,12 +110,7 @@ TEST(GoldfarbIdnaniWarmStart, MatchesTheColdSolveOnNmpcQps) {
     ASSERT_EQ(cold.Solve(qp, &reference), QpStatus::kOptimal);
     ASSERT_EQ(warm.Solve(qp, &sol, first.active.data(), first.active_count), QpStatus::kOptimal) << trial;
     EXPECT_GT(warm.fixed_by_guess(), 0) << trial;
-    EXPECT_LT((sol.z - reference.z).lpNorm<Eigen::Infinity>(), 1e-9) << trial;
-    EXPECT_NEAR(sol.objective, reference.objective, 1e-9 * (1.0 + std::abs(reference.objective))) << trial;
-    const Kkt k = KktResiduals(qp, sol);  // the fixed bounds' multipliers included
-    EXPECT_LT(k.stationarity, 1e-8 * (1.0 + qp.g.lpNorm<Eigen::Infinity>())) << trial;
-    EXPECT_LT(k.primal, 1e-8) << trial;
-    EXPECT_LT(k.dual, 1e-12) << trial;
+    ExpectTheColdAnswer(qp, sol, reference, trial);
     corrected += warm.freed() > 0;
   }
   EXPECT_GT(corrected, 0) << "the test should exercise freeing";
@@ -140,10 +130,7 @@ TEST(GoldfarbIdnaniWarmStart, AChainOfWarmStartsStaysOnTheColdAnswers) {
     const QpProblem qp = NmpcQp(x0, u);
     ASSERT_EQ(cold.Solve(qp, &reference), QpStatus::kOptimal);
     ASSERT_EQ(warm.Solve(qp, &sol, guess.data(), static_cast<int>(guess.size())), QpStatus::kOptimal) << step;
-    EXPECT_LT((sol.z - reference.z).lpNorm<Eigen::Infinity>(), 1e-9) << step;
-    const Kkt k = KktResiduals(qp, sol);
-    EXPECT_LT(k.stationarity, 1e-8 * (1.0 + qp.g.lpNorm<Eigen::Infinity>())) << step;
-    EXPECT_LT(k.dual, 1e-12) << step;
+    ExpectTheColdAnswer(qp, sol, reference, step);
     freed += warm.freed();
     guess.assign(sol.active.begin(), sol.active.begin() + sol.active_count);
     u = Stepped(u, sol);

@@ -79,13 +79,7 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
     const double ratio = dt > 0.0 ? dt / config_.sample_s : 1.0;
     const int shift = std::clamp(static_cast<int>(std::lround(std::isfinite(ratio) ? ratio : 1.0)), 1, n);
     if (config_.warm_start == WarmStart::kFeedback && has_gains_ && x0.allFinite()) {
-      State x = x0;
-      for (int k = 0; k < n; ++k) {
-        const int i = std::min(k + shift, n - 1);
-        const double u = plan_[i] + gains_[static_cast<size_t>(i)].dot(x - planned_.col(std::min(k + shift, n)));
-        shifted_[k] = std::clamp(u, -config_.u_max, config_.u_max);
-        x = model_.Step(x, shifted_[k]);
-      }
+      sqp_.FeedbackStart(x0, plan_, shift, gains_, planned_, &shifted_);
     } else {
       for (int k = 0; k < n; ++k) shifted_[k] = plan_[std::min(k + shift, n - 1)];
     }

@@ -61,6 +61,7 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       qp_solver_(config.horizon + 1, 2 * config.horizon, GoldfarbIdnaniOptions{config.max_qp_iterations, 1e-9}),
       trial_(config.horizon + 1),
       start_(config.horizon + 1),
+      rolled_u_(config.horizon),
       trial_x_(4, config.horizon + 1),
       trial_substeps_(4, config.horizon * config.euler_substeps),
       predicted_(4, config.horizon + 1),
@@ -72,6 +73,24 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       warm_active_(static_cast<size_t>(config.horizon + 1)) {}
 
 void Sqp::FeedbackGains(std::vector<Eigen::RowVector4d>* gains) const { LqrGains(shooting_, weights_, gains); }
+
+void Sqp::FeedbackStart(const State& x0, const Eigen::VectorXd& plan, int shift,
+                        const std::vector<Eigen::RowVector4d>& gains, const Trajectory& planned,
+                        Eigen::VectorXd* start) {
+  // The rollout goes straight into the workspace, substeps recorded, as
+  // LinearizeAlong needs it.
+  const int m = model_.substeps();
+  shooting_.x.col(0) = x0;
+  for (int k = 0; k < n_; ++k) {
+    const int i = std::min(k + shift, n_ - 1);
+    const double u = plan[i] + gains[static_cast<size_t>(i)].dot(shooting_.x.col(k) - planned.col(std::min(k + shift, n_)));
+    (*start)[k] = std::clamp(u, -config_.u_max, config_.u_max);
+    shooting_.x.col(k + 1) = model_.Step(shooting_.x.col(k), (*start)[k], shooting_.substeps.col(k * m).data());
+  }
+  rolled_x0_ = x0;
+  rolled_u_ = start->head(n_);
+  start_rolled_out_ = true;
+}
 
 void Sqp::ShiftWarmStart(int samples) {
   // Numbering of the QP (n = N + 1 variables, 2N rows): lower bounds [0, n),
@@ -201,7 +220,10 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
   // needs no extra rollout: the linearisation's, then each accepted trial's.
   const Trajectory* z_rollout = nullptr;
   double z_objective = 0.0;
-  bool rollout_in_workspace = false;  // shooting_ holds z's rollout (an accepted trial's)
+  // shooting_ holds z's rollout: FeedbackStart's for this start, or later an
+  // accepted trial's.
+  bool rollout_in_workspace = start_rolled_out_ && x0 == rolled_x0_ && z.head(n_) == rolled_u_;
+  start_rolled_out_ = false;
 
   for (int it = 0; it < config_.max_sqp_iterations; ++it) {
     if (rollout_in_workspace) {

@@ -79,12 +79,22 @@ class Sqp {
   // The QP warm start: the last QP's active set, shifted by `samples` when
   // the plan is (constraints on u_k and p_k move to k - samples), or forgotten.
   void ShiftWarmStart(int samples);
-  void ResetWarmStart() { warm_count_ = 0; }
+  void ResetWarmStart() {
+    warm_count_ = 0;
+    start_rolled_out_ = false;
+  }
   // Wall time spent in cost-function evaluations (rollouts) by the last
   // Solve, and their number: the paper's Fig. 7 (bottom).
   // Time-varying LQR gains along the last linearisation (u_k = u_k* + K_k
   // (x_k - x_k*) keeps a rollout near the planned one); O(N) 4x4 products.
   void FeedbackGains(std::vector<Eigen::RowVector4d>* gains) const;
+  // The feedback warm start: from x0, u_k = clip(plan_{k+s} + K_{k+s} (x_k -
+  // planned_{k+s})) (the last index repeated past the horizon), into
+  // start[0..N-1]. Its rollout is kept, so that the next Solve from x0 and
+  // this start linearises along it instead of rolling out again.
+  void FeedbackStart(const State& x0, const Eigen::VectorXd& plan, int shift,
+                     const std::vector<Eigen::RowVector4d>& gains, const Trajectory& planned,
+                     Eigen::VectorXd* start);
   double cost_eval_time_s() const { return cost_eval_time_s_; }
   int cost_evals() const { return cost_evals_; }
 
@@ -115,6 +125,10 @@ class Sqp {
   GoldfarbIdnani qp_solver_;
   Eigen::VectorXd trial_;
   Eigen::VectorXd start_;
+  // FeedbackStart's rollout in shooting_ is of these, until the next Solve.
+  bool start_rolled_out_ = false;
+  State rolled_x0_ = State::Zero();
+  Eigen::VectorXd rolled_u_;
   Trajectory trial_x_;
   SubstepStates trial_substeps_;  // with trial_x_: what the next LinearizeAlong needs
   double trial_objective_ = 0.0;  // f at trial_, from its rollout

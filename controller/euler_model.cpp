@@ -1,15 +1,51 @@
 #include "controller/euler_model.hpp"
 
+#include <cmath>
+
 namespace nmpc {
+namespace {
+// (sin, cos) of theta_new from those of theta_old. The increment is the
+// difference of the two stored angles, not delta omega, so that the pair
+// follows the rounded angle the state holds, not the unrounded sum.
+void AdvanceAngle(double theta_old, double theta_new, double* s, double* c) {
+  const double h = theta_new - theta_old;
+  if (std::abs(h) > 0.1) {  // beyond the series' range (|omega| > 40 rad/s)
+    *s = std::sin(theta_new);
+    *c = std::cos(theta_new);
+    return;
+  }
+  // Taylor series to h^11 and h^12 (next terms below 1e-22 for |h| <= 0.1),
+  // grouped by powers h^2, h^4, h^8 (Estrin): the rollout is a chain of
+  // dependent substeps, so the series' latency counts, not its flops.
+  const double h2 = h * h, h4 = h2 * h2, h8 = h4 * h4;
+  const double sin_h = h * ((1.0 - h2 / 6.0) + h4 * (1.0 / 120.0 - h2 / 5040.0) +
+                            h8 * (1.0 / 362880.0 - h2 / 39916800.0));
+  const double cos_h_minus_1 = h2 * ((-0.5 + h2 / 24.0) + h4 * (-1.0 / 720.0 + h2 / 40320.0) +
+                                     h8 * (-1.0 / 3628800.0 + h2 / 479001600.0));
+  const double s0 = *s, c0 = *c;
+  *s = s0 + (s0 * cos_h_minus_1 + c0 * sin_h);
+  *c = c0 + (c0 * cos_h_minus_1 - s0 * sin_h);
+}
+
+void Record(double* out, const State& x, double s, double c) {
+  for (int j = 0; j < 4; ++j) out[j] = x[j];
+  out[4] = s;
+  out[5] = c;
+}
+}  // namespace
 
 EulerModel::EulerModel(const LumpedConstants& constants, double sample_s, int substeps)
     : constants_(constants), sample_s_(sample_s), substeps_(substeps), delta_(sample_s / substeps) {}
 
 State EulerModel::Step(const State& x, double u, double* entering) const {
   State xi = x;
+  double s = std::sin(x[kTheta]), c = std::cos(x[kTheta]);
   for (int i = 0; i < substeps_; ++i) {
-    if (entering) Eigen::Map<State>(entering + 4 * i) = xi;
-    xi += delta_ * CartPoleRhs(constants_, xi, u);
+    if (entering) Record(entering + kRecord * i, xi, s, c);
+    const State xdot = CartPoleRhs(constants_, xi, s, c, u);
+    const double theta_old = xi[kTheta];
+    xi += delta_ * xdot;
+    if (i + 1 < substeps_) AdvanceAngle(theta_old, xi[kTheta], &s, &c);
   }
   return xi;
 }
@@ -41,7 +77,8 @@ void EulerModel::JacobiansAlong(const double* entering, double u, StateMatrix* A
   State xdot, gu;
   StateMatrix gx;
   for (int i = 0; i < substeps_; ++i) {
-    CartPoleRhsJacobians(constants_, Eigen::Map<const State>(entering + 4 * i), u, &xdot, &gx, &gu);
+    const double* record = entering + kRecord * i;
+    CartPoleRhsJacobians(constants_, Eigen::Map<const State>(record), record[4], record[5], u, &xdot, &gx, &gu);
     ChainSubstep(delta_, gx, gu, &ab);
   }
   *A = ab.leftCols<4>();
@@ -58,11 +95,14 @@ void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateM
   State xi = x;
   State xdot, gu;
   StateMatrix gx;
+  double s = std::sin(x[kTheta]), c = std::cos(x[kTheta]);
   for (int i = 0; i < substeps_; ++i) {
-    if (entering) Eigen::Map<State>(entering + 4 * i) = xi;
-    CartPoleRhsJacobians(constants_, xi, u, &xdot, &gx, &gu);
+    if (entering) Record(entering + kRecord * i, xi, s, c);
+    CartPoleRhsJacobians(constants_, xi, s, c, u, &xdot, &gx, &gu);
     ChainSubstep(delta_, gx, gu, &ab);
+    const double theta_old = xi[kTheta];
     xi += delta_ * xdot;
+    if (i + 1 < substeps_) AdvanceAngle(theta_old, xi[kTheta], &s, &c);
   }
   *next = xi;
   *A = ab.leftCols<4>();

@@ -2,6 +2,13 @@
 // The controller's discrete-time model (the paper's Section IV-A): eq. (17)
 // advanced by M explicit Euler substeps of delta = Delta / M with the input
 // held, and its exact Jacobians through the substeps.
+//
+// sin(theta) and cos(theta) are evaluated once per sample and advanced
+// through the substeps by angle addition, the increment's sine and cosine
+// by their Taylor series (|omega delta| is a few hundredths of a radian;
+// truncated at rounding level): the library's sincos at every substep was a
+// third of a rollout's time. The result differs from the plain substeps in
+// the last bits only (tests/controller/euler_model_test.cpp).
 
 #include "plant/cartpole_ode.hpp"
 
@@ -11,14 +18,18 @@ class EulerModel {
  public:
   EulerModel(const LumpedConstants& constants, double sample_s, int substeps);
 
-  // x_{k+1} = f(x_k, u_k); when `entering` is given, the state entering each
-  // substep goes there (4 x M, column-major), for JacobiansAlong.
+  // What Step records of each substep: the entering state and sin, cos of
+  // its theta.
+  static constexpr int kRecord = 6;
+
+  // x_{k+1} = f(x_k, u_k); when `entering` is given, each substep's record
+  // goes there (kRecord x M, column-major), for JacobiansAlong.
   State Step(const State& x, double u, double* entering = nullptr) const;
-  // A = df/dx and B = df/du along substep states recorded by Step: the
+  // A = df/dx and B = df/du along the substeps recorded by Step: the
   // substeps' Jacobians are independent of each other here, unlike in
   // StepWithJacobians, where each waits for the state before it.
   void JacobiansAlong(const double* entering, double u, StateMatrix* A, State* B) const;
-  // Same, with A = df/dx and B = df/du (and the substep states, when given).
+  // Same, with A = df/dx and B = df/du (and the substeps' records, when given).
   void StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B,
                          double* entering = nullptr) const;
 

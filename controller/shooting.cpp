@@ -24,7 +24,7 @@ CostWeights CostWeightsOf(const NmpcConfig& config) {
 ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
     : horizon(n),
       x(4, n + 1),
-      substeps(4, n * substeps_per_sample),
+      substeps(EulerModel::kRecord, n * substeps_per_sample),
       A(static_cast<size_t>(n)),
       B(static_cast<size_t>(n)),
       P(static_cast<size_t>(n) + 1),

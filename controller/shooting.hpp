@@ -23,8 +23,8 @@
 namespace nmpc {
 
 using Trajectory = Eigen::Matrix<double, 4, Eigen::Dynamic>;  // column k = x_k
-// Column k M + i: the state entering substep i of sample k (M substeps).
-using SubstepStates = Eigen::Matrix<double, 4, Eigen::Dynamic>;
+// Column k M + i: EulerModel::Step's record of substep i of sample k (M substeps).
+using SubstepStates = Eigen::Matrix<double, EulerModel::kRecord, Eigen::Dynamic>;
 
 struct CostWeights {
   State q = State::Zero();          // diag(Q)
@@ -40,7 +40,7 @@ struct ShootingWorkspace {
   ShootingWorkspace(int horizon, int substeps_per_sample);
   int horizon;
   Trajectory x;                        // 4 x (N+1)
-  SubstepStates substeps;              // 4 x (N M)
+  SubstepStates substeps;              // kRecord x (N M)
   std::vector<StateMatrix> A;          // N, A_k = df/dx at (x_k, u_k)
   std::vector<State> B;                // N
   std::vector<StateMatrix> P;          // N+1 (entries 1..N used)
@@ -52,7 +52,7 @@ struct ShootingWorkspace {
 };
 
 // Rollout and cost only; fills `x` (4 x (N+1)) and, when given, the substep
-// states (4 x N M). Allocates nothing.
+// records (kRecord x N M). Allocates nothing.
 double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, Trajectory* x,
                SubstepStates* substeps = nullptr);

@@ -63,7 +63,7 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       start_(config.horizon + 1),
       rolled_u_(config.horizon),
       trial_x_(4, config.horizon + 1),
-      trial_substeps_(4, config.horizon * config.euler_substeps),
+      trial_substeps_(EulerModel::kRecord, config.horizon * config.euler_substeps),
       predicted_(4, config.horizon + 1),
       hz_(config.horizon + 1),
       trace_(static_cast<size_t>(config.max_sqp_iterations)),

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "plant/physical_parameters.hpp"
@@ -42,13 +43,38 @@ TEST(EulerModel, JacobiansMatchCentralDifferences) {
 }
 
 TEST(EulerModel, IsMExplicitEulerSubsteps) {
+  // The model advances sin and cos by angle addition (a series for the
+  // increment up to |omega delta| = 0.1, the library beyond); the plain
+  // substeps call sin and cos every time. Angular rates on both sides of
+  // the switch (40 rad/s at delta = 2.5 ms).
   const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
   const EulerModel model(c, 0.025, 10);
-  State x;
-  x << 0.1, 3.0, 0.2, -1.0;
-  State y = x;
-  for (int i = 0; i < 10; ++i) y = y + 0.0025 * CartPoleRhs(c, y, 0.3);
-  EXPECT_LT((model.Step(x, 0.3) - y).lpNorm<Eigen::Infinity>(), 1e-15);
+  for (double omega : {-1.0, 12.0, -35.0, 39.9, 45.0, -70.0}) {
+    State x;
+    x << 0.1, 3.0, 0.2, omega;
+    State y = x;
+    for (int i = 0; i < 10; ++i) y = y + 0.0025 * CartPoleRhs(c, y, 0.3);
+    EXPECT_LT((model.Step(x, 0.3) - y).lpNorm<Eigen::Infinity>(), 1e-15 * (1.0 + y.lpNorm<Eigen::Infinity>()))
+        << "omega " << omega;
+  }
+}
+
+TEST(EulerModel, RecordsTheSineAndCosineOfEachSubstepsAngle) {
+  const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
+  const EulerModel model(c, 0.025, 10);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  Eigen::Matrix<double, EulerModel::kRecord, Eigen::Dynamic> record(EulerModel::kRecord, 10);
+  for (int trial = 0; trial < 200; ++trial) {
+    State x;
+    x << 0.5 * U(rng), 20.0 * U(rng), 3.0 * U(rng), 50.0 * U(rng);
+    model.Step(x, 0.5 * U(rng), record.data());
+    for (int i = 0; i < 10; ++i) {
+      const double theta = record(kTheta, i);
+      EXPECT_NEAR(record(4, i), std::sin(theta), 4e-15) << "trial " << trial << " substep " << i;
+      EXPECT_NEAR(record(5, i), std::cos(theta), 4e-15) << "trial " << trial << " substep " << i;
+    }
+  }
 }
 
 TEST(EulerModel, JacobiansAlongRecordedSubstepsMatchTheChainedOnes) {
@@ -65,9 +91,9 @@ TEST(EulerModel, JacobiansAlongRecordedSubstepsMatchTheChainedOnes) {
     State next, B, B_along;
     StateMatrix A, A_along;
     model.StepWithJacobians(x, u, &next, &A, &B);
-    Eigen::Matrix<double, 4, Eigen::Dynamic> entering(4, substeps);
+    Eigen::Matrix<double, EulerModel::kRecord, Eigen::Dynamic> entering(EulerModel::kRecord, substeps);
     EXPECT_EQ(model.Step(x, u, entering.data()), model.Step(x, u));
-    EXPECT_EQ(entering.col(0), x);
+    EXPECT_TRUE(entering.col(0).head<4>() == x);
     model.JacobiansAlong(entering.data(), u, &A_along, &B_along);
     EXPECT_LT((A_along - A).lpNorm<Eigen::Infinity>(), 1e-14 * (1.0 + A.lpNorm<Eigen::Infinity>())) << substeps;
     EXPECT_LT((B_along - B).lpNorm<Eigen::Infinity>(), 1e-14 * (1.0 + B.lpNorm<Eigen::Infinity>())) << substeps;

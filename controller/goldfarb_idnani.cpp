@@ -90,6 +90,7 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       position_(static_cast<size_t>(max_variables)),
       fixed_list_(static_cast<size_t>(max_variables)),
       side_(static_cast<size_t>(max_variables)),
+      flipped_(static_cast<size_t>(max_variables)),
       row_index_(static_cast<size_t>(max_variables)) {}
 
 double GoldfarbIdnani::Slack(const QpView& qp, int c) const {
@@ -392,8 +393,9 @@ int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count, boo
   }
   // The minimum with the fixed variables at their bounds and the guessed rows
   // as equalities, x = x_u + J_1 w with R^T w = b - N^T x_u, its multipliers
-  // u = R^{-1} J_1^T (H x + g) and the fixed bounds' from stationarity; drop
-  // (or free) every negative one and repeat until none is.
+  // u = R^{-1} J_1^T (H x + g) and the fixed bounds' from stationarity; act
+  // on the negative ones and repeat until none is (a round drops, frees or
+  // moves at least one, and each input moves once at most: a bounded loop).
   for (;;) {
     x_.head(n_) = x_unconstrained_.head(n_);
     if (q_ > 0) {
@@ -418,29 +420,46 @@ int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count, boo
     for (int b = 0; b < nb_; ++b) largest = std::max(largest, std::abs(u_fixed_[b]));
     const double threshold = -1e-12 * (1.0 + largest);
 
-    // Drop every negative multiplier of this round at once (from the back,
-    // so that positions stay valid), then re-solve; usually one round.
+    // Each round acts on the clearly negative multipliers only, those below
+    // half the most negative, and re-solves: dropping every negative one at
+    // once also drops constraints that only looked wrong because of the
+    // others (a bang-bang plan whose switch moved by a sample makes its
+    // neighbours' multipliers negative too), which the dual method then has
+    // to add back one by one. A wrongly fixed input is first moved to its
+    // other bound (a moved switch puts it there; the factors do not change),
+    // and freed only if that is wrong too.
+    double worst = threshold;
+    for (int j = 0; j < q_; ++j) worst = std::min(worst, u_[j]);
+    for (int b = 0; b < nb_; ++b) worst = std::min(worst, u_fixed_[b]);
+    if (worst >= threshold) break;
+    const double cut = 0.5 * worst;
     int dropped = 0;
     for (int j = q_ - 1; j >= 0; --j) {
-      if (u_[j] < threshold) {
+      if (u_[j] <= cut) {
         DropFromFactors(j);
         ++dropped;
       }
     }
-    bool freed = false;
+    bool bounds_changed = false;
     for (int b = nb_ - 1; b >= 0; --b) {
-      if (u_fixed_[b] < threshold) {
-        FormJ();
-        if (!FreeVariable(qp, b)) {
-          *not_convex = true;
-          return changes;
-        }
-        freed = true;
-        ++dropped;
+      if (u_fixed_[b] > cut) continue;
+      FormJ();
+      bounds_changed = true;
+      const int v = fixed_list_[static_cast<size_t>(b)];
+      if (!flipped_[static_cast<size_t>(v)] && std::isfinite(qp.lb[v]) && std::isfinite(qp.ub[v])) {
+        flipped_[static_cast<size_t>(v)] = 1;
+        is_active_[static_cast<size_t>(FixedBound(b))] = 0;
+        side_[static_cast<size_t>(v)] = static_cast<signed char>(-side_[static_cast<size_t>(v)]);
+        is_active_[static_cast<size_t>(FixedBound(b))] = 1;
+        x_unconstrained_[v] = side_[static_cast<size_t>(v)] < 0 ? qp.lb[v] : qp.ub[v];
+        ++moved_;
+      } else if (!FreeVariable(qp, b)) {
+        *not_convex = true;
+        return changes;
       }
+      ++dropped;
     }
-    if (dropped == 0) break;
-    if (freed) UnconstrainedMinimum(qp);
+    if (bounds_changed) UnconstrainedMinimum(qp);
     changes += dropped;
   }
   return changes;
@@ -516,6 +535,7 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
   nf_ = 0;
   fixed_by_guess_ = 0;
   freed_ = 0;
+  moved_ = 0;
   out->iterations = 0;
   out->active_count = 0;
   if (n < 1 || n > max_n_ || m > max_m_) {  // a caller's sizing error: report, never write out of range
@@ -636,6 +656,7 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     row_threshold_[r] = std::isfinite(qp.d[r]) ? -tol * (1.0 + std::abs(qp.d[r]) / norm) : -kInf;
   }
   if (nb_ > 0 || (guess && guess_count > 0)) {
+    std::fill(flipped_.begin(), flipped_.begin() + n, 0);
     bool not_convex = false;
     out->iterations += WarmStart(qp, guess, guess && guess_count > 0 ? guess_count : 0, &not_convex);
     if (not_convex) return finish(QpStatus::kNotConvex);

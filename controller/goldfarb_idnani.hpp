@@ -45,9 +45,11 @@ class GoldfarbIdnani {
   // `guess` (optional): constraints believed active, e.g. the previous QP's,
   // in the numbering of QpSolution::active. Its finite bounds fix their
   // variables; its rows are put into the factors. Multipliers of this start
-  // that are negative are dropped (rows) or freed (bounds) until none is; the
-  // dual method then goes on from that dual-feasible point, so the result is
-  // the same optimum, reached in fewer active-set changes.
+  // that are negative are dropped (rows) or, for bounds, the variable moved
+  // to its other bound once and freed if that is wrong as well, a few at a
+  // time, until none is; the dual method then goes on from that
+  // dual-feasible point, so the result is the same optimum, reached in
+  // fewer active-set changes.
   // The problem may be smaller than the solver's capacity; `out` must hold at
   // least its (n, m), and only the leading n (m) entries are written.
   QpStatus Solve(const QpView& qp, QpSolution* out, const int* guess = nullptr, int guess_count = 0);
@@ -59,6 +61,8 @@ class GoldfarbIdnani {
   // had to be freed on the way (0 when the guess's bounds were right).
   int fixed_by_guess() const { return fixed_by_guess_; }
   int freed() const { return freed_; }
+  // ... and how many the warm start moved to their other bound instead.
+  int moved() const { return moved_; }
 
  private:
   // Constraint index c: [0, n) lower bound on z_c; [n, 2n) upper bound on
@@ -109,10 +113,11 @@ class GoldfarbIdnani {
   // +1 upper; 0 free).
   std::vector<int> free_, position_, fixed_list_;
   std::vector<signed char> side_;
+  std::vector<char> flipped_;  // per variable: moved to its other bound by the warm start
   std::vector<int> row_index_;  // scratch: the active rows' indices
   int nf_ = 0, nb_ = 0;
   int q_ = 0;
-  int fixed_by_guess_ = 0, freed_ = 0;
+  int fixed_by_guess_ = 0, freed_ = 0, moved_ = 0;
 };
 
 }  // namespace nmpc

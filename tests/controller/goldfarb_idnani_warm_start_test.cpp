@@ -53,7 +53,7 @@ Eigen::VectorXd Stepped(const Eigen::VectorXd& u, const QpSolution& s) {
 TEST(GoldfarbIdnaniWarmStart, MatchesEnumerationWhateverTheGuess) {
   std::mt19937 rng(31);
   std::uniform_int_distribution<int> coin(0, 1);
-  int freed = 0;
+  int freed = 0, moved = 0;
   for (int trial = 0; trial < 150; ++trial) {
     const int n = 2 + trial % 4, m = trial % 5;
     const QpProblem qp = RandomQp(rng, n, m, 0.7);
@@ -75,8 +75,10 @@ TEST(GoldfarbIdnaniWarmStart, MatchesEnumerationWhateverTheGuess) {
     EXPECT_LT(k.dual, 1e-12) << trial;
     EXPECT_LT(k.complementarity, 1e-8) << trial;
     freed += solver.freed() > 0;
+    moved += solver.moved() > 0;
   }
   EXPECT_GT(freed, 20) << "the guesses never had to be corrected";
+  EXPECT_GT(moved, 20) << "no fixed variable was ever moved to its other bound";
 }
 
 // A warm-started answer against the cold one and the KKT conditions (the
@@ -114,6 +116,42 @@ TEST(GoldfarbIdnaniWarmStart, MatchesTheColdSolveOnNmpcQps) {
     corrected += warm.freed() > 0;
   }
   EXPECT_GT(corrected, 0) << "the test should exercise freeing";
+}
+
+TEST(GoldfarbIdnaniWarmStart, AMovedSwitchIsUndoneByMovingTheInputs) {
+  // A bang-bang answer whose switches the guess places a sample or two
+  // late: the inputs on the wrong side are guessed at their other bound.
+  // The warm start moves them over (or frees them) and must still end on
+  // the cold answer.
+  State x0;
+  x0 << 0.36, 2.05, 2.4, -6.0;
+  const QpProblem qp = NmpcQp(x0, Eigen::VectorXd::Zero(60));
+  const int n = qp.num_variables(), m = qp.num_rows();
+  GoldfarbIdnani cold(n, m, {2000, 1e-9}), warm(n, m, {2000, 1e-9});
+  QpSolution reference(n, m), sol(n, m);
+  ASSERT_EQ(cold.Solve(qp, &reference), QpStatus::kOptimal);
+  // Side of each input at the answer: -1 lower, +1 upper, 0 neither.
+  std::vector<int> side(static_cast<size_t>(n - 1), 0);
+  for (int i = 0; i < reference.active_count; ++i) {
+    const int c = reference.active[static_cast<size_t>(i)];
+    if (c < n - 1) side[static_cast<size_t>(c)] = -1;
+    else if (c >= n && c < 2 * n - 1) side[static_cast<size_t>(c - n)] = 1;
+  }
+  int switches = 0;
+  for (int shift : {1, 2}) {
+    // Each input takes the side of the one `shift` samples earlier.
+    std::vector<int> guess;
+    for (int k = 0; k < n - 1; ++k) {
+      const int s = side[static_cast<size_t>(std::max(0, k - shift))];
+      if (s < 0) guess.push_back(k);
+      if (s > 0) guess.push_back(n + k);
+      switches += s != 0 && side[static_cast<size_t>(k)] == -s;
+    }
+    ASSERT_EQ(warm.Solve(qp, &sol, guess.data(), static_cast<int>(guess.size())), QpStatus::kOptimal) << shift;
+    ExpectTheColdAnswer(qp, sol, reference, shift);
+    EXPECT_GT(warm.moved(), 0) << shift;
+  }
+  EXPECT_GT(switches, 2) << "the answer should be bang-bang with switches to move";
 }
 
 TEST(GoldfarbIdnaniWarmStart, AChainOfWarmStartsStaysOnTheColdAnswers) {

@@ -7,7 +7,7 @@ namespace {
 // (sin, cos) of theta_new from those of theta_old. The increment is the
 // difference of the two stored angles, not delta omega, so that the pair
 // follows the rounded angle the state holds, not the unrounded sum.
-void AdvanceAngle(double theta_old, double theta_new, double* s, double* c) {
+inline void AdvanceAngle(double theta_old, double theta_new, double* s, double* c) {
   const double h = theta_new - theta_old;
   if (std::abs(h) > 0.1) {  // beyond the series' range (|omega| > 40 rad/s)
     *s = std::sin(theta_new);

@@ -31,7 +31,8 @@ ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
       adjoint(static_cast<size_t>(n) + 1),
       hessian(n, n),
       gradient(n),
-      position_sensitivity(n, n) {}
+      position_sensitivity(n, n),
+      forward_sensitivity(4, n) {}
 
 double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, Trajectory* x,
@@ -84,39 +85,31 @@ void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, 
   // dV/du_j = 2 r u_j + 2 B_j^T mu_{j+1}
   for (int j = 0; j < n; ++j) ws->gradient[j] = 2.0 * (w.r * u[j] + ws->B[j].dot(ws->adjoint[j + 1]));
 
-  // The Hessian's column i and the position sensitivities' row i share one
-  // backward recursion from j = i: V <- A_{j+1}^T V with V_i = [P_{i+1} B_i, e_p],
-  // H(j, i) = 2 B_j^T V.col(0) and S(i, j) = d p_{i+1} / d u_j = B_j^T V.col(1).
-  // Four values of i go together, so that each step is one 4 x 4 by 4 x 8
-  // product (independent columns, not a chain of dependent 4 x 4 ones).
+  // Column i of the Hessian (entries 0..i) and row i of the position
+  // sensitivities come from one forward sweep: G_{i+1} = [A_i G_i, B_i]
+  // holds d x_{i+1} / d u_j for j <= i, so H(j, i) = 2 G_{i+1}(j)^T P_{i+1} B_i
+  // (+ 2 r on the diagonal) and S(i, j) = G_{i+1}(p, j). Each step is one
+  // 4 x 4 by 4 x i product of independent columns: 10 N^2 multiply-adds in
+  // all, and G fits in L1.
   Eigen::MatrixXd& H = ws->hessian;
   Eigen::MatrixXd& S = ws->position_sensitivity;
   S.setZero();
-  constexpr int kBlock = 4;
-  using Block = Eigen::Matrix<double, 4, 2 * kBlock>;
-  for (int i0 = 0; i0 < n; i0 += kBlock) {
-    const int width = std::min(kBlock, n - i0);
-    const int i_end = i0 + width - 1;
-    Block V = Block::Zero();  // columns of values of i not started yet stay zero
-    for (int j = i_end; j >= 0; --j) {
-      if (j < i_end) {
-        const Block next = ws->A[static_cast<size_t>(j + 1)].transpose() * V;
-        V = next;
-      }
-      if (j >= i0) {
-        const int c = j - i0;
-        V.col(2 * c) = ws->P[static_cast<size_t>(j + 1)] * ws->B[static_cast<size_t>(j)];
-        V.col(2 * c + 1) = State::Unit(kP);
-      }
-      const Eigen::Matrix<double, 1, 2 * kBlock> bv = ws->B[static_cast<size_t>(j)].transpose() * V;
-      for (int c = std::max(0, j - i0); c < width; ++c) {
-        const int i = i0 + c;
-        const double h = 2.0 * bv[2 * c] + (i == j ? 2.0 * w.r : 0.0);
-        H(j, i) = h;
-        H(i, j) = h;
-        S(i, j) = bv[2 * c + 1];
-      }
+  auto& G = ws->forward_sensitivity;  // 4 x N, columns 0..i used at step i
+  for (int i = 0; i < n; ++i) {
+    const StateMatrix& A = ws->A[static_cast<size_t>(i)];
+    for (int j = 0; j < i; ++j) {
+      const State g = A * G.col(j);
+      G.col(j) = g;
     }
+    G.col(i) = ws->B[static_cast<size_t>(i)];
+    const State pb = ws->P[static_cast<size_t>(i + 1)] * ws->B[static_cast<size_t>(i)];
+    for (int j = 0; j <= i; ++j) {
+      const double h = 2.0 * G.col(j).dot(pb);
+      H(j, i) = h;
+      H(i, j) = h;
+      S(i, j) = G(kP, j);
+    }
+    H(i, i) += 2.0 * w.r;
   }
 }
 }  // namespace

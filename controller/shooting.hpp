@@ -5,10 +5,11 @@
 // Sensitivities follow the chain rule (14), ds_{k+1,j} = A_k s_{k,j}, but the
 // condensed Hessian H = 2 (S^T Qbar S + R I) is never formed from S: with
 // P_N = Q, P_k = Q + A_k^T P_{k+1} A_k, column i of H is
-//   H_ii = 2 (B_i^T P_{i+1} B_i + r),  H_ji = 2 B_j^T (A_{j+1}^T ... A_i^T) P_{i+1} B_i,
-// which costs O(N^2 n) instead of the O(N^3 n) of the dense product (J^T J
-// over 4N rows). The gradient comes from the adjoint recursion. Only the
-// cart-position rows of S, which the constraints need, are formed.
+//   H_ji = 2 (d x_{i+1} / d u_j)^T P_{i+1} B_i (j <= i),  plus 2 r when j = i,
+// from one forward sweep of the sensitivities, which costs O(N^2 n^2)
+// instead of the O(N^3 n) of the dense product (J^T J over 4N rows). The
+// gradient comes from the adjoint recursion. Only the cart-position rows of
+// S, which the constraints need, are kept.
 //
 // Indices: u_k for k = 0..N-1; x_k for k = 0..N, x_0 given; the cost sums
 // x_k^T Q x_k for k = 1..N and r u_k^2 for k = 0..N-1.
@@ -48,6 +49,7 @@ struct ShootingWorkspace {
   Eigen::MatrixXd hessian;             // N x N
   Eigen::VectorXd gradient;            // N
   Eigen::MatrixXd position_sensitivity;  // N x N: row k-1 = d p_k / d u (lower triangular)
+  Trajectory forward_sensitivity;      // 4 x N scratch of the condensing sweep
   double cost = 0.0;
 };
 

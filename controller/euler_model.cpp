@@ -37,17 +37,42 @@ void Record(double* out, const State& x, double s, double c) {
 EulerModel::EulerModel(const LumpedConstants& constants, double sample_s, int substeps)
     : constants_(constants), sample_s_(sample_s), substeps_(substeps), delta_(sample_s / substeps) {}
 
+namespace {
+// One substep of x (s, c: sin and cos of its theta), recorded first when
+// `record` is given; the angle pair advanced unless it is the sample's last.
+inline void Substep(const LumpedConstants& k, double delta, double u, bool last, State* x, double* s, double* c,
+                    double* record) {
+  if (record) Record(record, *x, *s, *c);
+  const State xdot = CartPoleRhs(k, *x, *s, *c, u);
+  const double theta_old = (*x)[kTheta];
+  *x += delta * xdot;
+  if (!last) AdvanceAngle(theta_old, (*x)[kTheta], s, c);
+}
+}  // namespace
+
 State EulerModel::Step(const State& x, double u, double* entering) const {
   State xi = x;
   double s = std::sin(x[kTheta]), c = std::cos(x[kTheta]);
   for (int i = 0; i < substeps_; ++i) {
-    if (entering) Record(entering + kRecord * i, xi, s, c);
-    const State xdot = CartPoleRhs(constants_, xi, s, c, u);
-    const double theta_old = xi[kTheta];
-    xi += delta_ * xdot;
-    if (i + 1 < substeps_) AdvanceAngle(theta_old, xi[kTheta], &s, &c);
+    Substep(constants_, delta_, u, i + 1 == substeps_, &xi, &s, &c, entering ? entering + kRecord * i : nullptr);
   }
   return xi;
+}
+
+void EulerModel::StepTogether(int count, State* x, const double* u, double* const* entering) const {
+  // The same operations as Step on each, so each result is Step's to the bit.
+  double s[kMaxTogether], c[kMaxTogether];
+  for (int b = 0; b < count; ++b) {
+    s[b] = std::sin(x[b][kTheta]);
+    c[b] = std::cos(x[b][kTheta]);
+  }
+  for (int i = 0; i < substeps_; ++i) {
+    const bool last = i + 1 == substeps_;
+    for (int b = 0; b < count; ++b) {
+      Substep(constants_, delta_, u[b], last, &x[b], &s[b], &c[b],
+              entering && entering[b] ? entering[b] + kRecord * i : nullptr);
+    }
+  }
 }
 
 namespace {

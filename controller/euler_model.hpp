@@ -25,6 +25,13 @@ class EulerModel {
   // x_{k+1} = f(x_k, u_k); when `entering` is given, each substep's record
   // goes there (kRecord x M, column-major), for JacobiansAlong.
   State Step(const State& x, double u, double* entering = nullptr) const;
+  // Step of up to kMaxTogether independent states at once, in place (x[b]
+  // with u[b], recorded into entering[b] when that is not null): the
+  // substeps of one state form a chain of dependent operations, so several
+  // chains advanced side by side fill the pipeline that one leaves idle.
+  // Each result equals Step's to the bit.
+  static constexpr int kMaxTogether = 4;
+  void StepTogether(int count, State* x, const double* u, double* const* entering) const;
   // A = df/dx and B = df/du along the substeps recorded by Step: the
   // substeps' Jacobians are independent of each other here, unlike in
   // StepWithJacobians, where each waits for the state before it.

@@ -49,6 +49,31 @@ double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
   return cost;
 }
 
+void RolloutTogether(const EulerModel& model, const CostWeights& w, const State& x0, int count,
+                     const double* const* u, Trajectory* const* x, SubstepStates* const* substeps, double* cost) {
+  const int n = static_cast<int>(x[0]->cols()) - 1;
+  const int m = model.substeps();
+  State states[EulerModel::kMaxTogether];
+  double inputs[EulerModel::kMaxTogether];
+  double* records[EulerModel::kMaxTogether];
+  for (int b = 0; b < count; ++b) {
+    states[b] = x0;
+    x[b]->col(0) = x0;
+    cost[b] = 0.0;
+  }
+  for (int k = 0; k < n; ++k) {
+    for (int b = 0; b < count; ++b) {
+      inputs[b] = u[b][k];
+      records[b] = substeps && substeps[b] ? substeps[b]->col(k * m).data() : nullptr;
+    }
+    model.StepTogether(count, states, inputs, records);
+    for (int b = 0; b < count; ++b) {
+      x[b]->col(k + 1) = states[b];
+      cost[b] += StageCost(w, states[b], inputs[b]);
+    }
+  }
+}
+
 void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws) {
   const int n = ws->horizon;

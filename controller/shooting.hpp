@@ -59,6 +59,13 @@ double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, Trajectory* x,
                SubstepStates* substeps = nullptr);
 
+// Rollouts of `count` (at most EulerModel::kMaxTogether) input sequences
+// u[b][0..N-1] from one x0, advanced side by side (EulerModel::StepTogether):
+// trajectory, records when substeps[b] is given, and cost of each, all equal
+// to Rollout's to the bit. For a line search's trial points. Allocates nothing.
+void RolloutTogether(const EulerModel& model, const CostWeights& w, const State& x0, int count,
+                     const double* const* u, Trajectory* const* x, SubstepStates* const* substeps, double* cost);
+
 // Rollout, cost, gradient, Gauss-Newton Hessian and position sensitivities.
 void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws);

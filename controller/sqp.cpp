@@ -64,6 +64,9 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       rolled_u_(config.horizon),
       trial_x_(4, config.horizon + 1),
       trial_substeps_(EulerModel::kRecord, config.horizon * config.euler_substeps),
+      second_trial_(config.horizon + 1),
+      second_trial_x_(4, config.horizon + 1),
+      second_trial_substeps_(EulerModel::kRecord, config.horizon * config.euler_substeps),
       predicted_(4, config.horizon + 1),
       hz_(config.horizon + 1),
       trace_(static_cast<size_t>(config.max_sqp_iterations)),
@@ -181,6 +184,19 @@ double Sqp::Objective(const State& x0, const Eigen::VectorXd& z) {
   return f;
 }
 
+void Sqp::Objectives(const State& x0, bool pair, double f[2]) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double* u[2] = {trial_.data(), second_trial_.data()};
+  Trajectory* x[2] = {&trial_x_, &second_trial_x_};
+  SubstepStates* substeps[2] = {&trial_substeps_, &second_trial_substeps_};
+  const int count = pair ? 2 : 1;
+  RolloutTogether(model_, weights_, x0, count, u, x, substeps, f);
+  f[0] += SlackCost(trial_[n_]);
+  if (pair) f[1] += SlackCost(second_trial_[n_]);
+  cost_eval_time_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  cost_evals_ += count;
+}
+
 void Sqp::BuildQp(const Eigen::VectorXd& z) { BuildNmpcQp(shooting_, config_, z, &qp_); }
 
 double Sqp::KktResidual(const Eigen::VectorXd& z, double max_violation) const {
@@ -292,30 +308,48 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     // step violate the position rows it was meant to satisfy (the Maratos
     // effect), which the merit punishes with 1/mu; re-solving the QP with
     // the rows shifted by that curvature restores full steps near a solution.
+    //
+    // The full step is tried alone (it is the one usually taken); after it,
+    // step lengths go in pairs (alpha, alpha / 2) whose rollouts run side by
+    // side, for about 1.25 times one rollout's time. The decisions are those
+    // of trying one length after another.
     double alpha = 1.0;
     bool accepted = false;
-    for (int ls = 0; ls < config_.max_line_search_steps; ++ls) {
+    int ls = 0;
+    while (ls < config_.max_line_search_steps && !accepted) {
+      const bool pair = ls > 0 && ls + 1 < config_.max_line_search_steps;
       trial_ = z + alpha * dz;
       ClipToBounds(&trial_);
-      const double f = Objective(x0, trial_);
-      const double violation_trial = Violation(trial_, trial_x_, nullptr);
-      const double merit = f + penalty * violation_trial;
-      if (std::isfinite(merit) && merit <= merit0 + config_.armijo_c1 * alpha * slope) {
-        accepted = true;
-        trial_objective_ = f;
-        tr.merit_after = merit;
-        tr.step_length = alpha;
-        break;
+      if (pair) {
+        second_trial_ = z + (0.5 * alpha) * dz;
+        ClipToBounds(&second_trial_);
       }
-      // The correction only moves the rows: with none active in the QP and
-      // none violated at the trial point, dz itself solves the corrected QP,
-      // and the corrected step would be this one again.
-      if (ls == 0 && (RowsActive() || violation_trial > 0.0) &&
-          SecondOrderCorrection(x0, z, dz, penalty, merit0 + config_.armijo_c1 * slope, &tr)) {
-        accepted = true;
-        break;
+      double f[2];
+      Objectives(x0, pair, f);
+      for (int b = 0; b < (pair ? 2 : 1); ++b, ++ls, alpha *= 0.5) {
+        if (b == 1) {  // the candidate is always in trial_, trial_x_
+          trial_.swap(second_trial_);
+          trial_x_.swap(second_trial_x_);
+          trial_substeps_.swap(second_trial_substeps_);
+        }
+        const double violation_trial = Violation(trial_, trial_x_, nullptr);
+        const double merit = f[b] + penalty * violation_trial;
+        if (std::isfinite(merit) && merit <= merit0 + config_.armijo_c1 * alpha * slope) {
+          accepted = true;
+          trial_objective_ = f[b];
+          tr.merit_after = merit;
+          tr.step_length = alpha;
+          break;
+        }
+        // The correction only moves the rows: with none active in the QP and
+        // none violated at the trial point, dz itself solves the corrected QP,
+        // and the corrected step would be this one again.
+        if (ls == 0 && (RowsActive() || violation_trial > 0.0) &&
+            SecondOrderCorrection(x0, z, dz, penalty, merit0 + config_.armijo_c1 * slope, &tr)) {
+          accepted = true;
+          break;
+        }
       }
-      alpha *= 0.5;
     }
     if (!accepted) {
       result.status = SqpStatus::kLineSearchStalled;

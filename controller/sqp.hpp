@@ -106,6 +106,9 @@ class Sqp {
  private:
   void BuildQp(const Eigen::VectorXd& z);
   void ClipToBounds(Eigen::VectorXd* z) const;
+  // f at trial_ (into f[0]) and, when `pair`, at second_trial_ (f[1]),
+  // their rollouts side by side into trial_x_ and second_trial_x_.
+  void Objectives(const State& x0, bool pair, double f[2]);
   double SlackCost(double s) const { return config_.slack_l1 * s + config_.slack_l2 * s * s; }
   // Tries the full step corrected for the position rows' curvature; on
   // success trial_ holds the accepted point.
@@ -132,6 +135,10 @@ class Sqp {
   Trajectory trial_x_;
   SubstepStates trial_substeps_;  // with trial_x_: what the next LinearizeAlong needs
   double trial_objective_ = 0.0;  // f at trial_, from its rollout
+  // The line search's second trial point of a pair, rolled out beside trial_.
+  Eigen::VectorXd second_trial_;
+  Trajectory second_trial_x_;
+  SubstepStates second_trial_substeps_;
   Trajectory predicted_;
   Eigen::VectorXd hz_;
   std::vector<SqpIterate> trace_;

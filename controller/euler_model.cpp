@@ -76,47 +76,59 @@ void EulerModel::StepTogether(int count, State* x, const double* u, double* cons
 }
 
 namespace {
-// [A B] <- (I + delta G_x) [A B] + [0 delta G_u], by rows: G_x's rows for p
-// and theta are unit rows (pdot = v, thetadot = omega) and its rows for v and
-// omega do not depend on p, so 14 multiply-adds a column replace a dense
-// 4 x 4 product's 16 and the identity's sum.
-void ChainSubstep(double delta, const StateMatrix& gx, const State& gu, Eigen::Matrix<double, 4, 5>* abp) {
-  Eigen::Matrix<double, 4, 5>& ab = *abp;
-  const Eigen::Matrix<double, 1, 5> dv =
-      gx(kV, kTheta) * ab.row(kTheta) + gx(kV, kV) * ab.row(kV) + gx(kV, kOmega) * ab.row(kOmega);
-  const Eigen::Matrix<double, 1, 5> dw = gx(kOmega, kTheta) * ab.row(kTheta) +
-                                         gx(kOmega, kV) * ab.row(kV) + gx(kOmega, kOmega) * ab.row(kOmega);
-  ab.row(kP) += delta * ab.row(kV);
-  ab.row(kTheta) += delta * ab.row(kOmega);
-  ab.row(kV) += delta * dv;
-  ab.row(kOmega) += delta * dw;
-  ab(kV, 4) += delta * gu[kV];
-  ab(kOmega, 4) += delta * gu[kOmega];
-}
+// [A B] <- (I + delta G_x) [A B] + [0 delta G_u] through the substeps. G_x's
+// rows for p and theta are unit rows (pdot = v, thetadot = omega), its rows
+// for v and omega do not depend on p, and so A's column for p stays e_p:
+// the product is kept for the other four columns (theta, v, omega and u)
+// only, by rows of four, 10 multiply-adds a column in all.
+struct SubstepChain {
+  // Row r, column c: d x_r / d [theta, v, omega, u]_c so far.
+  double p[4] = {0.0, 0.0, 0.0, 0.0};
+  double theta[4] = {1.0, 0.0, 0.0, 0.0};
+  double v[4] = {0.0, 1.0, 0.0, 0.0};
+  double omega[4] = {0.0, 0.0, 1.0, 0.0};
+
+  void Apply(double delta, const StateMatrix& gx, const State& gu) {
+    const double vt = gx(kV, kTheta), vv = gx(kV, kV), vw = gx(kV, kOmega);
+    const double wt = gx(kOmega, kTheta), wv = gx(kOmega, kV), ww = gx(kOmega, kOmega);
+    for (int c = 0; c < 4; ++c) {
+      const double t = theta[c], vc = v[c], w = omega[c];
+      const double dv = vt * t + vv * vc + vw * w;
+      const double dw = wt * t + wv * vc + ww * w;
+      p[c] += delta * vc;
+      theta[c] += delta * w;
+      v[c] += delta * dv;
+      omega[c] += delta * dw;
+    }
+    v[3] += delta * gu[kV];
+    omega[3] += delta * gu[kOmega];
+  }
+
+  void Write(StateMatrix* A, State* B) const {
+    A->col(kP) = State::Unit(kP);
+    for (int c = 0; c < 3; ++c) A->col(c + 1) << p[c], theta[c], v[c], omega[c];
+    *B << p[3], theta[3], v[3], omega[3];
+  }
+};
 }  // namespace
 
 void EulerModel::JacobiansAlong(const double* entering, double u, StateMatrix* A, State* B) const {
-  Eigen::Matrix<double, 4, 5> ab;  // [A B]
-  ab.leftCols<4>().setIdentity();
-  ab.col(4).setZero();
+  SubstepChain chain;
   State xdot, gu;
   StateMatrix gx;
   for (int i = 0; i < substeps_; ++i) {
     const double* record = entering + kRecord * i;
     CartPoleRhsJacobians(constants_, Eigen::Map<const State>(record), record[4], record[5], u, &xdot, &gx, &gu);
-    ChainSubstep(delta_, gx, gu, &ab);
+    chain.Apply(delta_, gx, gu);
   }
-  *A = ab.leftCols<4>();
-  *B = ab.col(4);
+  chain.Write(A, B);
 }
 
 void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateMatrix* A,
                                    State* B, double* entering) const {
   // x_{i+1} = x_i + delta g(x_i, u): the chain rule through the substeps gives
   // [A B] <- (I + delta G_x) [A B] + [0 delta G_u].
-  Eigen::Matrix<double, 4, 5> ab;  // [A B]
-  ab.leftCols<4>().setIdentity();
-  ab.col(4).setZero();
+  SubstepChain chain;
   State xi = x;
   State xdot, gu;
   StateMatrix gx;
@@ -124,14 +136,13 @@ void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateM
   for (int i = 0; i < substeps_; ++i) {
     if (entering) Record(entering + kRecord * i, xi, s, c);
     CartPoleRhsJacobians(constants_, xi, s, c, u, &xdot, &gx, &gu);
-    ChainSubstep(delta_, gx, gu, &ab);
+    chain.Apply(delta_, gx, gu);
     const double theta_old = xi[kTheta];
     xi += delta_ * xdot;
     if (i + 1 < substeps_) AdvanceAngle(theta_old, xi[kTheta], &s, &c);
   }
   *next = xi;
-  *A = ab.leftCols<4>();
-  *B = ab.col(4);
+  chain.Write(A, B);
 }
 
 }  // namespace nmpc

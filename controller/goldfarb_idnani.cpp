@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "controller/all_finite.hpp"
+
 namespace nmpc {
 namespace {
 
@@ -576,7 +578,7 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     return status;
   };
   std::fill(is_active_.begin(), is_active_.begin() + 2 * n + m, 0);
-  if (!qp.H.allFinite() || !qp.g.allFinite() || !qp.C.allFinite() || qp.d.hasNaN() ||
+  if (!AllFinite(qp.H) || !AllFinite(qp.g) || !AllFinite(qp.C) || qp.d.hasNaN() ||
       qp.lb.hasNaN() || qp.ub.hasNaN()) {
     x.setZero();
     return finish(QpStatus::kNonFinite);

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "controller/all_finite.hpp"
+
 namespace nmpc {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -247,8 +249,8 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     } else {
       Linearize(model_, weights_, x0, z.head(n_), &shooting_);
     }
-    if (!std::isfinite(shooting_.cost) || !shooting_.hessian.allFinite() ||
-        !shooting_.position_sensitivity.allFinite() || !shooting_.gradient.allFinite()) {
+    if (!std::isfinite(shooting_.cost) || !AllFinite(shooting_.hessian) ||
+        !AllFinite(shooting_.position_sensitivity) || !AllFinite(shooting_.gradient)) {
       result.status = SqpStatus::kNonFinite;
       break;
     }

@@ -22,6 +22,7 @@ nmpc_add_test(reference_plant_test SOURCES plant/reference_plant_test.cpp LIBS p
 nmpc_add_test(encoder_test SOURCES plant/encoder_test.cpp LIBS plant LABELS unit)
 # The Bullet plant's tests carry the prefix "bullet." so that `ctest -R bullet` selects them.
 nmpc_add_test(bullet_plant_test SOURCES plant/bullet_plant_test.cpp LIBS plant LABELS bullet PREFIX bullet.)
+nmpc_add_test(all_finite_test SOURCES controller/all_finite_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(euler_model_test SOURCES controller/euler_model_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(shooting_test SOURCES controller/shooting_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_test SOURCES controller/goldfarb_idnani_test.cpp controller/qp_test_support.cpp

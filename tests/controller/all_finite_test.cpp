@@ -40,6 +40,12 @@ TEST(AllFinite, AgreesWithIsfiniteOnEveryKindOfEntry) {
     non_finite += !expected;
     EXPECT_EQ(AllFinite(m), expected) << trial;
     EXPECT_EQ(AllFinite(m.col(0)), EntryByEntry(m.col(0))) << trial;
+    // A view into larger storage (columns with an outer stride), as the
+    // solver's QpView holds them.
+    if (rows > 2 && cols > 2) {
+      const Eigen::Ref<const Eigen::MatrixXd> view = m.bottomRightCorner(rows - 1, cols - 2);
+      EXPECT_EQ(AllFinite(view), EntryByEntry(view)) << trial;
+    }
   }
   EXPECT_GT(non_finite, 50);
   EXPECT_TRUE(AllFinite(Eigen::MatrixXd(0, 0)));

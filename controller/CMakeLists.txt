@@ -4,6 +4,7 @@ add_library(controller
   nmpc_config.cpp
   euler_model.cpp
   shooting.cpp
+  lq_step.cpp
   goldfarb_idnani.cpp
   sqp.cpp
   state_estimator.cpp

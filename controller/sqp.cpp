@@ -75,7 +75,10 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       soc_solution_(config.horizon + 1, 2 * config.horizon),
       soc_remainder_(config.horizon),
       d_saved_(2 * config.horizon),
-      warm_active_(static_cast<size_t>(config.horizon + 1)) {}
+      warm_active_(static_cast<size_t>(config.horizon + 1)),
+      lq_step_(config.horizon),
+      lq_dp_(config.horizon),
+      hz_unconstrained_(config.horizon + 1) {}
 
 void Sqp::FeedbackGains(std::vector<Eigen::RowVector4d>* gains) const { LqrGains(shooting_, weights_, gains); }
 
@@ -149,6 +152,34 @@ bool Sqp::SecondOrderCorrection(const State& x0, const Eigen::VectorXd& z, const
   tr->merit_after = merit;
   tr->step_length = 1.0;
   tr->second_order_correction = true;
+  return true;
+}
+
+bool Sqp::UnconstrainedQp(const Eigen::VectorXd& z) {
+  // Only when the warm start predicts no active constraint but the slack's
+  // lower bound (index n_ in the QP's numbering).
+  for (int i = 0; i < warm_count_; ++i)
+    if (warm_active_[static_cast<size_t>(i)] != n_) return false;
+  Eigen::VectorXd& dz = qp_solution_.z;
+  if (!lq_step_.Solve(shooting_, weights_, z.head(n_), &dz, &lq_dp_)) return false;
+  // The slack goes to zero (ds = -s: its bound holds it with multiplier
+  // g_s + H_ss ds = slack_l1), and then every row reads |p_k + dp_k| <= p_max.
+  for (int k = 0; k < n_; ++k) {
+    if (!(std::abs(z[k] + dz[k]) <= config_.u_max)) return false;
+    if (!(std::abs(shooting_.x(kP, k + 1) + lq_dp_[k]) <= config_.p_max)) return false;
+  }
+  const double ds = -z[n_];
+  dz[n_] = ds;
+  qp_solution_.lambda_lower.setZero();
+  qp_solution_.lambda_upper.setZero();
+  qp_solution_.lambda_rows.setZero();
+  qp_solution_.lambda_lower[n_] = qp_.g[n_] + qp_.H(n_, n_) * ds;
+  qp_solution_.active[0] = n_;
+  qp_solution_.active_count = 1;
+  qp_solution_.iterations = 1;  // the slack's bound, as the QP solver counts it
+  qp_solution_.status = QpStatus::kOptimal;
+  hz_unconstrained_.noalias() = qp_.H * dz;
+  qp_solution_.objective = 0.5 * dz.dot(hz_unconstrained_) + qp_.g.dot(dz);
   return true;
 }
 
@@ -258,7 +289,9 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     z_rollout = &shooting_.x;
     z_objective = f0;
     BuildQp(z);
-    const QpStatus qs = qp_solver_.Solve(qp_, &qp_solution_, warm_active_.data(), warm_count_);
+    const bool unconstrained = UnconstrainedQp(z);
+    const QpStatus qs =
+        unconstrained ? QpStatus::kOptimal : qp_solver_.Solve(qp_, &qp_solution_, warm_active_.data(), warm_count_);
     if (qs == QpStatus::kOptimal) {
       warm_count_ = qp_solution_.active_count;
       std::copy_n(qp_solution_.active.begin(), warm_count_, warm_active_.begin());
@@ -269,6 +302,7 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     tr = SqpIterate{};
     tr.qp_status = qs;
     tr.qp_iterations = qp_solution_.iterations;
+    tr.unconstrained_qp = unconstrained;
     result.iterations = it + 1;
     result.qp_iterations += qp_solution_.iterations;
     if (qs != QpStatus::kOptimal) {

@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 
 #include "controller/goldfarb_idnani.hpp"
+#include "controller/lq_step.hpp"
 #include "controller/nmpc_config.hpp"
 #include "controller/shooting.hpp"
 
@@ -46,6 +47,7 @@ struct SqpIterate {
   double kkt_residual = 0.0;
   int qp_iterations = 0;
   QpStatus qp_status = QpStatus::kOptimal;
+  bool unconstrained_qp = false;  // solved by the Riccati recursion (nothing binding)
 };
 
 struct SqpResult {
@@ -116,6 +118,11 @@ class Sqp {
                              double penalty, double merit_bound, SqpIterate* tr);
   double KktResidual(const Eigen::VectorXd& z, double max_violation) const;
   bool RowsActive() const;  // a position row is in the last QP's active set
+  // The QP at z by the Riccati recursion (LqStep) when the warm start
+  // predicts nothing active but the slack's bound and the unconstrained
+  // minimiser satisfies every bound and row: qp_solution_ is then the QP's
+  // exact solution, as Goldfarb-Idnani would return it. False: solve it.
+  bool UnconstrainedQp(const Eigen::VectorXd& z);
 
   EulerModel model_;
   NmpcConfig config_;
@@ -147,6 +154,9 @@ class Sqp {
   Eigen::VectorXd d_saved_;
   std::vector<int> warm_active_;  // constraint indices of the last QP's active set
   int warm_count_ = 0;
+  LqStep lq_step_;
+  Eigen::VectorXd lq_dp_;             // its predicted position changes
+  Eigen::VectorXd hz_unconstrained_;  // scratch: H dz for its objective
   double cost_eval_time_s_ = 0.0;
   int cost_evals_ = 0;
 };

@@ -25,6 +25,7 @@ nmpc_add_test(bullet_plant_test SOURCES plant/bullet_plant_test.cpp LIBS plant L
 nmpc_add_test(all_finite_test SOURCES controller/all_finite_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(euler_model_test SOURCES controller/euler_model_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(shooting_test SOURCES controller/shooting_test.cpp LIBS controller LABELS unit)
+nmpc_add_test(lq_step_test SOURCES controller/lq_step_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_test SOURCES controller/goldfarb_idnani_test.cpp controller/qp_test_support.cpp
   LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_warm_start_test SOURCES controller/goldfarb_idnani_warm_start_test.cpp controller/qp_test_support.cpp

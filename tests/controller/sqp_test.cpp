@@ -17,11 +17,12 @@ struct Case {
 };
 
 std::vector<Case> Cases() {
-  State at_limit, tilted, swinging;
+  State at_limit, tilted, swinging, balancing;
   at_limit << 0.6, 0.05, 0.5, 0.0;  // upright near the rail end: the soft limit binds, slack > 0
   tilted << 0.1, 0.1, 0.0, 0.0;     // upright, tilted: the input saturates at first
   swinging << -0.2, 2.2, -1.0, 4.0;  // mid-swing
-  return {{"at_limit", at_limit}, {"tilted", tilted}, {"swinging", swinging}};
+  balancing << 0.05, 0.02, 0.0, 0.1;  // nothing binds: the QPs go by the Riccati recursion
+  return {{"at_limit", at_limit}, {"tilted", tilted}, {"swinging", swinging}, {"balancing", balancing}};
 }
 
 // Run to convergence, with room for it.
@@ -47,7 +48,7 @@ TEST(Sqp, ConvergedSolutionMatchesIpopt) {
   const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
   const NmpcConfig c = ConvergedConfig(1e-9, 300);
   const EulerModel model(lc, c.sample_s, c.euler_substeps);
-  int active_position = 0;
+  int active_position = 0, unconstrained = 0;
   const std::vector<Case> cases = Cases();
   for (const Case& cs : cases) {
     Sqp sqp(model, c);
@@ -56,6 +57,7 @@ TEST(Sqp, ConvergedSolutionMatchesIpopt) {
     // Converged, or stopped by the line search this close to the solution
     // (the l1 merit's Maratos effect on the curved position constraint).
     ASSERT_LT(r.kkt_residual, 1e-9) << cs.name << " " << ToString(r.status);
+    for (int i = 0; i < r.iterations; ++i) unconstrained += sqp.trace()[static_cast<size_t>(i)].unconstrained_qp;
     const IpoptReferenceResult ref = SolveWithIpopt(model, c, cs.x0, z);
     ASSERT_TRUE(ref.solved) << cs.name << " Ipopt status " << ref.status;
     EXPECT_LT((z.head(c.horizon) - ref.z.head(c.horizon)).lpNorm<Eigen::Infinity>(), 1e-5) << cs.name;
@@ -75,6 +77,7 @@ TEST(Sqp, ConvergedSolutionMatchesIpopt) {
     EXPECT_NEAR(z[c.horizon], ref.z[c.horizon], 1e-6) << cs.name << ": slack";
   }
   EXPECT_GE(active_position, 1) << "no case made the soft position constraint bind";
+  EXPECT_GE(unconstrained, 3) << "the unconstrained QP path was not exercised";
 }
 
 TEST(Sqp, MeritDecreasesOnAcceptedSteps) {

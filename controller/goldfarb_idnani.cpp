@@ -311,14 +311,24 @@ void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
 }
 
 void GoldfarbIdnani::FixedMultipliers(const QpView& qp) {
-  // Stationarity H x + g = sum u_c n_c, read at a fixed variable.
+  // Stationarity H x + g = sum u_c n_c, read at a fixed variable. With many
+  // fixed, (H x)_B by one product (H is symmetric), else by dot products.
+  const bool product = 2 * nb_ >= n_;
+  auto hx = hz_.head(n_);
+  if (product) hx.noalias() = qp.H * x_.head(n_);
+  int rows = 0;
+  for (int j = 0; j < q_; ++j) {
+    const int c = active_[static_cast<size_t>(j)];
+    if (c >= 2 * n_) {
+      row_index_[static_cast<size_t>(rows)] = c - 2 * n_;
+      row_weight_[rows++] = u_[j];
+    }
+  }
   for (int b = 0; b < nb_; ++b) {
     const int v = fixed_list_[static_cast<size_t>(b)];
-    double acc = qp.H.col(v).dot(x_.head(n_)) + qp.g[v];
-    for (int j = 0; j < q_; ++j) {
-      const int c = active_[static_cast<size_t>(j)];
-      if (c >= 2 * n_) acc += u_[j] * qp.C(c - 2 * n_, v);
-    }
+    double acc = (product ? hx[v] : qp.H.col(v).dot(x_.head(n_))) + qp.g[v];
+    const double* cv = qp.C.col(v).data();
+    for (int j = 0; j < rows; ++j) acc += row_weight_[j] * cv[row_index_[static_cast<size_t>(j)]];
     u_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? acc : -acc;
   }
 }

@@ -122,19 +122,20 @@ void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, 
   auto& G = ws->forward_sensitivity;  // 4 x N, columns 0..i used at step i
   for (int i = 0; i < n; ++i) {
     const StateMatrix& A = ws->A[static_cast<size_t>(i)];
+    const State& B = ws->B[static_cast<size_t>(i)];
+    const State pb = ws->P[static_cast<size_t>(i + 1)] * B;
+    // One pass over G: advance column j, then use it.
     for (int j = 0; j < i; ++j) {
       const State g = A * G.col(j);
       G.col(j) = g;
-    }
-    G.col(i) = ws->B[static_cast<size_t>(i)];
-    const State pb = ws->P[static_cast<size_t>(i + 1)] * ws->B[static_cast<size_t>(i)];
-    for (int j = 0; j <= i; ++j) {
-      const double h = 2.0 * G.col(j).dot(pb);
+      const double h = 2.0 * g.dot(pb);
       H(j, i) = h;
       H(i, j) = h;
-      S(i, j) = G(kP, j);
+      S(i, j) = g[kP];
     }
-    H(i, i) += 2.0 * w.r;
+    G.col(i) = B;
+    H(i, i) = 2.0 * B.dot(pb) + 2.0 * w.r;
+    S(i, i) = B[kP];
   }
 }
 }  // namespace

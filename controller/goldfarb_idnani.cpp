@@ -310,12 +310,12 @@ void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
   }
 }
 
-void GoldfarbIdnani::FixedMultipliers(const QpView& qp) {
+void GoldfarbIdnani::FixedMultipliers(const QpView& qp, bool hx_ready) {
   // Stationarity H x + g = sum u_c n_c, read at a fixed variable. With many
   // fixed, (H x)_B by one product (H is symmetric), else by dot products.
-  const bool product = 2 * nb_ >= n_;
+  const bool product = hx_ready || 2 * nb_ >= n_;
   auto hx = hz_.head(n_);
-  if (product) hx.noalias() = qp.H * x_.head(n_);
+  if (product && !hx_ready) hx.noalias() = qp.H * x_.head(n_);
   int rows = 0;
   for (int j = 0; j < q_; ++j) {
     const int c = active_[static_cast<size_t>(j)];
@@ -426,7 +426,7 @@ int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count, boo
       u.noalias() = J().leftCols(q_).transpose() * gradient;
       R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(u);
     }
-    FixedMultipliers(qp);
+    FixedMultipliers(qp, /*hx_ready=*/false);
     double largest = 0.0;
     for (int j = 0; j < q_; ++j) largest = std::max(largest, std::abs(u_[j]));
     for (int b = 0; b < nb_; ++b) largest = std::max(largest, std::abs(u_fixed_[b]));
@@ -568,10 +568,12 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
       else out->lambda_rows[c - 2 * n] = u_[j];
       out->active[static_cast<size_t>(count++)] = c;
     }
+    auto hx = hz_.head(n);
+    hx.noalias() = qp.H * x;
     if (status != QpStatus::kNonFinite && status != QpStatus::kNotConvex) {
       // The fixed bounds' multipliers, fresh from stationarity at the answer
       // (rounding can leave them a hair below zero).
-      FixedMultipliers(qp);
+      FixedMultipliers(qp, /*hx_ready=*/true);
       for (int b = 0; b < nb_; ++b) {
         const int c = FixedBound(b);
         const double u = std::max(u_fixed_[b], 0.0);
@@ -580,8 +582,6 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
         out->active[static_cast<size_t>(count++)] = c;
       }
     }
-    auto hx = tmp_.head(n);
-    hx.noalias() = qp.H * x;
     out->objective = 0.5 * x.dot(hx) + qp.g.dot(x);
     out->active_count = count;
     out->status = status;
@@ -651,9 +651,21 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
   x = x_unconstrained_.head(n);
 
   // Row norms by columns: C is stored by columns.
+  // Mirrored pairs have equal norms: half the rows, and of a lower-
+  // triangular block only the lower part.
   auto row_norm = row_norm_.head(m);
   row_norm.setZero();
-  for (int j = 0; j < n; ++j) row_norm += qp.C.col(j).cwiseAbs2();
+  if (Mirrored(qp)) {
+    const int pairs = qp.mirrored_pairs, mc = qp.mirrored_columns;
+    const bool lower = qp.mirrored_lower_triangular && mc <= pairs;
+    for (int j = 0; j < n; ++j) {
+      const int first = lower && j < mc ? j : 0;
+      row_norm.segment(first, pairs - first) += qp.C.col(j).segment(first, pairs - first).cwiseAbs2();
+    }
+    row_norm.segment(pairs, pairs) = row_norm.head(pairs);
+  } else {
+    for (int j = 0; j < n; ++j) row_norm += qp.C.col(j).cwiseAbs2();
+  }
   // Per bound and row, once: the (normalised) violation that counts,
   // -tol (1 + |b|) or -inf when absent, and the rows' 1 / norm, so that the
   // scan of every iteration multiplies and compares only.

@@ -82,8 +82,9 @@ class GoldfarbIdnani {
   // r_fixed_ = the fixed bounds' part of the dual direction for adding p
   // (their multipliers change by -t r_fixed_), given step_ and r_.
   void FixedDualDirection(const QpView& qp, int p);
-  // The fixed bounds' multipliers at x_ (no constraint half-added) from stationarity.
-  void FixedMultipliers(const QpView& qp);
+  // The fixed bounds' multipliers at x_ (no constraint half-added) from
+  // stationarity; hx_ready: hz_ already holds H x.
+  void FixedMultipliers(const QpView& qp, bool hx_ready);
   // g_F + H_FB x_B (the fixed values taken from x_unconstrained_), into out.
   void ReducedGradient(const QpView& qp, Eigen::Ref<Eigen::VectorXd> out) const;
   void UnconstrainedMinimum(const QpView& qp);  // x_unconstrained_ on the free variables, by J

@@ -280,8 +280,9 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     } else {
       Linearize(model_, weights_, x0, z.head(n_), &shooting_);
     }
-    if (!std::isfinite(shooting_.cost) || !AllFinite(shooting_.hessian) ||
-        !AllFinite(shooting_.position_sensitivity) || !AllFinite(shooting_.gradient)) {
+    // The Hessian and the sensitivities reach the QP solver, which checks
+    // its H and C itself (a non-finite QP ends the solve the same way below).
+    if (!std::isfinite(shooting_.cost) || !AllFinite(shooting_.gradient)) {
       result.status = SqpStatus::kNonFinite;
       break;
     }
@@ -305,6 +306,10 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     tr.unconstrained_qp = unconstrained;
     result.iterations = it + 1;
     result.qp_iterations += qp_solution_.iterations;
+    if (qs == QpStatus::kNonFinite) {
+      result.status = SqpStatus::kNonFinite;
+      break;
+    }
     if (qs != QpStatus::kOptimal) {
       result.status = SqpStatus::kQpFailed;
       break;

@@ -183,6 +183,12 @@ bool Sqp::UnconstrainedQp(const Eigen::VectorXd& z) {
   return true;
 }
 
+bool Sqp::RowsActive() const {
+  for (int j = 0; j < qp_solution_.active_count; ++j)
+    if (qp_solution_.active[static_cast<size_t>(j)] >= 2 * (n_ + 1)) return true;
+  return false;
+}
+
 double Sqp::Violation(const Eigen::VectorXd& z, const Trajectory& x, double* max_violation) const {
   const double s = z[n_];
   double sum = 0.0, worst = 0.0;
@@ -376,10 +382,10 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
           tr.step_length = alpha;
           break;
         }
-        // The correction only moves the rows, so it is tried, as Ipopt tries
-        // it, only when the rejected full step did not reduce the violation:
-        // otherwise the objective, not the rows' curvature, rejected it.
-        if (ls == 0 && violation_trial > 0.0 && violation_trial >= violation &&
+        // The correction only moves the rows: with none active in the QP and
+        // none violated at the trial point, dz itself solves the corrected QP,
+        // and the corrected step would be this one again.
+        if (ls == 0 && (RowsActive() || violation_trial > 0.0) &&
             SecondOrderCorrection(x0, z, dz, penalty, merit0 + config_.armijo_c1 * slope, &tr)) {
           accepted = true;
           break;

@@ -117,6 +117,7 @@ class Sqp {
   bool SecondOrderCorrection(const State& x0, const Eigen::VectorXd& z, const Eigen::VectorXd& dz,
                              double penalty, double merit_bound, SqpIterate* tr);
   double KktResidual(const Eigen::VectorXd& z, double max_violation) const;
+  bool RowsActive() const;  // a position row is in the last QP's active set
   // The QP at z by the Riccati recursion (LqStep) when the warm start
   // predicts nothing active but the slack's bound and the unconstrained
   // minimiser satisfies every bound and row: qp_solution_ is then the QP's

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <vector>
 
+#include "controller/lq_step.hpp"
 #include "controller/nmpc_controller.hpp"
 #include "controller/shooting.hpp"
 #include "controller/sqp.hpp"
@@ -107,6 +108,22 @@ void BM_QpSolveWarm(benchmark::State& state) {
   state.counters["active"] = cold.active_count;
 }
 
+// The Gauss-Newton step of an upright state with nothing binding, by the
+// Riccati recursion (what the SQP uses for such QPs instead of the solver).
+void BM_LqStep(benchmark::State& state) {
+  Shooting s;
+  State x0;
+  x0 << 0.05, 0.02, 0.0, 0.1;
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(s.cfg.horizon);
+  Linearize(s.model, s.w, x0, u, &s.ws);
+  LqStep lq(s.cfg.horizon);
+  Eigen::VectorXd du(s.cfg.horizon), dp(s.cfg.horizon);
+  for (auto _ : state) {
+    lq.Solve(s.ws, s.w, u, &du, &dp);
+    benchmark::DoNotOptimize(du.data());
+  }
+}
+
 // One control step of a running closed loop: the swing-up from hanging at
 // rest on the CVODE plant, ideal measurements, the command applied at once.
 // Each repetition is the next sample of the same run (400 repetitions =
@@ -153,6 +170,7 @@ NMPC_PER_CALL_CAPTURE(BM_ControlStep, upright, Upright());
 NMPC_PER_CALL(BM_Linearize);
 NMPC_PER_CALL(BM_QpSolve);
 NMPC_PER_CALL(BM_QpSolveWarm);
+NMPC_PER_CALL(BM_LqStep);
 BENCHMARK(BM_ClosedLoopStep)->Unit(benchmark::kMicrosecond)->Iterations(1)->Repetitions(400)
     ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true);
 

@@ -39,7 +39,7 @@ EulerModel::EulerModel(const LumpedConstants& constants, double sample_s, int su
 
 namespace {
 // One substep of x (s, c: sin and cos of its theta), recorded first when
-// `record` is given; the angle pair advanced unless it is the sample's last.
+// `record` is given; the angle pair advanced unless `last` (nothing needs it).
 inline void Substep(const LumpedConstants& k, double delta, double u, bool last, State* x, double* s, double* c,
                     double* record) {
   if (record) Record(record, *x, *s, *c);
@@ -50,29 +50,37 @@ inline void Substep(const LumpedConstants& k, double delta, double u, bool last,
 }
 }  // namespace
 
-State EulerModel::Step(const State& x, double u, double* entering) const {
+EulerModel::SinCos EulerModel::SinCosOf(const State& x) { return {std::sin(x[kTheta]), std::cos(x[kTheta])}; }
+
+State EulerModel::Step(const State& x, double u, double* entering, SinCos* angle) const {
   State xi = x;
-  double s = std::sin(x[kTheta]), c = std::cos(x[kTheta]);
+  SinCos a = angle ? *angle : SinCosOf(x);
+  // The pair is advanced through the last substep too when it is carried on.
+  const int advance = angle ? substeps_ : substeps_ - 1;
   for (int i = 0; i < substeps_; ++i) {
-    Substep(constants_, delta_, u, i + 1 == substeps_, &xi, &s, &c, entering ? entering + kRecord * i : nullptr);
+    Substep(constants_, delta_, u, i >= advance, &xi, &a.s, &a.c, entering ? entering + kRecord * i : nullptr);
   }
+  if (angle) *angle = a;
   return xi;
 }
 
-void EulerModel::StepTogether(int count, State* x, const double* u, double* const* entering) const {
+void EulerModel::StepTogether(int count, State* x, const double* u, double* const* entering, SinCos* angle) const {
   // The same operations as Step on each, so each result is Step's to the bit.
   double s[kMaxTogether], c[kMaxTogether];
   for (int b = 0; b < count; ++b) {
-    s[b] = std::sin(x[b][kTheta]);
-    c[b] = std::cos(x[b][kTheta]);
+    const SinCos a = angle ? angle[b] : SinCosOf(x[b]);
+    s[b] = a.s;
+    c[b] = a.c;
   }
+  const int advance = angle ? substeps_ : substeps_ - 1;
   for (int i = 0; i < substeps_; ++i) {
-    const bool last = i + 1 == substeps_;
+    const bool last = i >= advance;
     for (int b = 0; b < count; ++b) {
       Substep(constants_, delta_, u[b], last, &x[b], &s[b], &c[b],
               entering && entering[b] ? entering[b] + kRecord * i : nullptr);
     }
   }
+  for (int b = 0; angle && b < count; ++b) angle[b] = {s[b], c[b]};
 }
 
 namespace {
@@ -125,22 +133,25 @@ void EulerModel::JacobiansAlong(const double* entering, double u, StateMatrix* A
 }
 
 void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateMatrix* A,
-                                   State* B, double* entering) const {
+                                   State* B, double* entering, SinCos* angle) const {
   // x_{i+1} = x_i + delta g(x_i, u): the chain rule through the substeps gives
   // [A B] <- (I + delta G_x) [A B] + [0 delta G_u].
   SubstepChain chain;
   State xi = x;
   State xdot, gu;
   StateMatrix gx;
-  double s = std::sin(x[kTheta]), c = std::cos(x[kTheta]);
+  const SinCos a = angle ? *angle : SinCosOf(x);
+  double s = a.s, c = a.c;
+  const int advance = angle ? substeps_ : substeps_ - 1;
   for (int i = 0; i < substeps_; ++i) {
     if (entering) Record(entering + kRecord * i, xi, s, c);
     CartPoleRhsJacobians(constants_, xi, s, c, u, &xdot, &gx, &gu);
     chain.Apply(delta_, gx, gu);
     const double theta_old = xi[kTheta];
     xi += delta_ * xdot;
-    if (i + 1 < substeps_) AdvanceAngle(theta_old, xi[kTheta], &s, &c);
+    if (i < advance) AdvanceAngle(theta_old, xi[kTheta], &s, &c);
   }
+  if (angle) *angle = {s, c};
   *next = xi;
   chain.Write(A, B);
 }

@@ -3,12 +3,13 @@
 // advanced by M explicit Euler substeps of delta = Delta / M with the input
 // held, and its exact Jacobians through the substeps.
 //
-// sin(theta) and cos(theta) are evaluated once per sample and advanced
-// through the substeps by angle addition, the increment's sine and cosine
-// by their Taylor series (|omega delta| is a few hundredths of a radian;
-// truncated at rounding level): the library's sincos at every substep was a
-// third of a rollout's time. The result differs from the plain substeps in
-// the last bits only (tests/controller/euler_model_test.cpp).
+// sin(theta) and cos(theta) are advanced through the substeps by angle
+// addition, the increment's sine and cosine by their Taylor series
+// (|omega delta| is a few hundredths of a radian; truncated at rounding
+// level): the library's sincos at every substep was a third of a rollout's
+// time. A step evaluates them once, or takes them from the caller (SinCos),
+// which a rollout carries from sample to sample. The result differs from the
+// plain substeps in the last bits only (tests/controller/euler_model_test.cpp).
 
 #include "plant/cartpole_ode.hpp"
 
@@ -22,23 +23,32 @@ class EulerModel {
   // its theta.
   static constexpr int kRecord = 6;
 
+  // sin and cos of a state's theta.
+  struct SinCos {
+    double s, c;
+  };
+  static SinCos SinCosOf(const State& x);
+
   // x_{k+1} = f(x_k, u_k); when `entering` is given, each substep's record
-  // goes there (kRecord x M, column-major), for JacobiansAlong.
-  State Step(const State& x, double u, double* entering = nullptr) const;
+  // goes there (kRecord x M, column-major), for JacobiansAlong. When `angle`
+  // is given it holds sin and cos of x's theta on entry (nothing evaluates
+  // them) and of the result's on return, for the next step of a rollout.
+  State Step(const State& x, double u, double* entering = nullptr, SinCos* angle = nullptr) const;
   // Step of up to kMaxTogether independent states at once, in place (x[b]
   // with u[b], recorded into entering[b] when that is not null): the
   // substeps of one state form a chain of dependent operations, so several
   // chains advanced side by side fill the pipeline that one leaves idle.
   // Each result equals Step's to the bit.
   static constexpr int kMaxTogether = 4;
-  void StepTogether(int count, State* x, const double* u, double* const* entering) const;
+  void StepTogether(int count, State* x, const double* u, double* const* entering,
+                    SinCos* angle = nullptr) const;
   // A = df/dx and B = df/du along the substeps recorded by Step: the
   // substeps' Jacobians are independent of each other here, unlike in
   // StepWithJacobians, where each waits for the state before it.
   void JacobiansAlong(const double* entering, double u, StateMatrix* A, State* B) const;
   // Same, with A = df/dx and B = df/du (and the substeps' records, when given).
   void StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B,
-                         double* entering = nullptr) const;
+                         double* entering = nullptr, SinCos* angle = nullptr) const;
 
   const LumpedConstants& constants() const { return constants_; }
   double sample_s() const { return sample_s_; }

@@ -41,8 +41,9 @@ double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
   const int m = model.substeps();
   x->col(0) = x0;
   double cost = 0.0;
+  EulerModel::SinCos angle = EulerModel::SinCosOf(x0);  // carried through the rollout
   for (Eigen::Index k = 0; k < n; ++k) {
-    const State next = model.Step(x->col(k), u[k], substeps ? substeps->col(k * m).data() : nullptr);
+    const State next = model.Step(x->col(k), u[k], substeps ? substeps->col(k * m).data() : nullptr, &angle);
     x->col(k + 1) = next;
     cost += StageCost(w, next, u[k]);
   }
@@ -54,10 +55,12 @@ void RolloutTogether(const EulerModel& model, const CostWeights& w, const State&
   const int n = static_cast<int>(x[0]->cols()) - 1;
   const int m = model.substeps();
   State states[EulerModel::kMaxTogether];
+  EulerModel::SinCos angles[EulerModel::kMaxTogether];
   double inputs[EulerModel::kMaxTogether];
   double* records[EulerModel::kMaxTogether];
   for (int b = 0; b < count; ++b) {
     states[b] = x0;
+    angles[b] = EulerModel::SinCosOf(x0);
     x[b]->col(0) = x0;
     cost[b] = 0.0;
   }
@@ -66,7 +69,7 @@ void RolloutTogether(const EulerModel& model, const CostWeights& w, const State&
       inputs[b] = u[b][k];
       records[b] = substeps && substeps[b] ? substeps[b]->col(k * m).data() : nullptr;
     }
-    model.StepTogether(count, states, inputs, records);
+    model.StepTogether(count, states, inputs, records, angles);
     for (int b = 0; b < count; ++b) {
       x[b]->col(k + 1) = states[b];
       cost[b] += StageCost(w, states[b], inputs[b]);
@@ -80,10 +83,11 @@ void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
   const int m = model.substeps();
   ws->x.col(0) = x0;
   double cost = 0.0;
+  EulerModel::SinCos angle = EulerModel::SinCosOf(x0);
   for (int k = 0; k < n; ++k) {
     State next;
     model.StepWithJacobians(ws->x.col(k), u[k], &next, &ws->A[static_cast<size_t>(k)],
-                            &ws->B[static_cast<size_t>(k)], ws->substeps.col(k * m).data());
+                            &ws->B[static_cast<size_t>(k)], ws->substeps.col(k * m).data(), &angle);
     ws->x.col(k + 1) = next;
     cost += StageCost(w, next, u[k]);
   }

@@ -89,11 +89,13 @@ void Sqp::FeedbackStart(const State& x0, const Eigen::VectorXd& plan, int shift,
   // LinearizeAlong needs it.
   const int m = model_.substeps();
   shooting_.x.col(0) = x0;
+  EulerModel::SinCos angle = EulerModel::SinCosOf(x0);  // carried, as Rollout carries it
   for (int k = 0; k < n_; ++k) {
     const int i = std::min(k + shift, n_ - 1);
     const double u = plan[i] + gains[static_cast<size_t>(i)].dot(shooting_.x.col(k) - planned.col(std::min(k + shift, n_)));
     (*start)[k] = std::clamp(u, -config_.u_max, config_.u_max);
-    shooting_.x.col(k + 1) = model_.Step(shooting_.x.col(k), (*start)[k], shooting_.substeps.col(k * m).data());
+    shooting_.x.col(k + 1) =
+        model_.Step(shooting_.x.col(k), (*start)[k], shooting_.substeps.col(k * m).data(), &angle);
   }
   rolled_x0_ = x0;
   rolled_u_ = start->head(n_);

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -148,6 +150,32 @@ TEST(Shooting, LqrGainsMatchTheBatchLeastSquaresSolution) {
     EXPECT_LT((Kr - K).lpNorm<Eigen::Infinity>(), 1e-10 * K.lpNorm<Eigen::Infinity>())
         << "k0 " << k0 << "\nRiccati " << Kr << "\nbatch   " << K;
   }
+}
+
+TEST(Shooting, RolloutCarriesTheAngleAsThePlainSubstepsWouldEvaluateIt) {
+  // A rollout carries sin and cos of theta by angle addition through all
+  // N M = 600 substeps. Against Euler substeps that call sin and cos every
+  // time, written out here, and the records against the library at their
+  // own angles; a swing through a whole turn and more.
+  Fixture f;
+  f.x0 << 0.0, 3.0, 0.0, 16.0;
+  ShootingWorkspace ws(f.n, f.model.substeps());
+  Rollout(f.model, f.w, f.x0, f.u, &ws.x, &ws.substeps);
+  State y = f.x0;
+  const double delta = 0.025 / 10;
+  double worst_state = 0.0, worst_angle = 0.0;
+  for (int k = 0; k < f.n; ++k) {
+    for (int i = 0; i < 10; ++i) {
+      const auto record = ws.substeps.col(10 * k + i);
+      worst_angle = std::max({worst_angle, std::abs(record[4] - std::sin(record[kTheta])),
+                              std::abs(record[5] - std::cos(record[kTheta]))});
+      y += delta * CartPoleRhs(f.c, y, f.u[k]);
+    }
+    worst_state = std::max(worst_state, (ws.x.col(k + 1) - y).lpNorm<Eigen::Infinity>() / (1.0 + y.lpNorm<Eigen::Infinity>()));
+  }
+  EXPECT_GT(std::abs(ws.x(kTheta, f.n) - f.x0[kTheta]), 2.0 * M_PI) << "the swing should pass a whole turn";
+  EXPECT_LT(worst_angle, 1e-13);
+  EXPECT_LT(worst_state, 1e-11);
 }
 
 }  // namespace

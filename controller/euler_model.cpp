@@ -14,14 +14,22 @@ inline void AdvanceAngle(double theta_old, double theta_new, double* s, double* 
     *c = std::cos(theta_new);
     return;
   }
-  // Taylor series to h^11 and h^12 (next terms below 1e-22 for |h| <= 0.1),
-  // grouped by powers h^2, h^4, h^8 (Estrin): the rollout is a chain of
-  // dependent substeps, so the series' latency counts, not its flops.
-  const double h2 = h * h, h4 = h2 * h2, h8 = h4 * h4;
-  const double sin_h = h * ((1.0 - h2 / 6.0) + h4 * (1.0 / 120.0 - h2 / 5040.0) +
-                            h8 * (1.0 / 362880.0 - h2 / 39916800.0));
-  const double cos_h_minus_1 = h2 * ((-0.5 + h2 / 24.0) + h4 * (-1.0 / 720.0 + h2 / 40320.0) +
-                                     h8 * (-1.0 / 3628800.0 + h2 / 479001600.0));
+  // Taylor series, grouped by powers h^2, h^4, h^8 (Estrin): the rollout is
+  // a chain of dependent substeps, so the series' latency counts, not its
+  // flops. Up to |h| = 0.025 (|omega| = 10 rad/s) to h^7 and h^8, whose next
+  // terms are below 3e-20; beyond, to h^11 and h^12 (below 1e-22 for
+  // |h| <= 0.1).
+  const double h2 = h * h, h4 = h2 * h2;
+  double sin_h, cos_h_minus_1;
+  if (std::abs(h) <= 0.025) {
+    sin_h = h * ((1.0 - h2 / 6.0) + h4 * (1.0 / 120.0 - h2 / 5040.0));
+    cos_h_minus_1 = h2 * ((-0.5 + h2 / 24.0) + h4 * (-1.0 / 720.0 + h2 / 40320.0));
+  } else {
+    const double h8 = h4 * h4;
+    sin_h = h * ((1.0 - h2 / 6.0) + h4 * (1.0 / 120.0 - h2 / 5040.0) + h8 * (1.0 / 362880.0 - h2 / 39916800.0));
+    cos_h_minus_1 = h2 * ((-0.5 + h2 / 24.0) + h4 * (-1.0 / 720.0 + h2 / 40320.0) +
+                          h8 * (-1.0 / 3628800.0 + h2 / 479001600.0));
+  }
   const double s0 = *s, c0 = *c;
   *s = s0 + (s0 * cos_h_minus_1 + c0 * sin_h);
   *c = c0 + (c0 * cos_h_minus_1 - s0 * sin_h);

@@ -686,6 +686,8 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     if (not_convex) return finish(QpStatus::kNotConvex);
   }
   const double dep_tol = 1e3 * std::numeric_limits<double>::epsilon();
+  bool ordered_bounds = true;  // lb <= ub everywhere (NaN was excluded above)
+  for (int v = 0; v < n; ++v) ordered_bounds = ordered_bounds && qp.lb[v] <= qp.ub[v];
   auto row_slack = row_slack_.head(m);
   bool slack_fresh = false;  // row_slack_ valid for the current x
   bool slack_exact = false;  // ... and computed, not carried
@@ -694,13 +696,30 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     // Step 1: the most violated constraint, by normalised violation.
     int p = -1;
     double worst = 0.0;
-    for (int c = 0; c < n; ++c) {
-      const double s = x[c] - qp.lb[c];  // +inf for an absent bound
-      if (s < bound_threshold_[c] && s < worst && !is_active_[c]) { worst = s; p = c; }
-    }
-    for (int c = 0; c < n; ++c) {
-      const double s = qp.ub[c] - x[c];
-      if (s < bound_threshold_[n + c] && s < worst && !is_active_[n + c]) { worst = s; p = n + c; }
+    if (ordered_bounds) {
+      // A fixed variable sits exactly on one bound and, with lb <= ub, within
+      // the other: only the free variables' bounds can be violated. Ties go
+      // to the lower index, as in the scan of all bounds below.
+      auto consider = [&](double s, int c) {
+        if (s < bound_threshold_[c] && (s < worst || (s == worst && p >= 0 && c < p))) {
+          worst = s;
+          p = c;
+        }
+      };
+      for (int j = 0; j < nf_; ++j) {
+        const int v = free_[static_cast<size_t>(j)];
+        consider(x[v] - qp.lb[v], v);  // +inf for an absent bound
+        consider(qp.ub[v] - x[v], n + v);
+      }
+    } else {
+      for (int c = 0; c < n; ++c) {
+        const double s = x[c] - qp.lb[c];
+        if (s < bound_threshold_[c] && s < worst && !is_active_[c]) { worst = s; p = c; }
+      }
+      for (int c = 0; c < n; ++c) {
+        const double s = qp.ub[c] - x[c];
+        if (s < bound_threshold_[n + c] && s < worst && !is_active_[n + c]) { worst = s; p = n + c; }
+      }
     }
     // The row slacks are carried along the steps (below) and recomputed in
     // full only to confirm an apparent optimum, so rounding cannot end the

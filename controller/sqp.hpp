@@ -85,8 +85,6 @@ class Sqp {
     warm_count_ = 0;
     start_rolled_out_ = false;
   }
-  // Wall time spent in cost-function evaluations (rollouts) by the last
-  // Solve, and their number: the paper's Fig. 7 (bottom).
   // Time-varying LQR gains along the last linearisation (u_k = u_k* + K_k
   // (x_k - x_k*) keeps a rollout near the planned one); O(N) 4x4 products.
   void FeedbackGains(std::vector<Eigen::RowVector4d>* gains) const;
@@ -97,6 +95,9 @@ class Sqp {
   void FeedbackStart(const State& x0, const Eigen::VectorXd& plan, int shift,
                      const std::vector<Eigen::RowVector4d>& gains, const Trajectory& planned,
                      Eigen::VectorXd* start);
+  // Wall time spent in cost-function evaluations (rollouts) by the last
+  // Solve, and their number (a pair rolled out side by side counts two):
+  // the paper's Fig. 7 (bottom).
   double cost_eval_time_s() const { return cost_eval_time_s_; }
   int cost_evals() const { return cost_evals_; }
 

@@ -51,13 +51,18 @@ TEST(NmpcController, ControlStepAllocatesNothing) {
                                {0.3, 1.5},   {0.6, 0.4},  {0.69, 0.1}, {0.5, 0.02},
                                {NAN, 0.0},   {0.2, INFINITY}, {0.1, 0.0}};
   long total = 0;
-  int corrected = 0, warm = 0;
+  int corrected = 0, warm = 0, unconstrained = 0, paired = 0;
   auto step = [&](double p, double th) {
     const long before = g_allocations.load();
     const ControlRecord& r = ctl.Step(p, th);
     total += g_allocations.load() - before;
     EXPECT_TRUE(std::isfinite(r.u));
-    for (int i = 0; i < r.sqp_iterations; ++i) corrected += ctl.sqp().trace()[static_cast<size_t>(i)].second_order_correction;
+    for (int i = 0; i < r.sqp_iterations; ++i) {
+      const SqpIterate& it = ctl.sqp().trace()[static_cast<size_t>(i)];
+      corrected += it.second_order_correction;
+      unconstrained += it.unconstrained_qp;
+      paired += it.step_length > 0.0 && it.step_length < 1.0;  // a backtrack: rollouts in pairs
+    }
     warm += r.sqp_iterations > 1;
     return r.u;
   };
@@ -69,10 +74,17 @@ TEST(NmpcController, ControlStepAllocatesNothing) {
   State x;
   x << 0.45, 0.05, 1.2, 0.0;
   for (int k = 0; k < 60; ++k) x = model.Step(x, step(x[kP], x[kTheta]));
+  // And balancing near the centre, where nothing binds.
+  ctl.Reset();
+  x << 0.02, 0.03, 0.0, 0.0;
+  for (int k = 0; k < 40; ++k) x = model.Step(x, step(x[kP], x[kTheta]));
   EXPECT_EQ(total, 0) << "heap allocations inside Step()";
   // The paths that only some steps take were taken: the second-order
-  // correction, and warm-started QPs (every iteration after the first).
+  // correction, the Riccati step, paired rollouts, and warm-started QPs
+  // (every iteration after the first).
   EXPECT_GT(corrected, 0);
+  EXPECT_GT(unconstrained, 0) << "no QP went by the Riccati step";
+  EXPECT_GT(paired, 0) << "no line search backtracked";
   EXPECT_GT(warm, 0);
   // The counter works: a vector allocates.
   const long before = g_allocations.load();

@@ -79,20 +79,11 @@ void RolloutTogether(const EulerModel& model, const CostWeights& w, const State&
 
 void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws) {
-  const int n = ws->horizon;
-  const int m = model.substeps();
-  ws->x.col(0) = x0;
-  double cost = 0.0;
-  EulerModel::SinCos angle = EulerModel::SinCosOf(x0);
-  for (int k = 0; k < n; ++k) {
-    State next;
-    model.StepWithJacobians(ws->x.col(k), u[k], &next, &ws->A[static_cast<size_t>(k)],
-                            &ws->B[static_cast<size_t>(k)], ws->substeps.col(k * m).data(), &angle);
-    ws->x.col(k + 1) = next;
-    cost += StageCost(w, next, u[k]);
-  }
-  ws->cost = cost;
-  Condense(w, u, ws);
+  // The rollout first, then the Jacobians along its records: the same
+  // operations as chaining them substep by substep (the same values to the
+  // bit), but the Jacobians no longer wait on the rollout's dependent chain.
+  Rollout(model, w, x0, u, &ws->x, &ws->substeps);
+  LinearizeAlong(model, w, u, ws);
 }
 
 namespace {

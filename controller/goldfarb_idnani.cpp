@@ -83,6 +83,7 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       u_fixed_(max_variables),
       r_fixed_(max_variables),
       hz_(max_variables),
+      x_previous_(max_variables),
       row_weight_(max_variables),
       cz_opposite_(max_rows),
       cz_equal_(max_rows),
@@ -408,6 +409,7 @@ int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count, boo
   // u = R^{-1} J_1^T (H x + g) and the fixed bounds' from stationarity; act
   // on the negative ones and repeat until none is (a round drops, frees or
   // moves at least one, and each input moves once at most: a bounded loop).
+  int round = 0;
   for (;;) {
     x_.head(n_) = x_unconstrained_.head(n_);
     if (q_ > 0) {
@@ -426,7 +428,27 @@ int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count, boo
       u.noalias() = J().leftCols(q_).transpose() * gradient;
       R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(u);
     }
-    FixedMultipliers(qp, /*hx_ready=*/false);
+    // H x for the fixed multipliers: in full on the first round, then
+    // updated by the columns of the variables that moved (the free ones and
+    // any input moved to its other bound), which is most of the work saved
+    // when most variables stay fixed.
+    {
+      auto hx = hz_.head(n_);
+      int changed = 0;
+      if (round > 0)
+        for (int v = 0; v < n_; ++v) changed += x_[v] != x_previous_[v];
+      if (round == 0 || 2 * changed > n_) {
+        hx.noalias() = qp.H * x_.head(n_);
+      } else {
+        for (int v = 0; v < n_; ++v) {
+          const double dv = x_[v] - x_previous_[v];
+          if (dv != 0.0) hx += dv * qp.H.col(v);
+        }
+      }
+      x_previous_.head(n_) = x_.head(n_);
+      ++round;
+    }
+    FixedMultipliers(qp, /*hx_ready=*/true);
     double largest = 0.0;
     for (int j = 0; j < q_; ++j) largest = std::max(largest, std::abs(u_[j]));
     for (int b = 0; b < nb_; ++b) largest = std::max(largest, std::abs(u_fixed_[b]));

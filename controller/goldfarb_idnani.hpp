@@ -106,7 +106,7 @@ class GoldfarbIdnani {
   Eigen::MatrixXd R_;       // leading q x q upper triangle used
   // row_norm_ holds 1 / |row| during a solve.
   Eigen::VectorXd x_, x_unconstrained_, d_, step_, r_, u_, row_norm_, row_threshold_, bound_threshold_, row_slack_, pair_opposite_, pair_equal_,
-      householder_, jv_, tmp_, u_fixed_, r_fixed_, hz_, row_weight_, cz_opposite_, cz_equal_;
+      householder_, jv_, tmp_, u_fixed_, r_fixed_, hz_, x_previous_, row_weight_, cz_opposite_, cz_equal_;
   std::vector<int> active_;  // constraint index of each active position
   std::vector<char> is_active_;  // per constraint: in the factors or fixed
   // Free variables (the factors' order) and each variable's position there

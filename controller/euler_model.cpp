@@ -62,33 +62,46 @@ EulerModel::SinCos EulerModel::SinCosOf(const State& x) { return {std::sin(x[kTh
 
 State EulerModel::Step(const State& x, double u, double* entering, SinCos* angle) const {
   State xi = x;
-  SinCos a = angle ? *angle : SinCosOf(x);
-  // The pair is advanced through the last substep too when it is carried on.
-  const int advance = angle ? substeps_ : substeps_ - 1;
-  for (int i = 0; i < substeps_; ++i) {
-    Substep(constants_, delta_, u, i >= advance, &xi, &a.s, &a.c, entering ? entering + kRecord * i : nullptr);
-  }
-  if (angle) *angle = a;
+  StepTogether(1, &xi, &u, entering ? &entering : nullptr, angle);
   return xi;
 }
 
-void EulerModel::StepTogether(int count, State* x, const double* u, double* const* entering, SinCos* angle) const {
-  // The same operations as Step on each, so each result is Step's to the bit.
-  double s[kMaxTogether], c[kMaxTogether];
-  for (int b = 0; b < count; ++b) {
-    const SinCos a = angle ? angle[b] : SinCosOf(x[b]);
+namespace {
+// StepTogether for a count known at compile time, so that the loop over the
+// states unrolls (one state, the usual case, then costs what a plain loop
+// over the substeps does).
+template <int kCount>
+void StepSideBySide(const LumpedConstants& k, double delta, int substeps, State* x, const double* u,
+                    double* const* entering, EulerModel::SinCos* angle) {
+  double s[kCount], c[kCount];
+  for (int b = 0; b < kCount; ++b) {
+    const EulerModel::SinCos a = angle ? angle[b] : EulerModel::SinCosOf(x[b]);
     s[b] = a.s;
     c[b] = a.c;
   }
-  const int advance = angle ? substeps_ : substeps_ - 1;
-  for (int i = 0; i < substeps_; ++i) {
+  const int advance = angle ? substeps : substeps - 1;
+  for (int i = 0; i < substeps; ++i) {
     const bool last = i >= advance;
-    for (int b = 0; b < count; ++b) {
-      Substep(constants_, delta_, u[b], last, &x[b], &s[b], &c[b],
-              entering && entering[b] ? entering[b] + kRecord * i : nullptr);
+    for (int b = 0; b < kCount; ++b) {
+      Substep(k, delta, u[b], last, &x[b], &s[b], &c[b],
+              entering && entering[b] ? entering[b] + EulerModel::kRecord * i : nullptr);
     }
   }
-  for (int b = 0; angle && b < count; ++b) angle[b] = {s[b], c[b]};
+  for (int b = 0; angle && b < kCount; ++b) angle[b] = {s[b], c[b]};
+}
+}  // namespace
+
+void EulerModel::StepTogether(int count, State* x, const double* u, double* const* entering, SinCos* angle) const {
+  // Each state's substeps in order, side by side with the others'; Step is
+  // this with one state, so each result is Step's to the bit.
+  static_assert(kMaxTogether == 4);
+  switch (count) {
+    case 1: StepSideBySide<1>(constants_, delta_, substeps_, x, u, entering, angle); break;
+    case 2: StepSideBySide<2>(constants_, delta_, substeps_, x, u, entering, angle); break;
+    case 3: StepSideBySide<3>(constants_, delta_, substeps_, x, u, entering, angle); break;
+    case 4: StepSideBySide<4>(constants_, delta_, substeps_, x, u, entering, angle); break;
+    default: break;  // outside [1, kMaxTogether]: nothing to step
+  }
 }
 
 namespace {
@@ -140,26 +153,21 @@ void EulerModel::JacobiansAlong(const double* entering, double u, StateMatrix* A
   chain.Write(A, B);
 }
 
-void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateMatrix* A,
-                                   State* B, double* entering, SinCos* angle) const {
+void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B) const {
   // x_{i+1} = x_i + delta g(x_i, u): the chain rule through the substeps gives
   // [A B] <- (I + delta G_x) [A B] + [0 delta G_u].
   SubstepChain chain;
   State xi = x;
   State xdot, gu;
   StateMatrix gx;
-  const SinCos a = angle ? *angle : SinCosOf(x);
-  double s = a.s, c = a.c;
-  const int advance = angle ? substeps_ : substeps_ - 1;
+  SinCos a = SinCosOf(x);
   for (int i = 0; i < substeps_; ++i) {
-    if (entering) Record(entering + kRecord * i, xi, s, c);
-    CartPoleRhsJacobians(constants_, xi, s, c, u, &xdot, &gx, &gu);
+    CartPoleRhsJacobians(constants_, xi, a.s, a.c, u, &xdot, &gx, &gu);
     chain.Apply(delta_, gx, gu);
     const double theta_old = xi[kTheta];
     xi += delta_ * xdot;
-    if (i < advance) AdvanceAngle(theta_old, xi[kTheta], &s, &c);
+    if (i + 1 < substeps_) AdvanceAngle(theta_old, xi[kTheta], &a.s, &a.c);
   }
-  if (angle) *angle = {s, c};
   *next = xi;
   chain.Write(A, B);
 }

@@ -46,9 +46,11 @@ class EulerModel {
   // substeps' Jacobians are independent of each other here, unlike in
   // StepWithJacobians, where each waits for the state before it.
   void JacobiansAlong(const double* entering, double u, StateMatrix* A, State* B) const;
-  // Same, with A = df/dx and B = df/du (and the substeps' records, when given).
-  void StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B,
-                         double* entering = nullptr, SinCos* angle = nullptr) const;
+  // Step and its Jacobians chained substep by substep: the independent
+  // reference that JacobiansAlong is tested against, and what
+  // DenseSensitivities builds on. (Linearize rolls out first, then uses
+  // JacobiansAlong.)
+  void StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B) const;
 
   const LumpedConstants& constants() const { return constants_; }
   double sample_s() const { return sample_s_; }

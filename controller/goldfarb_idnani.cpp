@@ -93,7 +93,7 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       position_(static_cast<size_t>(max_variables)),
       fixed_list_(static_cast<size_t>(max_variables)),
       side_(static_cast<size_t>(max_variables)),
-      flipped_(static_cast<size_t>(max_variables)),
+      moved_before_(static_cast<size_t>(max_variables)),
       row_index_(static_cast<size_t>(max_variables)) {}
 
 double GoldfarbIdnani::Slack(const QpView& qp, int c) const {
@@ -290,14 +290,7 @@ void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
       hz[v] = acc;
     }
   }
-  int rows = 0;
-  for (int j = 0; j < q_; ++j) {
-    const int c = active_[static_cast<size_t>(j)];
-    if (c >= 2 * n_) {
-      row_index_[static_cast<size_t>(rows)] = c - 2 * n_;
-      row_weight_[rows++] = r_[j];
-    }
-  }
+  const int rows = GatherActiveRows(r_);
   const int p_row = p >= 2 * n_ ? p - 2 * n_ : -1;
   for (int b = 0; b < nb_; ++b) {
     const int v = fixed_list_[static_cast<size_t>(b)];
@@ -311,23 +304,24 @@ void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
   }
 }
 
-void GoldfarbIdnani::FixedMultipliers(const QpView& qp, bool hx_ready) {
-  // Stationarity H x + g = sum u_c n_c, read at a fixed variable. With many
-  // fixed, (H x)_B by one product (H is symmetric), else by dot products.
-  const bool product = hx_ready || 2 * nb_ >= n_;
-  auto hx = hz_.head(n_);
-  if (product && !hx_ready) hx.noalias() = qp.H * x_.head(n_);
+int GoldfarbIdnani::GatherActiveRows(const Eigen::VectorXd& weights) {
   int rows = 0;
   for (int j = 0; j < q_; ++j) {
     const int c = active_[static_cast<size_t>(j)];
     if (c >= 2 * n_) {
       row_index_[static_cast<size_t>(rows)] = c - 2 * n_;
-      row_weight_[rows++] = u_[j];
+      row_weight_[rows++] = weights[j];
     }
   }
+  return rows;
+}
+
+void GoldfarbIdnani::FixedMultipliers(const QpView& qp) {
+  // Stationarity H x + g = sum u_c n_c, read at a fixed variable; H x is in hz_.
+  const int rows = GatherActiveRows(u_);
   for (int b = 0; b < nb_; ++b) {
     const int v = fixed_list_[static_cast<size_t>(b)];
-    double acc = (product ? hx[v] : qp.H.col(v).dot(x_.head(n_))) + qp.g[v];
+    double acc = hz_[v] + qp.g[v];
     const double* cv = qp.C.col(v).data();
     for (int j = 0; j < rows; ++j) acc += row_weight_[j] * cv[row_index_[static_cast<size_t>(j)]];
     u_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? acc : -acc;
@@ -448,7 +442,7 @@ int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count, boo
       x_previous_.head(n_) = x_.head(n_);
       ++round;
     }
-    FixedMultipliers(qp, /*hx_ready=*/true);
+    FixedMultipliers(qp);
     double largest = 0.0;
     for (int j = 0; j < q_; ++j) largest = std::max(largest, std::abs(u_[j]));
     for (int b = 0; b < nb_; ++b) largest = std::max(largest, std::abs(u_fixed_[b]));
@@ -480,8 +474,8 @@ int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count, boo
       FormJ();
       bounds_changed = true;
       const int v = fixed_list_[static_cast<size_t>(b)];
-      if (!flipped_[static_cast<size_t>(v)] && std::isfinite(qp.lb[v]) && std::isfinite(qp.ub[v])) {
-        flipped_[static_cast<size_t>(v)] = 1;
+      if (!moved_before_[static_cast<size_t>(v)] && std::isfinite(qp.lb[v]) && std::isfinite(qp.ub[v])) {
+        moved_before_[static_cast<size_t>(v)] = 1;
         is_active_[static_cast<size_t>(FixedBound(b))] = 0;
         side_[static_cast<size_t>(v)] = static_cast<signed char>(-side_[static_cast<size_t>(v)]);
         is_active_[static_cast<size_t>(FixedBound(b))] = 1;
@@ -595,7 +589,7 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     if (status != QpStatus::kNonFinite && status != QpStatus::kNotConvex) {
       // The fixed bounds' multipliers, fresh from stationarity at the answer
       // (rounding can leave them a hair below zero).
-      FixedMultipliers(qp, /*hx_ready=*/true);
+      FixedMultipliers(qp);
       for (int b = 0; b < nb_; ++b) {
         const int c = FixedBound(b);
         const double u = std::max(u_fixed_[b], 0.0);
@@ -702,7 +696,7 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     row_threshold_[r] = std::isfinite(qp.d[r]) ? -tol * (1.0 + std::abs(qp.d[r]) / norm) : -kInf;
   }
   if (nb_ > 0 || (guess && guess_count > 0)) {
-    std::fill(flipped_.begin(), flipped_.begin() + n, 0);
+    std::fill(moved_before_.begin(), moved_before_.begin() + n, 0);
     bool not_convex = false;
     out->iterations += WarmStart(qp, guess, guess && guess_count > 0 ? guess_count : 0, &not_convex);
     if (not_convex) return finish(QpStatus::kNotConvex);

@@ -83,8 +83,11 @@ class GoldfarbIdnani {
   // (their multipliers change by -t r_fixed_), given step_ and r_.
   void FixedDualDirection(const QpView& qp, int p);
   // The fixed bounds' multipliers at x_ (no constraint half-added) from
-  // stationarity; hx_ready: hz_ already holds H x.
-  void FixedMultipliers(const QpView& qp, bool hx_ready);
+  // stationarity, given H x_ in hz_.
+  void FixedMultipliers(const QpView& qp);
+  // The active rows' indices and `weights` (per active position) into
+  // row_index_ and row_weight_; returns their number.
+  int GatherActiveRows(const Eigen::VectorXd& weights);
   // g_F + H_FB x_B (the fixed values taken from x_unconstrained_), into out.
   void ReducedGradient(const QpView& qp, Eigen::Ref<Eigen::VectorXd> out) const;
   void UnconstrainedMinimum(const QpView& qp);  // x_unconstrained_ on the free variables, by J
@@ -114,7 +117,7 @@ class GoldfarbIdnani {
   // +1 upper; 0 free).
   std::vector<int> free_, position_, fixed_list_;
   std::vector<signed char> side_;
-  std::vector<char> flipped_;  // per variable: moved to its other bound by the warm start
+  std::vector<char> moved_before_;  // per variable: already moved to its other bound by the warm start
   std::vector<int> row_index_;  // scratch: the active rows' indices
   int nf_ = 0, nb_ = 0;
   int q_ = 0;

@@ -6,11 +6,10 @@
 // The condensed QP in du (shooting.hpp) is the linear-quadratic problem
 //   min  sum_{k=1..N} (e_k + dx_k)^T Q (e_k + dx_k) + sum_{k=0..N-1} r (u_k + du_k)^2,
 //   dx_{k+1} = A_k dx_k + B_k du_k,  dx_0 = 0,  e_k = x_k - reference,
-// written out, so both have one minimiser. With P_N = Q, p_N = Q e_N and,
-// for k = N-1..0, s_k = r + B^T P B, K_k = -B^T P A / s_k,
-// kappa_k = -(r u_k + B^T p) / s_k (P, p of k+1), the minimiser is
-// du_k = K_k dx_k + kappa_k along the forward recursion, where
-//   P_k = Q + A^T P A - (A^T P B)(B^T P A) / s_k,  p_k = Q e_k + A^T (p + P B kappa_k).
+// written out, so both have one minimiser: du_k = K_k dx_k + kappa_k along
+// the forward recursion, with the gains and feedforward of the Riccati
+// recursion (RiccatiRecursion in shooting.hpp, shared with the warm start's
+// LqrGains).
 // O(N n^3) flops (~4 us at N = 60) against the Cholesky factorisation's
 // N^3 / 3 (~16 us). The SQP uses it when the QP's warm start predicts that
 // nothing but the slack's bound is active, and keeps the result only if it

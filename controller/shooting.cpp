@@ -1,6 +1,7 @@
 #include "controller/shooting.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace nmpc {
 namespace {
@@ -37,16 +38,9 @@ ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
 double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, Trajectory* x,
                SubstepStates* substeps) {
-  const Eigen::Index n = u.size();
-  const int m = model.substeps();
-  x->col(0) = x0;
+  const double* inputs = u.data();
   double cost = 0.0;
-  EulerModel::SinCos angle = EulerModel::SinCosOf(x0);  // carried through the rollout
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const State next = model.Step(x->col(k), u[k], substeps ? substeps->col(k * m).data() : nullptr, &angle);
-    x->col(k + 1) = next;
-    cost += StageCost(w, next, u[k]);
-  }
+  RolloutTogether(model, w, x0, 1, &inputs, &x, substeps ? &substeps : nullptr, &cost);
   return cost;
 }
 
@@ -166,21 +160,40 @@ Eigen::MatrixXd DenseSensitivities(const EulerModel& model, const State& x0,
   return S;
 }
 
-void LqrGains(const ShootingWorkspace& ws, const CostWeights& w, std::vector<Eigen::RowVector4d>* gains) {
-  // P_N = Q; K_k = -(r + B^T P B)^{-1} B^T P A and
-  // P_k = Q + A^T P A - A^T P B (r + B^T P B)^{-1} B^T P A, with P = P_{k+1}.
-  StateMatrix P = w.q.asDiagonal();
+bool RiccatiRecursion(const ShootingWorkspace& ws, const CostWeights& w, const double* u,
+                      std::vector<Eigen::RowVector4d>* gains, double* feedforward) {
+  // P_N = Q, p_N = Q e_N; for k = N-1..0, with P, p those of k+1:
+  //   s_k = r + B^T P B,  K_k = -B^T P A / s_k,  kappa_k = -(r u_k + B^T p) / s_k,
+  //   P_k = Q + A^T P A - (A^T P B)(B^T P A) / s_k,  p_k = Q e_k + A^T (p + P B kappa_k).
+  const auto Q = w.q.asDiagonal();
+  StateMatrix P = Q;
+  State p = State::Zero();
+  if (u) p = Q * (ws.x.col(ws.horizon) - w.reference);
+  bool positive = true;
   for (int k = ws.horizon - 1; k >= 0; --k) {
     const StateMatrix& A = ws.A[static_cast<size_t>(k)];
     const State& B = ws.B[static_cast<size_t>(k)];
     const State pb = P * B;
     const double s = w.r + B.dot(pb);
+    positive = positive && s > 0.0 && std::isfinite(s);
     const Eigen::RowVector4d bpa = pb.transpose() * A;
     (*gains)[static_cast<size_t>(k)] = -bpa / s;
+    double kappa = 0.0;
+    if (u) {
+      kappa = -(w.r * u[k] + B.dot(p)) / s;
+      feedforward[k] = kappa;
+    }
+    if (k == 0) break;  // x_0 is given: P_0 and p_0 are not needed
+    if (u) p = Q * (ws.x.col(k) - w.reference) + A.transpose() * (p + pb * kappa);
     StateMatrix next = A.transpose() * P * A - bpa.transpose() * bpa / s;
     next.diagonal() += w.q;
     P = 0.5 * (next + next.transpose());  // symmetric against rounding
   }
+  return positive;
+}
+
+void LqrGains(const ShootingWorkspace& ws, const CostWeights& w, std::vector<Eigen::RowVector4d>* gains) {
+  RiccatiRecursion(ws, w, nullptr, gains, nullptr);
 }
 
 }  // namespace nmpc

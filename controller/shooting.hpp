@@ -82,6 +82,15 @@ void LinearizeAlong(const EulerModel& model, const CostWeights& w,
 // `gains` must hold N entries; allocates nothing.
 void LqrGains(const ShootingWorkspace& ws, const CostWeights& w, std::vector<Eigen::RowVector4d>* gains);
 
+// The Riccati recursion behind LqrGains and LqStep: the gains K_k and, when
+// u (N inputs) is given, the feedforward kappa_k of the problem with the
+// cost taken about the trajectory in ws and u (N entries), so that
+// du_k = K_k dx_k + kappa_k minimises the Gauss-Newton QP without its
+// inequalities (lq_step.hpp). False when some r + B^T P B is not positive
+// and finite. Allocates nothing.
+bool RiccatiRecursion(const ShootingWorkspace& ws, const CostWeights& w, const double* u,
+                      std::vector<Eigen::RowVector4d>* gains, double* feedforward);
+
 // The full sensitivity matrix S (4N x N): block (k-1, j) = d x_k / d u_j, by the
 // chain rule (14) written out densely. For tests and reference solvers; it
 // allocates and is not on the control path.

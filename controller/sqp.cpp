@@ -77,8 +77,7 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       d_saved_(2 * config.horizon),
       warm_active_(static_cast<size_t>(config.horizon + 1)),
       lq_step_(config.horizon),
-      lq_dp_(config.horizon),
-      hz_unconstrained_(config.horizon + 1) {}
+      lq_dp_(config.horizon) {}
 
 void Sqp::FeedbackGains(std::vector<Eigen::RowVector4d>* gains) const { LqrGains(shooting_, weights_, gains); }
 
@@ -180,8 +179,8 @@ bool Sqp::UnconstrainedQp(const Eigen::VectorXd& z) {
   qp_solution_.active_count = 1;
   qp_solution_.iterations = 1;  // the slack's bound, as the QP solver counts it
   qp_solution_.status = QpStatus::kOptimal;
-  hz_unconstrained_.noalias() = qp_.H * dz;
-  qp_solution_.objective = 0.5 * dz.dot(hz_unconstrained_) + qp_.g.dot(dz);
+  hz_.noalias() = qp_.H * dz;  // the iteration's H dz, needed here for the objective
+  qp_solution_.objective = 0.5 * dz.dot(hz_) + qp_.g.dot(dz);
   return true;
 }
 
@@ -326,7 +325,7 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     const double penalty = qp_solution_.lambda_rows.lpNorm<Eigen::Infinity>() + 0.1;
     double max_violation = 0.0;
     const double violation = Violation(z, shooting_.x, &max_violation);
-    hz_.noalias() = qp_.H * dz;
+    if (!unconstrained) hz_.noalias() = qp_.H * dz;  // the Riccati step made it already
     const double kkt = KktResidual(z, max_violation);
     const double merit0 = f0 + penalty * violation;
     const double slope = qp_.g.dot(dz) - penalty * violation;
@@ -354,7 +353,7 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     //
     // The full step is tried alone (it is the one usually taken); after it,
     // step lengths go in pairs (alpha, alpha / 2) whose rollouts run side by
-    // side, for about 1.25 times one rollout's time. The decisions are those
+    // side, for about 1.1 times one rollout's time. The decisions are those
     // of trying one length after another.
     double alpha = 1.0;
     bool accepted = false;

@@ -156,8 +156,7 @@ class Sqp {
   std::vector<int> warm_active_;  // constraint indices of the last QP's active set
   int warm_count_ = 0;
   LqStep lq_step_;
-  Eigen::VectorXd lq_dp_;             // its predicted position changes
-  Eigen::VectorXd hz_unconstrained_;  // scratch: H dz for its objective
+  Eigen::VectorXd lq_dp_;  // its predicted position changes
   double cost_eval_time_s_ = 0.0;
   int cost_evals_ = 0;
 };

@@ -61,14 +61,9 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       qp_(config.horizon + 1, 2 * config.horizon),
       qp_solution_(config.horizon + 1, 2 * config.horizon),
       qp_solver_(config.horizon + 1, 2 * config.horizon, GoldfarbIdnaniOptions{config.max_qp_iterations, 1e-9}),
-      trial_(config.horizon + 1),
       start_(config.horizon + 1),
       rolled_u_(config.horizon),
-      trial_x_(4, config.horizon + 1),
-      trial_substeps_(EulerModel::kRecord, config.horizon * config.euler_substeps),
-      second_trial_(config.horizon + 1),
-      second_trial_x_(4, config.horizon + 1),
-      second_trial_substeps_(EulerModel::kRecord, config.horizon * config.euler_substeps),
+      trials_(kTrials, Trial(config.horizon + 1, config.horizon, config.euler_substeps)),
       predicted_(4, config.horizon + 1),
       hz_(config.horizon + 1),
       trace_(static_cast<size_t>(config.max_sqp_iterations)),
@@ -131,13 +126,13 @@ void Sqp::ClipToBounds(Eigen::VectorXd* z) const {
   (*z)[n_] = std::max((*z)[n_], 0.0);
 }
 
-bool Sqp::SecondOrderCorrection(const State& x0, const Eigen::VectorXd& z, const Eigen::VectorXd& dz,
-                                double penalty, double merit_bound, SqpIterate* tr) {
-  // trial_x_ holds the rollout of z + dz. The rows' second-order remainder:
+bool Sqp::SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd& dz, const Trajectory& full,
+                                Eigen::VectorXd* corrected) {
+  // The rows' second-order remainder along the full step:
   // e_k = p_k(u + du) - p_k(u) - S_k du.
   soc_remainder_.noalias() = shooting_.position_sensitivity * dz.head(n_);
   for (int k = 1; k <= n_; ++k) {
-    soc_remainder_[k - 1] = trial_x_(kP, k) - shooting_.x(kP, k) - soc_remainder_[k - 1];
+    soc_remainder_[k - 1] = full(kP, k) - shooting_.x(kP, k) - soc_remainder_[k - 1];
   }
   d_saved_ = qp_.d;
   qp_.d.head(n_) -= soc_remainder_;
@@ -145,14 +140,8 @@ bool Sqp::SecondOrderCorrection(const State& x0, const Eigen::VectorXd& z, const
   const QpStatus qs = qp_solver_.Solve(qp_, &soc_solution_, warm_active_.data(), warm_count_);
   qp_.d = d_saved_;
   if (qs != QpStatus::kOptimal) return false;
-  trial_ = z + soc_solution_.z;
-  ClipToBounds(&trial_);
-  trial_objective_ = Objective(x0, trial_);
-  const double merit = trial_objective_ + penalty * Violation(trial_, trial_x_, nullptr);
-  if (!std::isfinite(merit) || merit > merit_bound) return false;
-  tr->merit_after = merit;
-  tr->step_length = 1.0;
-  tr->second_order_correction = true;
+  *corrected = z + soc_solution_.z;
+  ClipToBounds(corrected);
   return true;
 }
 
@@ -212,21 +201,30 @@ double Sqp::Violation(const Eigen::VectorXd& z, const Trajectory& x, double* max
 
 double Sqp::Objective(const State& x0, const Eigen::VectorXd& z) {
   const auto t0 = std::chrono::steady_clock::now();
-  const double f = Rollout(model_, weights_, x0, z.head(n_), &trial_x_, &trial_substeps_) + SlackCost(z[n_]);
+  Trial& t = trials_[0];
+  const double f = Rollout(model_, weights_, x0, z.head(n_), &t.x, &t.substeps) + SlackCost(z[n_]);
   cost_eval_time_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ++cost_evals_;
   return f;
 }
 
-void Sqp::Objectives(const State& x0, bool pair, double f[2]) {
+void Sqp::Objectives(const State& x0, int count) {
   const auto t0 = std::chrono::steady_clock::now();
-  const double* u[2] = {trial_.data(), second_trial_.data()};
-  Trajectory* x[2] = {&trial_x_, &second_trial_x_};
-  SubstepStates* substeps[2] = {&trial_substeps_, &second_trial_substeps_};
-  const int count = pair ? 2 : 1;
+  const double* u[kTrials];
+  Trajectory* x[kTrials];
+  SubstepStates* substeps[kTrials];
+  double f[kTrials];
+  for (int b = 0; b < count; ++b) {
+    Trial& t = trials_[static_cast<size_t>(b)];
+    u[b] = t.z.data();
+    x[b] = &t.x;
+    substeps[b] = &t.substeps;
+  }
   RolloutTogether(model_, weights_, x0, count, u, x, substeps, f);
-  f[0] += SlackCost(trial_[n_]);
-  if (pair) f[1] += SlackCost(second_trial_[n_]);
+  for (int b = 0; b < count; ++b) {
+    Trial& t = trials_[static_cast<size_t>(b)];
+    t.f = f[b] + SlackCost(t.z[n_]);
+  }
   cost_eval_time_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   cost_evals_ += count;
 }
@@ -352,59 +350,67 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     // the rows shifted by that curvature restores full steps near a solution.
     //
     // The full step is tried alone (it is the one usually taken); after it,
-    // step lengths go in pairs (alpha, alpha / 2) whose rollouts run side by
-    // side, for about 1.1 times one rollout's time. The decisions are those
-    // of trying one length after another.
+    // the points go in batches whose rollouts run side by side (a pair for
+    // about 1.1 times one rollout's time): the corrected full step, if
+    // tried, with the next two step lengths (alpha, alpha / 2), or two step
+    // lengths. The decisions are those of trying one point after another.
     double alpha = 1.0;
-    bool accepted = false;
-    int ls = 0;
-    while (ls < config_.max_line_search_steps && !accepted) {
-      const bool pair = ls > 0 && ls + 1 < config_.max_line_search_steps;
-      trial_ = z + alpha * dz;
-      ClipToBounds(&trial_);
-      if (pair) {
-        second_trial_ = z + (0.5 * alpha) * dz;
-        ClipToBounds(&second_trial_);
+    int ls = 0;  // step lengths tried
+    int accepted = -1;  // the accepted point's place in trials_
+    bool corrected = false;  // trials_[0] holds the corrected full step, not yet tried
+    while (accepted < 0 && (corrected || ls < config_.max_line_search_steps)) {
+      int count = corrected ? 1 : 0;
+      const int remaining = config_.max_line_search_steps - ls;
+      const int lengths = remaining <= 0 ? 0 : (ls == 0 || remaining == 1 ? 1 : 2);
+      for (int b = 0; b < lengths; ++b) {
+        Eigen::VectorXd& t = trials_[static_cast<size_t>(count++)].z;
+        t = z + (b == 0 ? alpha : 0.5 * alpha) * dz;
+        ClipToBounds(&t);
       }
-      double f[2];
-      Objectives(x0, pair, f);
-      for (int b = 0; b < (pair ? 2 : 1); ++b, ++ls, alpha *= 0.5) {
-        if (b == 1) {  // the candidate is always in trial_, trial_x_
-          trial_.swap(second_trial_);
-          trial_x_.swap(second_trial_x_);
-          trial_substeps_.swap(second_trial_substeps_);
+      Objectives(x0, count);
+      for (int b = 0; b < count && accepted < 0; ++b) {
+        const Trial& t = trials_[static_cast<size_t>(b)];
+        const double violation_trial = Violation(t.z, t.x, nullptr);
+        const double merit = t.f + penalty * violation_trial;
+        if (corrected) {  // the corrected full step, held to the full step's test
+          corrected = false;
+          if (std::isfinite(merit) && merit <= merit0 + config_.armijo_c1 * slope) {
+            accepted = b;
+            tr.merit_after = merit;
+            tr.step_length = 1.0;
+            tr.second_order_correction = true;
+          }
+          continue;
         }
-        const double violation_trial = Violation(trial_, trial_x_, nullptr);
-        const double merit = f[b] + penalty * violation_trial;
         if (std::isfinite(merit) && merit <= merit0 + config_.armijo_c1 * alpha * slope) {
-          accepted = true;
-          trial_objective_ = f[b];
+          accepted = b;
           tr.merit_after = merit;
           tr.step_length = alpha;
           break;
         }
         // The correction only moves the rows: with none active in the QP and
         // none violated at the trial point, dz itself solves the corrected QP,
-        // and the corrected step would be this one again.
-        if (ls == 0 && (RowsActive() || violation_trial > 0.0) &&
-            SecondOrderCorrection(x0, z, dz, penalty, merit0 + config_.armijo_c1 * slope, &tr)) {
-          accepted = true;
-          break;
-        }
+        // and the corrected step would be this one again. (Only the full
+        // step is ever corrected: it is alone in trials_[0].)
+        if (ls == 0 && (RowsActive() || violation_trial > 0.0))
+          corrected = SecondOrderCorrection(z, dz, t.x, &trials_[0].z);
+        ++ls;
+        alpha *= 0.5;
       }
     }
-    if (!accepted) {
+    if (accepted < 0) {
       result.status = SqpStatus::kLineSearchStalled;
       break;
     }
-    z = trial_;
-    // The accepted trial was the last rollout: it becomes the next
-    // linearisation's trajectory (swapped, not copied).
-    shooting_.x.swap(trial_x_);
-    shooting_.substeps.swap(trial_substeps_);
+    // The accepted point's rollout becomes the next linearisation's
+    // trajectory (swapped, not copied).
+    Trial& t = trials_[static_cast<size_t>(accepted)];
+    z = t.z;
+    shooting_.x.swap(t.x);
+    shooting_.substeps.swap(t.substeps);
     rollout_in_workspace = true;
     z_rollout = &shooting_.x;
-    z_objective = trial_objective_;
+    z_objective = t.f;
     ++result.accepted_steps;
     result.status = SqpStatus::kIterationLimit;
   }
@@ -419,7 +425,7 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     predicted_ = *z_rollout;
   } else {
     result.objective = Objective(x0, z);  // the restored plan: one fresh rollout
-    predicted_ = trial_x_;
+    predicted_ = trials_[0].x;
   }
   Violation(z, predicted_, &result.max_violation);
   return result;

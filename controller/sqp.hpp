@@ -109,14 +109,14 @@ class Sqp {
  private:
   void BuildQp(const Eigen::VectorXd& z);
   void ClipToBounds(Eigen::VectorXd* z) const;
-  // f at trial_ (into f[0]) and, when `pair`, at second_trial_ (f[1]),
-  // their rollouts side by side into trial_x_ and second_trial_x_.
-  void Objectives(const State& x0, bool pair, double f[2]);
+  // f at trials_[0..count) (into each one's f), their rollouts side by side.
+  void Objectives(const State& x0, int count);
   double SlackCost(double s) const { return config_.slack_l1 * s + config_.slack_l2 * s * s; }
-  // Tries the full step corrected for the position rows' curvature; on
-  // success trial_ holds the accepted point.
-  bool SecondOrderCorrection(const State& x0, const Eigen::VectorXd& z, const Eigen::VectorXd& dz,
-                             double penalty, double merit_bound, SqpIterate* tr);
+  // The full step corrected for the position rows' curvature, given the
+  // full step's rollout in `full`: into *corrected (clipped); false when its
+  // QP has no answer.
+  bool SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd& dz, const Trajectory& full,
+                             Eigen::VectorXd* corrected);
   double KktResidual(const Eigen::VectorXd& z, double max_violation) const;
   bool RowsActive() const;  // a position row is in the last QP's active set
   // The QP at z by the Riccati recursion (LqStep) when the warm start
@@ -134,19 +134,25 @@ class Sqp {
   QpProblem qp_;
   QpSolution qp_solution_;
   GoldfarbIdnani qp_solver_;
-  Eigen::VectorXd trial_;
   Eigen::VectorXd start_;
   // FeedbackStart's rollout in shooting_ is of these, until the next Solve.
   bool start_rolled_out_ = false;
   State rolled_x0_ = State::Zero();
   Eigen::VectorXd rolled_u_;
-  Trajectory trial_x_;
-  SubstepStates trial_substeps_;  // with trial_x_: what the next LinearizeAlong needs
-  double trial_objective_ = 0.0;  // f at trial_, from its rollout
-  // The line search's second trial point of a pair, rolled out beside trial_.
-  Eigen::VectorXd second_trial_;
-  Trajectory second_trial_x_;
-  SubstepStates second_trial_substeps_;
+  // The line search's trial points, rolled out side by side: the full step
+  // alone, then a second-order correction (if tried) with the next two step
+  // lengths, or two step lengths. The substep records go with the rollout:
+  // what the next LinearizeAlong needs when the point is accepted.
+  struct Trial {
+    Trial(int variables, int horizon, int substeps_per_sample)
+        : z(variables), x(4, horizon + 1), substeps(EulerModel::kRecord, horizon * substeps_per_sample) {}
+    Eigen::VectorXd z;
+    Trajectory x;
+    SubstepStates substeps;
+    double f = 0.0;  // the objective at z, from its rollout
+  };
+  static constexpr int kTrials = 3;
+  std::vector<Trial> trials_;
   Trajectory predicted_;
   Eigen::VectorXd hz_;
   std::vector<SqpIterate> trace_;

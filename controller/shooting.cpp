@@ -11,8 +11,9 @@ double StageCost(const CostWeights& w, const State& x_next, double u) {
 }
 
 // Gradient, Hessian and position sensitivities from the trajectory and the
-// A_k, B_k in ws.
-void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws);
+// A_k, B_k in ws; H and S (N x N) wherever the caller keeps them.
+void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws,
+              Eigen::Ref<Eigen::MatrixXd> H, Eigen::Ref<Eigen::MatrixXd> S);
 }  // namespace
 
 CostWeights CostWeightsOf(const NmpcConfig& config) {
@@ -22,7 +23,7 @@ CostWeights CostWeightsOf(const NmpcConfig& config) {
   return w;
 }
 
-ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
+ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample, bool with_condensed)
     : horizon(n),
       x(4, n + 1),
       substeps(EulerModel::kRecord, n * substeps_per_sample),
@@ -30,9 +31,9 @@ ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
       B(static_cast<size_t>(n)),
       P(static_cast<size_t>(n) + 1),
       adjoint(static_cast<size_t>(n) + 1),
-      hessian(n, n),
+      hessian(with_condensed ? n : 0, with_condensed ? n : 0),
       gradient(n),
-      position_sensitivity(n, n),
+      position_sensitivity(with_condensed ? n : 0, with_condensed ? n : 0),
       forward_sensitivity(4, n) {}
 
 double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
@@ -73,15 +74,22 @@ void RolloutTogether(const EulerModel& model, const CostWeights& w, const State&
 
 void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws) {
+  Linearize(model, w, x0, u, ws, ws->hessian, ws->position_sensitivity);
+}
+
+void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
+               const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws,
+               Eigen::Ref<Eigen::MatrixXd> hessian, Eigen::Ref<Eigen::MatrixXd> position_sensitivity) {
   // The rollout first, then the Jacobians along its records: the same
   // operations as chaining them substep by substep (the same values to the
   // bit), but the Jacobians no longer wait on the rollout's dependent chain.
   Rollout(model, w, x0, u, &ws->x, &ws->substeps);
-  LinearizeAlong(model, w, u, ws);
+  LinearizeAlong(model, w, u, ws, hessian, position_sensitivity);
 }
 
 namespace {
-void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws) {
+void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws,
+              Eigen::Ref<Eigen::MatrixXd> H, Eigen::Ref<Eigen::MatrixXd> S) {
   const int n = ws->horizon;
   const auto Q = w.q.asDiagonal();
   // Adjoint mu_k = Q x_k + A_k^T mu_{k+1} and Riccati-like P_k, k = N..1.
@@ -105,9 +113,7 @@ void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, 
   // (+ 2 r on the diagonal) and S(i, j) = G_{i+1}(p, j). Each step is one
   // 4 x 4 by 4 x i product of independent columns: 10 N^2 multiply-adds in
   // all, and G fits in L1.
-  Eigen::MatrixXd& H = ws->hessian;
-  Eigen::MatrixXd& S = ws->position_sensitivity;
-  S.setZero();
+  S.triangularView<Eigen::StrictlyUpper>().setZero();  // p_k does not depend on u_j, j >= k
   auto& G = ws->forward_sensitivity;  // 4 x N, columns 0..i used at step i
   for (int i = 0; i < n; ++i) {
     const StateMatrix& A = ws->A[static_cast<size_t>(i)];
@@ -131,6 +137,12 @@ void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, 
 
 void LinearizeAlong(const EulerModel& model, const CostWeights& w,
                     const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws) {
+  LinearizeAlong(model, w, u, ws, ws->hessian, ws->position_sensitivity);
+}
+
+void LinearizeAlong(const EulerModel& model, const CostWeights& w,
+                    const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws,
+                    Eigen::Ref<Eigen::MatrixXd> hessian, Eigen::Ref<Eigen::MatrixXd> position_sensitivity) {
   const int n = ws->horizon;
   const int m = model.substeps();
   double cost = 0.0;
@@ -140,7 +152,7 @@ void LinearizeAlong(const EulerModel& model, const CostWeights& w,
     cost += StageCost(w, ws->x.col(k + 1), u[k]);
   }
   ws->cost = cost;
-  Condense(w, u, ws);
+  Condense(w, u, ws, hessian, position_sensitivity);
 }
 
 Eigen::MatrixXd DenseSensitivities(const EulerModel& model, const State& x0,

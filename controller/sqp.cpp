@@ -14,8 +14,14 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 void BuildNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp) {
   const int n = ws.horizon;
-  const double s = z[n];
   qp->H.topLeftCorner(n, n) = ws.hessian;
+  qp->C.topLeftCorner(n, n) = ws.position_sensitivity;
+  CompleteNmpcQp(ws, config, z, qp);
+}
+
+void CompleteNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp) {
+  const int n = ws.horizon;
+  const double s = z[n];
   qp->H.col(n).head(n).setZero();
   qp->H.row(n).head(n).setZero();
   qp->H(n, n) = 2.0 * config.slack_l2;
@@ -28,8 +34,12 @@ void BuildNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Ei
   qp->lb[n] = -s;
   qp->ub[n] = kInf;
   // Rows k-1: p_k + S_k du - (s + ds) <= p_max, and N + k-1: -p_k - S_k du - (s + ds) <= p_max.
-  qp->C.topLeftCorner(n, n) = ws.position_sensitivity;
-  qp->C.bottomLeftCorner(n, n) = -ws.position_sensitivity;
+  // S is lower triangular (written so by Condense): its negation by columns,
+  // from the diagonal down, and zeros above.
+  for (int j = 0; j < n; ++j) {
+    qp->C.col(j).segment(n, j).setZero();
+    qp->C.col(j).segment(n + j, n - j) = -qp->C.col(j).segment(j, n - j);
+  }
   qp->C.col(n).setConstant(-1.0);
   for (int k = 1; k <= n; ++k) {
     const double p = ws.x(kP, k);
@@ -57,7 +67,7 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       config_(config),
       weights_(CostWeightsOf(config)),
       n_(config.horizon),
-      shooting_(config.horizon, config.euler_substeps),
+      shooting_(config.horizon, config.euler_substeps, false),
       qp_(config.horizon + 1, 2 * config.horizon),
       qp_solution_(config.horizon + 1, 2 * config.horizon),
       qp_solver_(config.horizon + 1, 2 * config.horizon, GoldfarbIdnaniOptions{config.max_qp_iterations, 1e-9}),
@@ -130,7 +140,7 @@ bool Sqp::SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd&
                                 Eigen::VectorXd* corrected) {
   // The rows' second-order remainder along the full step:
   // e_k = p_k(u + du) - p_k(u) - S_k du.
-  soc_remainder_.noalias() = shooting_.position_sensitivity * dz.head(n_);
+  soc_remainder_.noalias() = qp_.C.topLeftCorner(n_, n_) * dz.head(n_);
   for (int k = 1; k <= n_; ++k) {
     soc_remainder_[k - 1] = full(kP, k) - shooting_.x(kP, k) - soc_remainder_[k - 1];
   }
@@ -229,8 +239,6 @@ void Sqp::Objectives(const State& x0, int count) {
   cost_evals_ += count;
 }
 
-void Sqp::BuildQp(const Eigen::VectorXd& z) { BuildNmpcQp(shooting_, config_, z, &qp_); }
-
 double Sqp::KktResidual(const Eigen::VectorXd& z, double max_violation) const {
   // The QP's stationarity H dz + g + A^T lambda = 0 makes -H dz the gradient
   // of the NLP's Lagrangian at z with the QP multipliers.
@@ -274,10 +282,13 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
   start_rolled_out_ = false;
 
   for (int it = 0; it < config_.max_sqp_iterations; ++it) {
+    // The Hessian and the sensitivities go straight into the QP.
+    auto hessian = qp_.H.topLeftCorner(n_, n_);
+    auto sensitivity = qp_.C.topLeftCorner(n_, n_);
     if (rollout_in_workspace) {
-      LinearizeAlong(model_, weights_, z.head(n_), &shooting_);
+      LinearizeAlong(model_, weights_, z.head(n_), &shooting_, hessian, sensitivity);
     } else {
-      Linearize(model_, weights_, x0, z.head(n_), &shooting_);
+      Linearize(model_, weights_, x0, z.head(n_), &shooting_, hessian, sensitivity);
     }
     // The Hessian and the sensitivities reach the QP solver, which checks
     // its H and C itself (a non-finite QP ends the solve the same way below).
@@ -288,7 +299,7 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     const double f0 = shooting_.cost + SlackCost(z[n_]);
     z_rollout = &shooting_.x;
     z_objective = f0;
-    BuildQp(z);
+    CompleteNmpcQp(shooting_, config_, z, &qp_);
     const bool unconstrained = UnconstrainedQp(z);
     const QpStatus qs =
         unconstrained ? QpStatus::kOptimal : qp_solver_.Solve(qp_, &qp_solution_, warm_active_.data(), warm_count_);

@@ -37,6 +37,12 @@ const char* ToString(SqpStatus s);
 // written. Allocates nothing.
 void BuildNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp);
 
+// The same when the linearisation was written into the QP already (its
+// H(0..N-1, 0..N-1) the Hessian and C(0..N-1, 0..N-1) the position
+// sensitivities, by Linearize with those blocks as outputs): the rest of the
+// QP from ws, z and the configuration.
+void CompleteNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp);
+
 struct SqpIterate {
   double merit_before = 0.0;  // phi at the start of the iteration
   double merit_after = 0.0;   // phi at the accepted point (same penalty)
@@ -107,7 +113,6 @@ class Sqp {
   double Violation(const Eigen::VectorXd& z, const Trajectory& x, double* max_violation) const;
 
  private:
-  void BuildQp(const Eigen::VectorXd& z);
   void ClipToBounds(Eigen::VectorXd* z) const;
   // f at trials_[0..count) (into each one's f), their rollouts side by side.
   void Objectives(const State& x0, int count);

@@ -19,16 +19,20 @@ inline void AdvanceAngle(double theta_old, double theta_new, double* s, double* 
   // flops. Up to |h| = 0.025 (|omega| = 10 rad/s) to h^7 and h^8, whose next
   // terms are below 3e-20; beyond, to h^11 and h^12 (below 1e-22 for
   // |h| <= 0.1).
+  // The coefficients are the reciprocal factorials, multiplied: a division
+  // by 6 would cost three times the latency of a product, and several per
+  // substep queue on the one divider (the substep's 1 / d needs it too).
+  constexpr double k3 = 1.0 / 6.0, k5 = 1.0 / 120.0, k7 = 1.0 / 5040.0, k9 = 1.0 / 362880.0, k11 = 1.0 / 39916800.0;
+  constexpr double k4 = 1.0 / 24.0, k6 = 1.0 / 720.0, k8 = 1.0 / 40320.0, k10 = 1.0 / 3628800.0, k12 = 1.0 / 479001600.0;
   const double h2 = h * h, h4 = h2 * h2;
   double sin_h, cos_h_minus_1;
   if (std::abs(h) <= 0.025) {
-    sin_h = h * ((1.0 - h2 / 6.0) + h4 * (1.0 / 120.0 - h2 / 5040.0));
-    cos_h_minus_1 = h2 * ((-0.5 + h2 / 24.0) + h4 * (-1.0 / 720.0 + h2 / 40320.0));
+    sin_h = h * ((1.0 - h2 * k3) + h4 * (k5 - h2 * k7));
+    cos_h_minus_1 = h2 * ((-0.5 + h2 * k4) + h4 * (-k6 + h2 * k8));
   } else {
     const double h8 = h4 * h4;
-    sin_h = h * ((1.0 - h2 / 6.0) + h4 * (1.0 / 120.0 - h2 / 5040.0) + h8 * (1.0 / 362880.0 - h2 / 39916800.0));
-    cos_h_minus_1 = h2 * ((-0.5 + h2 / 24.0) + h4 * (-1.0 / 720.0 + h2 / 40320.0) +
-                          h8 * (-1.0 / 3628800.0 + h2 / 479001600.0));
+    sin_h = h * ((1.0 - h2 * k3) + h4 * (k5 - h2 * k7) + h8 * (k9 - h2 * k11));
+    cos_h_minus_1 = h2 * ((-0.5 + h2 * k4) + h4 * (-k6 + h2 * k8) + h8 * (-k10 + h2 * k12));
   }
   const double s0 = *s, c0 = *c;
   *s = s0 + (s0 * cos_h_minus_1 + c0 * sin_h);

@@ -115,24 +115,24 @@ namespace {
 // the product is kept for the other four columns (theta, v, omega and u)
 // only, by rows of four, 10 multiply-adds a column in all.
 struct SubstepChain {
-  // Row r, column c: d x_r / d [theta, v, omega, u]_c so far.
-  double p[4] = {0.0, 0.0, 0.0, 0.0};
-  double theta[4] = {1.0, 0.0, 0.0, 0.0};
-  double v[4] = {0.0, 1.0, 0.0, 0.0};
-  double omega[4] = {0.0, 0.0, 1.0, 0.0};
+  // Row r, column c: d x_r / d [theta, v, omega, u]_c so far. Each row is
+  // one array over the four columns, so that the update is vector
+  // arithmetic (the columns are independent); per entry it is the scalar
+  // recurrence, to the bit.
+  Eigen::Array4d p = Eigen::Array4d::Zero();
+  Eigen::Array4d theta = Eigen::Vector4d::Unit(0).array();
+  Eigen::Array4d v = Eigen::Vector4d::Unit(1).array();
+  Eigen::Array4d omega = Eigen::Vector4d::Unit(2).array();
 
   void Apply(double delta, const StateMatrix& gx, const State& gu) {
     const double vt = gx(kV, kTheta), vv = gx(kV, kV), vw = gx(kV, kOmega);
     const double wt = gx(kOmega, kTheta), wv = gx(kOmega, kV), ww = gx(kOmega, kOmega);
-    for (int c = 0; c < 4; ++c) {
-      const double t = theta[c], vc = v[c], w = omega[c];
-      const double dv = vt * t + vv * vc + vw * w;
-      const double dw = wt * t + wv * vc + ww * w;
-      p[c] += delta * vc;
-      theta[c] += delta * w;
-      v[c] += delta * dv;
-      omega[c] += delta * dw;
-    }
+    const Eigen::Array4d dv = vt * theta + vv * v + vw * omega;
+    const Eigen::Array4d dw = wt * theta + wv * v + ww * omega;
+    p += delta * v;
+    theta += delta * omega;
+    v += delta * dv;
+    omega += delta * dw;
     v[3] += delta * gu[kV];
     omega[3] += delta * gu[kOmega];
   }

@@ -584,8 +584,9 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
       else out->lambda_rows[c - 2 * n] = u_[j];
       out->active[static_cast<size_t>(count++)] = c;
     }
-    auto hx = hz_.head(n);
+    auto hx = out->hz.head(n);
     hx.noalias() = qp.H * x;
+    hz_.head(n) = hx;
     if (status != QpStatus::kNonFinite && status != QpStatus::kNotConvex) {
       // The fixed bounds' multipliers, fresh from stationarity at the answer
       // (rounding can leave them a hair below zero).
@@ -690,11 +691,15 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     bound_threshold_[c] = std::isfinite(qp.lb[c]) ? -tol * (1.0 + std::abs(qp.lb[c])) : -kInf;
     bound_threshold_[n + c] = std::isfinite(qp.ub[c]) ? -tol * (1.0 + std::abs(qp.ub[c])) : -kInf;
   }
-  for (int r = 0; r < m; ++r) {
+  // (A mirrored pair shares its norm: one square root and division for both.)
+  const int distinct_norms = Mirrored(qp) ? qp.mirrored_pairs : m;
+  for (int r = 0; r < distinct_norms; ++r) {
     const double norm = row_norm_[r] > 0.0 ? std::sqrt(row_norm_[r]) : 1.0;
     row_norm_[r] = 1.0 / norm;
-    row_threshold_[r] = std::isfinite(qp.d[r]) ? -tol * (1.0 + std::abs(qp.d[r]) / norm) : -kInf;
   }
+  if (distinct_norms < m) row_norm.tail(m - distinct_norms) = row_norm.head(distinct_norms);
+  for (int r = 0; r < m; ++r)
+    row_threshold_[r] = std::isfinite(qp.d[r]) ? -tol * (1.0 + std::abs(qp.d[r]) * row_norm_[r]) : -kInf;
   if (nb_ > 0 || (guess && guess_count > 0)) {
     std::fill(moved_before_.begin(), moved_before_.begin() + n, 0);
     bool not_convex = false;
@@ -793,8 +798,15 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
       ++out->iterations;
       const double t = std::min(t1, t2);
       if (t2 != kInf) {
-        for (int j = 0; j < nf_; ++j) x_[free_[static_cast<size_t>(j)]] += t * step[j];
-        if (!x.allFinite()) return finish(QpStatus::kNonFinite);
+        // Only the free variables move: their sum of x * 0 is NaN exactly
+        // when one of them is not finite.
+        double moved_zero = 0.0;
+        for (int j = 0; j < nf_; ++j) {
+          double& xv = x_[free_[static_cast<size_t>(j)]];
+          xv += t * step[j];
+          moved_zero += xv * 0.0;
+        }
+        if (moved_zero != 0.0) return finish(QpStatus::kNonFinite);
         CarryRowSlacks(qp, t);
         slack_exact = false;
       }

@@ -78,10 +78,11 @@ const char* ToString(QpStatus s);
 struct QpSolution {
   QpSolution(int num_variables, int num_rows)
       : z(num_variables), lambda_lower(num_variables), lambda_upper(num_variables),
-        lambda_rows(num_rows), active(static_cast<size_t>(num_variables)) {}
+        lambda_rows(num_rows), hz(num_variables), active(static_cast<size_t>(num_variables)) {}
   Eigen::VectorXd z;
   // Multipliers >= 0 with H z + g - lambda_lower + lambda_upper + C^T lambda_rows = 0.
   Eigen::VectorXd lambda_lower, lambda_upper, lambda_rows;
+  Eigen::VectorXd hz;  // H z: formed for the objective, and kept (an SQP needs it too)
   double objective = 0.0;
   int iterations = 0;      // active-set changes (adds plus drops)
   int active_count = 0;

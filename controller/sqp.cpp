@@ -75,7 +75,6 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       rolled_u_(config.horizon),
       trials_(kTrials, Trial(config.horizon + 1, config.horizon, config.euler_substeps)),
       predicted_(4, config.horizon + 1),
-      hz_(config.horizon + 1),
       trace_(static_cast<size_t>(config.max_sqp_iterations)),
       soc_solution_(config.horizon + 1, 2 * config.horizon),
       soc_remainder_(config.horizon),
@@ -178,8 +177,8 @@ bool Sqp::UnconstrainedQp(const Eigen::VectorXd& z) {
   qp_solution_.active_count = 1;
   qp_solution_.iterations = 1;  // the slack's bound, as the QP solver counts it
   qp_solution_.status = QpStatus::kOptimal;
-  hz_.noalias() = qp_.H * dz;  // the iteration's H dz, needed here for the objective
-  qp_solution_.objective = 0.5 * dz.dot(hz_) + qp_.g.dot(dz);
+  qp_solution_.hz.noalias() = qp_.H * dz;  // as the QP solver leaves it
+  qp_solution_.objective = 0.5 * dz.dot(qp_solution_.hz) + qp_.g.dot(dz);
   return true;
 }
 
@@ -242,7 +241,7 @@ void Sqp::Objectives(const State& x0, int count) {
 double Sqp::KktResidual(const Eigen::VectorXd& z, double max_violation) const {
   // The QP's stationarity H dz + g + A^T lambda = 0 makes -H dz the gradient
   // of the NLP's Lagrangian at z with the QP multipliers.
-  double stationarity = hz_.lpNorm<Eigen::Infinity>();
+  double stationarity = qp_solution_.hz.lpNorm<Eigen::Infinity>();
   double complementarity = 0.0;
   const QpSolution& qs = qp_solution_;
   for (int k = 0; k < n_; ++k) {
@@ -334,7 +333,6 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     const double penalty = qp_solution_.lambda_rows.lpNorm<Eigen::Infinity>() + 0.1;
     double max_violation = 0.0;
     const double violation = Violation(z, shooting_.x, &max_violation);
-    if (!unconstrained) hz_.noalias() = qp_.H * dz;  // the Riccati step made it already
     const double kkt = KktResidual(z, max_violation);
     const double merit0 = f0 + penalty * violation;
     const double slope = qp_.g.dot(dz) - penalty * violation;

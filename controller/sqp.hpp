@@ -159,7 +159,6 @@ class Sqp {
   static constexpr int kTrials = 3;
   std::vector<Trial> trials_;
   Trajectory predicted_;
-  Eigen::VectorXd hz_;
   std::vector<SqpIterate> trace_;
   QpSolution soc_solution_;
   Eigen::VectorXd soc_remainder_;

@@ -1,20 +1,25 @@
 # What ties the pieces together: scenarios, the closed loop, run folders, and
 # the command-line programs.
+# The version that every run folder records: the project's, and the commit,
+# which is looked up at every build (the target below), not at configure time.
+set(NMPC_COMMIT_SOURCE ${CMAKE_CURRENT_BINARY_DIR}/build_commit.cpp)
+add_custom_target(nmpc_build_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${NMPC_COMMIT_SOURCE}
+          -P ${PROJECT_SOURCE_DIR}/cmake/build_commit.cmake
+  BYPRODUCTS ${NMPC_COMMIT_SOURCE}
+  COMMENT "Looking up the commit the run folders record"
+  VERBATIM)
 add_library(testbench_core
   scenario.cpp
   sim_link.cpp
   closed_loop.cpp
   run_report.cpp
-  run_scenario.cpp)
+  run_scenario.cpp
+  ${NMPC_COMMIT_SOURCE})
+add_dependencies(testbench_core nmpc_build_commit)
 target_include_directories(testbench_core PUBLIC ${PROJECT_SOURCE_DIR})
-# The version that every run folder records: the project's, and the commit.
-execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE NMPC_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT NMPC_GIT_COMMIT)
-  set(NMPC_GIT_COMMIT "unknown")
-endif()
 target_compile_definitions(testbench_core PRIVATE NMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                           NMPC_VERSION="${PROJECT_VERSION}" NMPC_COMMIT="${NMPC_GIT_COMMIT}")
+                           NMPC_VERSION="${PROJECT_VERSION}")
 target_link_libraries(testbench_core
   PUBLIC controller plant nlohmann_json::nlohmann_json
   PRIVATE nmpc_warnings)

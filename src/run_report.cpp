@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "controller/state_estimator.hpp"
+#include "src/build_commit.hpp"
 
 namespace nmpc {
 namespace {
@@ -94,10 +95,10 @@ nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass) 
 
   json summary;
   summary["pass"] = all;
-#if defined(NMPC_VERSION) && defined(NMPC_COMMIT)
+#if defined(NMPC_VERSION)
   summary["version"] = NMPC_VERSION;
-  summary["commit"] = NMPC_COMMIT;  // at configure time
 #endif
+  summary["commit"] = BuildCommit();
   summary["scenario"] = sc.name;
   summary["scenario_file"] = sc.source_file;
   summary["plant"] = sc.plant_model;

@@ -111,6 +111,31 @@ TEST(TestbenchCli, SameScenarioAndSeedGiveByteIdenticalLogs) {
   EXPECT_FALSE(a == Slurp(dir / "d" / "log.csv"));
 }
 
+// The commit in summary.json is the one the sources are at (looked up at
+// build time, so a build after new commits does not name an old one).
+TEST(TestbenchCli, SummaryNamesTheCommitOfTheSources) {
+  FILE* git = popen("git rev-parse --short HEAD 2>/dev/null", "r");
+  ASSERT_NE(git, nullptr);
+  char buf[64] = {};
+  const bool read = fgets(buf, sizeof buf, git) != nullptr;
+  const int status = pclose(git);
+  if (!read || status != 0) GTEST_SKIP() << "not a git checkout";
+  std::string head(buf);
+  while (!head.empty() && (head.back() == '\n' || head.back() == '\r')) head.pop_back();
+
+  const fs::path dir = Scratch("commit");
+  const Result r =
+      RunTestbench("run scenarios/tip_disturbance.yaml --set duration_s=2 --no-figures --out " + (dir / "run").string());
+  ASSERT_LE(r.code, 1) << r.output;
+  const std::string summary = Slurp(dir / "run" / "summary.json");
+  const std::string key = "\"commit\": \"";
+  const size_t at = summary.find(key);
+  ASSERT_NE(at, std::string::npos) << summary;
+  const std::string commit = summary.substr(at + key.size(), summary.find('"', at + key.size()) - at - key.size());
+  EXPECT_TRUE(commit == head || commit == head + "-dirty")
+      << "summary.json names " << commit << ", the sources are at " << head << " (rebuild after committing)";
+}
+
 TEST(TestbenchCli, RunFolderHasEverythingItPromises) {
   const fs::path dir = Scratch("folder");
   const Result r = RunTestbench("run scenarios/tip_disturbance.yaml --set duration_s=2 --out " + (dir / "run").string());

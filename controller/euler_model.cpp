@@ -52,12 +52,27 @@ EulerModel::EulerModel(const LumpedConstants& constants, double sample_s, int su
 namespace {
 // One substep of x (s, c: sin and cos of its theta), recorded first when
 // `record` is given; the angle pair advanced unless `last` (nothing needs it).
+//
+// Eq. (17) is regrouped here (cartpole_ode.hpp has it as written) so that
+// the dependent chain from one substep's omega to the next is short:
+// with w1 = drive - s omega^2 (drive = k1 u - k2 v) and w2 = g s - k3 omega,
+//   d vdot     = (a1 drive + g c s) - omega (a1 s omega + k3 c),
+//   d omegadot = (c drive + a2 g s) - omega (c s omega + a2 k3),
+// the bracketed parts and delta / d waiting on nothing that omega feeds
+// within the substep (6 dependent operations instead of 9).
 inline void Substep(const LumpedConstants& k, double delta, double u, bool last, State* x, double* s, double* c,
                     double* record) {
   if (record) Record(record, *x, *s, *c);
-  const State xdot = CartPoleRhs(k, *x, *s, *c, u);
+  const double v = (*x)[kV], w = (*x)[kOmega], sn = *s, co = *c;
+  const double drive = k.k1 * u - k.k2 * v;
+  const double scale = delta / (k.b - co * co);
+  const double v_rate = (k.a1 * drive + k.g * co * sn) - w * (k.a1 * sn * w + k.k3 * co);
+  const double w_rate = (co * drive + k.a2 * k.g * sn) - w * (co * sn * w + k.a2 * k.k3);
   const double theta_old = (*x)[kTheta];
-  *x += delta * xdot;
+  (*x)[kP] += delta * v;
+  (*x)[kTheta] += delta * w;
+  (*x)[kV] = v + v_rate * scale;
+  (*x)[kOmega] = w + w_rate * scale;
   if (!last) AdvanceAngle(theta_old, (*x)[kTheta], s, c);
 }
 }  // namespace
@@ -77,9 +92,14 @@ namespace {
 template <int kCount>
 void StepSideBySide(const LumpedConstants& k, double delta, int substeps, State* x, const double* u,
                     double* const* entering, EulerModel::SinCos* angle) {
+  // The states in local copies: the records are written through pointers
+  // that could alias the caller's states, which would force every substep
+  // to store its state and load it back (on the dependent chain).
   double s[kCount], c[kCount];
+  State xs[kCount];
   for (int b = 0; b < kCount; ++b) {
-    const EulerModel::SinCos a = angle ? angle[b] : EulerModel::SinCosOf(x[b]);
+    xs[b] = x[b];
+    const EulerModel::SinCos a = angle ? angle[b] : EulerModel::SinCosOf(xs[b]);
     s[b] = a.s;
     c[b] = a.c;
   }
@@ -87,10 +107,11 @@ void StepSideBySide(const LumpedConstants& k, double delta, int substeps, State*
   for (int i = 0; i < substeps; ++i) {
     const bool last = i >= advance;
     for (int b = 0; b < kCount; ++b) {
-      Substep(k, delta, u[b], last, &x[b], &s[b], &c[b],
+      Substep(k, delta, u[b], last, &xs[b], &s[b], &c[b],
               entering && entering[b] ? entering[b] + EulerModel::kRecord * i : nullptr);
     }
   }
+  for (int b = 0; b < kCount; ++b) x[b] = xs[b];
   for (int b = 0; angle && b < kCount; ++b) angle[b] = {s[b], c[b]};
 }
 }  // namespace
@@ -168,9 +189,7 @@ void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateM
   for (int i = 0; i < substeps_; ++i) {
     CartPoleRhsJacobians(constants_, xi, a.s, a.c, u, &xdot, &gx, &gu);
     chain.Apply(delta_, gx, gu);
-    const double theta_old = xi[kTheta];
-    xi += delta_ * xdot;
-    if (i + 1 < substeps_) AdvanceAngle(theta_old, xi[kTheta], &a.s, &a.c);
+    Substep(constants_, delta_, u, i + 1 >= substeps_, &xi, &a.s, &a.c, nullptr);  // Step's arithmetic
   }
   *next = xi;
   chain.Write(A, B);

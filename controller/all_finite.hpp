@@ -3,8 +3,8 @@
 // control path's large blocks (the QP's H and C, the linearisation).
 // x * 0 is 0 for finite x and NaN for an infinity or a NaN, so sums decide;
 // Eigen's allFinite() compares entry by entry and took ~10 us a step on the
-// 61 x 61 and 120 x 61 blocks. Four running sums keep the adds independent
-// (a strided Eigen::Ref would get only one). Exact: nothing can overflow,
+// 61 x 61 and 120 x 61 blocks. Several running sums keep the adds
+// independent (a strided Eigen::Ref would get only one). Exact: nothing can overflow,
 // given IEEE arithmetic (no -ffast-math). For any direct-access Eigen object
 // with contiguous columns: Matrix, Map, Ref, Block.
 
@@ -18,19 +18,18 @@ bool AllFinite(const Eigen::DenseBase<Derived>& m) {
   static_assert(Derived::InnerStrideAtCompileTime == 1 || Derived::InnerStrideAtCompileTime == Eigen::Dynamic);
   const Eigen::Index rows = Derived::IsRowMajor ? d.cols() : d.rows();
   const Eigen::Index cols = Derived::IsRowMajor ? d.rows() : d.cols();
-  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  // Eight sums: pairs of them become one vector register each (the
+  // compiler's straight-line vectoriser), four independent vector adds.
+  double s[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   for (Eigen::Index j = 0; j < cols; ++j) {
     const double* p = d.data() + j * d.outerStride();
     Eigen::Index i = 0;
-    for (; i + 4 <= rows; i += 4) {
-      s0 += p[i] * 0.0;
-      s1 += p[i + 1] * 0.0;
-      s2 += p[i + 2] * 0.0;
-      s3 += p[i + 3] * 0.0;
+    for (; i + 8 <= rows; i += 8) {
+      for (int k = 0; k < 8; ++k) s[k] += p[i + k] * 0.0;
     }
-    for (; i < rows; ++i) s0 += p[i] * 0.0;
+    for (; i < rows; ++i) s[0] += p[i] * 0.0;
   }
-  return (s0 + s1) + (s2 + s3) == 0.0;
+  return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7])) == 0.0;
 }
 
 }  // namespace nmpc

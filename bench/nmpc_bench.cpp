@@ -31,8 +31,11 @@ Situation Swing() { return {0.30, 2.20, 0.36, 2.05}; }       // mid-swing, input
 Situation Upright() { return {0.10, 0.10, 0.13, 0.14}; }     // upright after a push
 
 void BM_ControlStep(benchmark::State& state, Situation s) {
-  const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
-  NmpcController ctl(c, NmpcConfig{});
+  // One controller for all repetitions, as a control loop has one: a
+  // repetition is then the step alone, not the step of a controller whose
+  // storage was just allocated (the harness calls this function once per
+  // repetition).
+  static NmpcController ctl(DeriveLumpedConstants(PhysicalParameters{}), NmpcConfig{});
   int iters = 0;
   for (auto _ : state) {
     state.PauseTiming();

@@ -53,6 +53,9 @@ TEST(GoldfarbIdnani, SatisfiesKktOnLargerRandomQps) {
     EXPECT_LT(k.dual, 1e-12) << trial;
     EXPECT_LT(k.complementarity, 1e-7 * scale) << trial;
     EXPECT_GT(sol.active_count, 0);
+    // H z comes with the answer (the SQP takes it from there).
+    const Eigen::VectorXd hz = qp.H * sol.z;
+    EXPECT_LT((sol.hz - hz).lpNorm<Eigen::Infinity>(), 1e-13 * (1.0 + hz.lpNorm<Eigen::Infinity>())) << trial;
   }
 }
 

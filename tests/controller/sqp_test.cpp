@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "plant/physical_parameters.hpp"
 #include "tests/controller/ipopt_reference.hpp"
 
@@ -42,6 +44,44 @@ TEST(Sqp, ReportsThePapersDimensions) {
   const Sqp sqp(model, c);
   EXPECT_EQ(sqp.num_variables(), 61);
   EXPECT_EQ(sqp.num_constraints(), 241);
+}
+
+// The SQP has Linearize write into its QP and CompleteNmpcQp fill in the
+// rest: that must be the QP that BuildNmpcQp copies together from the
+// workspace, entry for entry, whatever the storage held before.
+TEST(Sqp, QpBuiltInPlaceEqualsTheCopiedOne) {
+  const NmpcConfig cfg;
+  const int n = cfg.horizon;
+  const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps);
+  const CostWeights w = CostWeightsOf(cfg);
+  for (const Case& c : Cases()) {
+    Eigen::VectorXd z = Eigen::VectorXd::LinSpaced(n + 1, -0.4, 0.45);
+    z[n] = 0.01;  // a slack, so that its terms are not zero
+    ShootingWorkspace ws(n, cfg.euler_substeps);
+    Linearize(model, w, c.x0, z.head(n), &ws);
+    QpProblem copied(n + 1, 2 * n);
+    BuildNmpcQp(ws, cfg, z, &copied);
+
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    QpProblem in_place(n + 1, 2 * n);
+    in_place.H.setConstant(nan);
+    in_place.g.setConstant(nan);
+    in_place.lb.setConstant(nan);
+    in_place.ub.setConstant(nan);
+    in_place.C.setConstant(nan);
+    in_place.d.setConstant(nan);
+    ShootingWorkspace bare(n, cfg.euler_substeps, false);
+    Linearize(model, w, c.x0, z.head(n), &bare, in_place.H.topLeftCorner(n, n), in_place.C.topLeftCorner(n, n));
+    CompleteNmpcQp(bare, cfg, z, &in_place);
+    EXPECT_TRUE(in_place.H == copied.H) << c.name;
+    EXPECT_TRUE(in_place.g == copied.g) << c.name;
+    EXPECT_TRUE(in_place.lb == copied.lb) << c.name;
+    EXPECT_TRUE(in_place.ub == copied.ub) << c.name;
+    EXPECT_TRUE(in_place.C == copied.C) << c.name;
+    EXPECT_TRUE(in_place.d == copied.d) << c.name;
+    EXPECT_EQ(in_place.mirrored_pairs, copied.mirrored_pairs);
+    EXPECT_EQ(in_place.mirrored_lower_triangular, copied.mirrored_lower_triangular);
+  }
 }
 
 TEST(Sqp, ConvergedSolutionMatchesIpopt) {

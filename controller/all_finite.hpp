@@ -4,9 +4,9 @@
 // x * 0 is 0 for finite x and NaN for an infinity or a NaN, so sums decide;
 // Eigen's allFinite() compares entry by entry and took ~10 us a step on the
 // 61 x 61 and 120 x 61 blocks. Several running sums keep the adds
-// independent (a strided Eigen::Ref would get only one). Exact: nothing can overflow,
-// given IEEE arithmetic (no -ffast-math). For any direct-access Eigen object
-// with contiguous columns: Matrix, Map, Ref, Block.
+// independent (a strided Eigen::Ref would get only one). Exact: nothing can
+// overflow, given IEEE arithmetic (no -ffast-math). For any direct-access
+// Eigen object with contiguous columns: Matrix, Map, Ref, Block.
 
 #include <Eigen/Core>
 

@@ -157,6 +157,7 @@ class Sqp {
     double f = 0.0;  // the objective at z, from its rollout
   };
   static constexpr int kTrials = 3;
+  static_assert(kTrials <= EulerModel::kMaxTogether, "a batch is rolled out side by side");
   std::vector<Trial> trials_;
   Trajectory predicted_;
   std::vector<SqpIterate> trace_;

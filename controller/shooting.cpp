@@ -23,7 +23,7 @@ CostWeights CostWeightsOf(const NmpcConfig& config) {
   return w;
 }
 
-ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample, bool with_condensed)
+ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
     : horizon(n),
       x(4, n + 1),
       substeps(EulerModel::kRecord, n * substeps_per_sample),
@@ -31,9 +31,9 @@ ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample, bool with_c
       B(static_cast<size_t>(n)),
       P(static_cast<size_t>(n) + 1),
       adjoint(static_cast<size_t>(n) + 1),
-      hessian(with_condensed ? n : 0, with_condensed ? n : 0),
+      hessian(n, n),
       gradient(n),
-      position_sensitivity(with_condensed ? n : 0, with_condensed ? n : 0),
+      position_sensitivity(n, n),
       forward_sensitivity(4, n) {}
 
 double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,

@@ -37,10 +37,8 @@ struct CostWeights {
 CostWeights CostWeightsOf(const NmpcConfig& config);
 
 // Everything one linearisation produces; sized once for a horizon N.
-// `with_condensed` false: hessian and position_sensitivity are left empty,
-// for a caller that has Linearize write them into its own storage.
 struct ShootingWorkspace {
-  ShootingWorkspace(int horizon, int substeps_per_sample, bool with_condensed = true);
+  ShootingWorkspace(int horizon, int substeps_per_sample);
   int horizon;
   Trajectory x;                        // 4 x (N+1)
   SubstepStates substeps;              // kRecord x (N M)
@@ -79,8 +77,8 @@ void LinearizeAlong(const EulerModel& model, const CostWeights& w,
 
 // Both with the N x N Hessian and position sensitivities written into the
 // caller's storage (every entry) instead of ws->hessian and
-// ws->position_sensitivity: the SQP passes blocks of its QP, so that they
-// reach the solver without a copy.
+// ws->position_sensitivity, which are left as they were: the SQP passes
+// blocks of its QP, so that they reach the solver without a copy.
 void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws,
                Eigen::Ref<Eigen::MatrixXd> hessian, Eigen::Ref<Eigen::MatrixXd> position_sensitivity);

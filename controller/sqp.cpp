@@ -67,7 +67,7 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       config_(config),
       weights_(CostWeightsOf(config)),
       n_(config.horizon),
-      shooting_(config.horizon, config.euler_substeps, false),
+      shooting_(config.horizon, config.euler_substeps),
       qp_(config.horizon + 1, 2 * config.horizon),
       qp_solution_(config.horizon + 1, 2 * config.horizon),
       qp_solver_(config.horizon + 1, 2 * config.horizon, GoldfarbIdnaniOptions{config.max_qp_iterations, 1e-9}),
@@ -359,10 +359,10 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     // the rows shifted by that curvature restores full steps near a solution.
     //
     // The full step is tried alone (it is the one usually taken); after it,
-    // the points go in batches whose rollouts run side by side (a pair for
-    // about 1.1 times one rollout's time): the corrected full step, if
-    // tried, with the next two step lengths (alpha, alpha / 2), or two step
-    // lengths. The decisions are those of trying one point after another.
+    // the points go in batches whose rollouts run side by side (two for
+    // ~1.3 times one rollout's time, three for ~1.9): the corrected full
+    // step, if tried, with the next two step lengths (alpha, alpha / 2), or
+    // two step lengths. The decisions are those of trying one point after another.
     double alpha = 1.0;
     int ls = 0;  // step lengths tried
     int accepted = -1;  // the accepted point's place in trials_

@@ -135,7 +135,7 @@ class Sqp {
   CostWeights weights_;
   int n_;  // horizon
 
-  ShootingWorkspace shooting_;
+  ShootingWorkspace shooting_;  // its hessian and position_sensitivity stay unused: Linearize writes them into qp_
   QpProblem qp_;
   QpSolution qp_solution_;
   GoldfarbIdnani qp_solver_;

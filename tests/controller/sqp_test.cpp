@@ -70,7 +70,7 @@ TEST(Sqp, QpBuiltInPlaceEqualsTheCopiedOne) {
     in_place.ub.setConstant(nan);
     in_place.C.setConstant(nan);
     in_place.d.setConstant(nan);
-    ShootingWorkspace bare(n, cfg.euler_substeps, false);
+    ShootingWorkspace bare(n, cfg.euler_substeps);
     Linearize(model, w, c.x0, z.head(n), &bare, in_place.H.topLeftCorner(n, n), in_place.C.topLeftCorner(n, n));
     CompleteNmpcQp(bare, cfg, z, &in_place);
     EXPECT_TRUE(in_place.H == copied.H) << c.name;

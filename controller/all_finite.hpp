@@ -9,11 +9,14 @@
 // Eigen object with contiguous columns: Matrix, Map, Ref, Block.
 
 #include <Eigen/Core>
+#include <algorithm>
 
 namespace nmpc {
 
-template <class Derived>
-bool AllFinite(const Eigen::DenseBase<Derived>& m) {
+namespace detail {
+// The sums over column j's rows [first_row(j), rows).
+template <class Derived, class FirstRow>
+bool ColumnsFinite(const Eigen::DenseBase<Derived>& m, FirstRow first_row) {
   const Derived& d = m.derived();
   static_assert(Derived::InnerStrideAtCompileTime == 1 || Derived::InnerStrideAtCompileTime == Eigen::Dynamic);
   const Eigen::Index rows = Derived::IsRowMajor ? d.cols() : d.rows();
@@ -23,13 +26,29 @@ bool AllFinite(const Eigen::DenseBase<Derived>& m) {
   double s[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   for (Eigen::Index j = 0; j < cols; ++j) {
     const double* p = d.data() + j * d.outerStride();
-    Eigen::Index i = 0;
+    Eigen::Index i = first_row(j);
     for (; i + 8 <= rows; i += 8) {
       for (int k = 0; k < 8; ++k) s[k] += p[i + k] * 0.0;
     }
     for (; i < rows; ++i) s[0] += p[i] * 0.0;
   }
   return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7])) == 0.0;
+}
+}  // namespace detail
+
+template <class Derived>
+bool AllFinite(const Eigen::DenseBase<Derived>& m) {
+  return detail::ColumnsFinite(m, [](Eigen::Index) { return Eigen::Index{0}; });
+}
+
+// The diagonal and what lies below it (column j from row j) of a
+// column-major matrix: all a symmetric matrix written in both triangles at
+// once, or a lower-triangular one, needs checking.
+template <class Derived>
+bool LowerTriangleFinite(const Eigen::DenseBase<Derived>& m) {
+  static_assert(!Derived::IsRowMajor);
+  const Eigen::Index rows = m.rows();
+  return detail::ColumnsFinite(m, [rows](Eigen::Index j) { return std::min(j, rows); });
 }
 
 }  // namespace nmpc

@@ -605,8 +605,8 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     return status;
   };
   std::fill(is_active_.begin(), is_active_.begin() + 2 * n + m, 0);
-  if (!AllFinite(qp.H) || !AllFinite(qp.g) || !AllFinite(qp.C) || qp.d.hasNaN() ||
-      qp.lb.hasNaN() || qp.ub.hasNaN()) {
+  const bool matrices_finite = qp.finite_matrices || (AllFinite(qp.H) && AllFinite(qp.g) && AllFinite(qp.C));
+  if (!matrices_finite || qp.d.hasNaN() || qp.lb.hasNaN() || qp.ub.hasNaN()) {
     x.setZero();
     return finish(QpStatus::kNonFinite);
   }

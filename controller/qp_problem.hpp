@@ -36,6 +36,11 @@ struct QpProblem {
   // A further promise: the mirrored block is lower triangular, C(r, j) = 0
   // for r < j < mirrored_columns (the NMPC's p_k depends on u_0..u_{k-1}).
   bool mirrored_lower_triangular = false;
+  // A promise of the caller that H, g and C hold finite numbers only (it
+  // checked the parts it changed, as the SQP does once per linearisation
+  // for the QP and its second-order correction): a solver may skip its own
+  // pass over them. d, lb and ub are checked regardless.
+  bool finite_matrices = false;
 };
 
 // A read-only view of a QP in the same form, whose matrices may be blocks of
@@ -50,6 +55,7 @@ struct QpView {
     mirrored_pairs = qp.mirrored_pairs;
     mirrored_columns = qp.mirrored_columns;
     mirrored_lower_triangular = qp.mirrored_lower_triangular;
+    finite_matrices = qp.finite_matrices;
   }
   QpView(MatrixRef H_, VectorRef g_, VectorRef lb_, VectorRef ub_, MatrixRef C_, VectorRef d_)
       : H(H_), g(g_), lb(lb_), ub(ub_), C(C_), d(d_) {}
@@ -63,6 +69,7 @@ struct QpView {
   int mirrored_pairs = 0;  // as in QpProblem
   int mirrored_columns = 0;
   bool mirrored_lower_triangular = false;
+  bool finite_matrices = false;
 };
 
 enum class QpStatus {

@@ -289,9 +289,12 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     } else {
       Linearize(model_, weights_, x0, z.head(n_), &shooting_, hessian, sensitivity);
     }
-    // The Hessian and the sensitivities reach the QP solver, which checks
-    // its H and C itself (a non-finite QP ends the solve the same way below).
-    if (!std::isfinite(shooting_.cost) || !AllFinite(shooting_.gradient)) {
+    // Checked here, once for the QP and its second-order correction, rather
+    // than by the solver on each: Condense writes the Hessian's two
+    // triangles with the same numbers and zeros above S's diagonal, so the
+    // lower triangles decide.
+    if (!std::isfinite(shooting_.cost) || !AllFinite(shooting_.gradient) || !LowerTriangleFinite(hessian) ||
+        !LowerTriangleFinite(sensitivity)) {
       result.status = SqpStatus::kNonFinite;
       break;
     }
@@ -299,6 +302,10 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     z_rollout = &shooting_.x;
     z_objective = f0;
     CompleteNmpcQp(shooting_, config_, z, &qp_);
+    // The rest of H, g and C is -S and the slack's terms (from z's slack and
+    // the weights, neither checked before): unless those are finite, the
+    // solver checks everything.
+    qp_.finite_matrices = std::isfinite(qp_.g[n_]) && std::isfinite(qp_.H(n_, n_));
     const bool unconstrained = UnconstrainedQp(z);
     const QpStatus qs =
         unconstrained ? QpStatus::kOptimal : qp_solver_.Solve(qp_, &qp_solution_, warm_active_.data(), warm_count_);

@@ -137,6 +137,32 @@ TEST(GoldfarbIdnani, RejectsIndefiniteAndNonFiniteData) {
   EXPECT_EQ(solver.Solve(qp, &sol), QpStatus::kNonFinite);
 }
 
+TEST(GoldfarbIdnani, ChecksBoundsAndRowsWhenTheMatricesArePromisedFinite) {
+  // The promise covers H, g and C only: a NaN bound or right-hand side is
+  // still refused, and the promise itself changes nothing else.
+  QpProblem qp(2, 1);
+  qp.H.setIdentity();
+  qp.g << -2.0, -2.0;
+  qp.lb.setConstant(-1.0);
+  qp.ub.setConstant(1.0);
+  qp.C << 1.0, 1.0;
+  qp.d << 1.0;
+  GoldfarbIdnani solver(2, 1);
+  QpSolution plain(2, 1), promised(2, 1);
+  ASSERT_EQ(solver.Solve(qp, &plain), QpStatus::kOptimal);
+  qp.finite_matrices = true;
+  ASSERT_EQ(solver.Solve(qp, &promised), QpStatus::kOptimal);
+  EXPECT_TRUE(promised.z == plain.z);
+  EXPECT_NEAR(plain.z[0], 0.5, 1e-12);  // the analytic answer: the row active, z0 = z1
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (double* entry : {&qp.lb[1], &qp.ub[0], &qp.d[0]}) {
+    const double kept = *entry;
+    *entry = nan;
+    EXPECT_EQ(solver.Solve(qp, &promised), QpStatus::kNonFinite);
+    *entry = kept;
+  }
+}
+
 }  // namespace
 }  // namespace nmpc
 

@@ -279,14 +279,49 @@ void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
   // With few fixed, gathered dot products (nb n_F) instead.
   auto hz = hz_.head(n_);
   if (2 * nb_ >= n_) {
+    // Four columns a pass (hz loaded and stored once for four), each entry
+    // summed in the column order of one axpy after another.
     hz.setZero();
-    for (int j = 0; j < nf_; ++j) hz += step_[j] * qp.H.col(free_[static_cast<size_t>(j)]);
+    double* h = hz.data();
+    const int n = n_;
+    int j = 0;
+    for (; j + 4 <= nf_; j += 4) {
+      const int* f = free_.data() + j;
+      const double *c0 = qp.H.col(f[0]).data(), *c1 = qp.H.col(f[1]).data(), *c2 = qp.H.col(f[2]).data(),
+                   *c3 = qp.H.col(f[3]).data();
+      const double s0 = step_[j], s1 = step_[j + 1], s2 = step_[j + 2], s3 = step_[j + 3];
+      for (int i = 0; i < n; ++i) h[i] = (((h[i] + s0 * c0[i]) + s1 * c1[i]) + s2 * c2[i]) + s3 * c3[i];
+    }
+    for (; j < nf_; ++j) hz += step_[j] * qp.H.col(free_[static_cast<size_t>(j)]);
   } else {
-    for (int b = 0; b < nb_; ++b) {
+    // Four fixed variables at a time: four independent chains of adds, each
+    // summed in the order of one alone (a single chain waits on the adder).
+    const int* free = free_.data();
+    const double* step = step_.data();
+    int b = 0;
+    for (; b + 4 <= nb_; b += 4) {
+      const int* v = fixed_list_.data() + b;
+      const double *h0 = qp.H.col(v[0]).data(), *h1 = qp.H.col(v[1]).data(), *h2 = qp.H.col(v[2]).data(),
+                   *h3 = qp.H.col(v[3]).data();
+      double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
+      for (int j = 0; j < nf_; ++j) {
+        const int f = free[j];
+        const double z = step[j];
+        a0 += h0[f] * z;
+        a1 += h1[f] * z;
+        a2 += h2[f] * z;
+        a3 += h3[f] * z;
+      }
+      hz[v[0]] = a0;
+      hz[v[1]] = a1;
+      hz[v[2]] = a2;
+      hz[v[3]] = a3;
+    }
+    for (; b < nb_; ++b) {
       const int v = fixed_list_[static_cast<size_t>(b)];
       const double* hv = qp.H.col(v).data();
       double acc = 0.0;
-      for (int j = 0; j < nf_; ++j) acc += hv[free_[static_cast<size_t>(j)]] * step_[j];
+      for (int j = 0; j < nf_; ++j) acc += hv[free[j]] * step[j];
       hz[v] = acc;
     }
   }

@@ -589,7 +589,45 @@ bool GoldfarbIdnani::Mirrored(const QpView& qp) const {
   return pairs > 0 && 2 * pairs == m_ && qp.mirrored_columns >= 0 && qp.mirrored_columns <= n_;
 }
 
+QpStatus GoldfarbIdnani::Finish(const QpView& qp, QpSolution* out, QpStatus status) {
+  const int n = n_, m = m_;
+  auto x = x_.head(n);
+  out->z.head(n) = x;
+  out->lambda_lower.head(n).setZero();
+  out->lambda_upper.head(n).setZero();
+  out->lambda_rows.head(m).setZero();
+  int count = 0;
+  for (int j = 0; j < q_; ++j) {
+    const int c = active_[j];
+    if (c < n) out->lambda_lower[c] = u_[j];
+    else if (c < 2 * n) out->lambda_upper[c - n] = u_[j];
+    else out->lambda_rows[c - 2 * n] = u_[j];
+    out->active[static_cast<size_t>(count++)] = c;
+  }
+  auto hx = out->hz.head(n);
+  hx.noalias() = qp.H * x;
+  hz_.head(n) = hx;
+  if (status != QpStatus::kNonFinite && status != QpStatus::kNotConvex) {
+    // The fixed bounds' multipliers, fresh from stationarity at the answer
+    // (rounding can leave them a hair below zero).
+    FixedMultipliers(qp);
+    for (int b = 0; b < nb_; ++b) {
+      const int c = FixedBound(b);
+      const double u = std::max(u_fixed_[b], 0.0);
+      if (c < n) out->lambda_lower[c] = u;
+      else out->lambda_upper[c - n] = u;
+      out->active[static_cast<size_t>(count++)] = c;
+    }
+  }
+  out->objective = 0.5 * x.dot(hx) + qp.g.dot(x);
+  out->active_count = count;
+  out->status = status;
+  resolvable_ = status == QpStatus::kOptimal;
+  return status;
+}
+
 QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* guess, int guess_count) {
+  resolvable_ = false;
   n_ = qp.num_variables();
   m_ = qp.num_rows();
   const int n = n_, m = m_;
@@ -606,39 +644,7 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     return out->status;
   }
   auto x = x_.head(n);
-  auto finish = [&](QpStatus status) {
-    out->z.head(n) = x;
-    out->lambda_lower.head(n).setZero();
-    out->lambda_upper.head(n).setZero();
-    out->lambda_rows.head(m).setZero();
-    int count = 0;
-    for (int j = 0; j < q_; ++j) {
-      const int c = active_[j];
-      if (c < n) out->lambda_lower[c] = u_[j];
-      else if (c < 2 * n) out->lambda_upper[c - n] = u_[j];
-      else out->lambda_rows[c - 2 * n] = u_[j];
-      out->active[static_cast<size_t>(count++)] = c;
-    }
-    auto hx = out->hz.head(n);
-    hx.noalias() = qp.H * x;
-    hz_.head(n) = hx;
-    if (status != QpStatus::kNonFinite && status != QpStatus::kNotConvex) {
-      // The fixed bounds' multipliers, fresh from stationarity at the answer
-      // (rounding can leave them a hair below zero).
-      FixedMultipliers(qp);
-      for (int b = 0; b < nb_; ++b) {
-        const int c = FixedBound(b);
-        const double u = std::max(u_fixed_[b], 0.0);
-        if (c < n) out->lambda_lower[c] = u;
-        else out->lambda_upper[c - n] = u;
-        out->active[static_cast<size_t>(count++)] = c;
-      }
-    }
-    out->objective = 0.5 * x.dot(hx) + qp.g.dot(x);
-    out->active_count = count;
-    out->status = status;
-    return status;
-  };
+  auto finish = [&](QpStatus status) { return Finish(qp, out, status); };
   std::fill(is_active_.begin(), is_active_.begin() + 2 * n + m, 0);
   const bool matrices_finite = qp.finite_matrices || (AllFinite(qp.H) && AllFinite(qp.g) && AllFinite(qp.C));
   if (!matrices_finite || qp.d.hasNaN() || qp.lb.hasNaN() || qp.ub.hasNaN()) {
@@ -741,6 +747,48 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     out->iterations += WarmStart(qp, guess, guess && guess_count > 0 ? guess_count : 0, &not_convex);
     if (not_convex) return finish(QpStatus::kNotConvex);
   }
+  return DualLoop(qp, out);
+}
+
+QpStatus GoldfarbIdnani::Resolve(const QpView& qp, QpSolution* out, const int* guess, int guess_count) {
+  // The last solve's end is a dual-feasible start for the new right-hand
+  // sides once its active rows are re-solved as equalities: H, g, C and the
+  // bounds are the same, so its fixed variables, factors, row norms and the
+  // free variables' unconstrained minimum all stay valid.
+  if (!resolvable_ || qp.num_variables() != n_ || qp.num_rows() != m_) return Solve(qp, out, guess, guess_count);
+  resolvable_ = false;
+  out->iterations = 0;
+  fixed_by_guess_ = nb_;
+  freed_ = 0;
+  moved_ = 0;
+  if (qp.d.hasNaN()) {
+    q_ = 0;
+    nb_ = 0;
+    x_.head(n_).setZero();
+    return Finish(qp, out, QpStatus::kNonFinite);
+  }
+  const double tol = options_.feasibility_tol;
+  for (int r = 0; r < m_; ++r)
+    row_threshold_[r] = std::isfinite(qp.d[r]) ? -tol * (1.0 + std::abs(qp.d[r]) * row_norm_[r]) : -kInf;
+  // The dual loop moved x, not x_unconstrained_: the fixed values anew, then
+  // the free variables' minimum given them.
+  for (int b = 0; b < nb_; ++b) {
+    const int v = fixed_list_[static_cast<size_t>(b)];
+    x_unconstrained_[v] = side_[static_cast<size_t>(v)] < 0 ? qp.lb[v] : qp.ub[v];
+  }
+  FormJ();
+  UnconstrainedMinimum(qp);
+  std::fill(moved_before_.begin(), moved_before_.begin() + n_, 0);
+  bool not_convex = false;
+  out->iterations += WarmStart(qp, nullptr, 0, &not_convex);
+  if (not_convex) return Finish(qp, out, QpStatus::kNotConvex);
+  return DualLoop(qp, out);
+}
+
+QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
+  const int n = n_, m = m_;
+  auto x = x_.head(n);
+  auto finish = [&](QpStatus status) { return Finish(qp, out, status); };
   const double dep_tol = 1e3 * std::numeric_limits<double>::epsilon();
   bool ordered_bounds = true;  // lb <= ub everywhere (NaN was excluded above)
   for (int v = 0; v < n; ++v) ordered_bounds = ordered_bounds && qp.lb[v] <= qp.ub[v];

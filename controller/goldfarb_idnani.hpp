@@ -54,6 +54,14 @@ class GoldfarbIdnani {
   // least its (n, m), and only the leading n (m) entries are written.
   QpStatus Solve(const QpView& qp, QpSolution* out, const int* guess = nullptr, int guess_count = 0);
 
+  // The problem of the last Solve (or Resolve) again with other row
+  // right-hand sides d, everything else equal (the caller's promise; a
+  // second-order correction is such a problem): it goes on from the last
+  // answer's active set and factors instead of starting over, to the same
+  // optimum. When the last solve did not end optimal, or the size differs,
+  // a plain Solve with the guess.
+  QpStatus Resolve(const QpView& qp, QpSolution* out, const int* guess = nullptr, int guess_count = 0);
+
   const GoldfarbIdnaniOptions& options() const { return options_; }
   void set_max_iterations(int n) { options_.max_iterations = n; }
 
@@ -96,6 +104,8 @@ class GoldfarbIdnani {
   void ExactRowSlacks(const QpView& qp);   // row_slack_ = d - C x
   void CarryRowSlacks(const QpView& qp, double t);  // after x_F += t z: row_slack_ -= t C_F z
   int WarmStart(const QpView& qp, const int* guess, int count, bool* not_convex);  // returns changes made
+  QpStatus DualLoop(const QpView& qp, QpSolution* out);  // from a dual-feasible start to the end
+  QpStatus Finish(const QpView& qp, QpSolution* out, QpStatus status);  // the answer into out
   Eigen::Block<Eigen::MatrixXd> J() { return J_.topLeftCorner(nf_, nf_); }
   int FixedBound(int b) const;  // constraint index of fixed_list_[b]'s bound
 
@@ -106,6 +116,7 @@ class GoldfarbIdnani {
   Eigen::MatrixXd M_;       // scratch for L^{-1}
   Eigen::MatrixXd J_;       // leading nf x nf used
   bool j_formed_ = false;
+  bool resolvable_ = false;  // the last solve ended optimal: Resolve may go on from it
   Eigen::MatrixXd R_;       // leading q x q upper triangle used
   // row_norm_ holds 1 / |row| during a solve.
   Eigen::VectorXd x_, x_unconstrained_, d_, step_, r_, u_, row_norm_, row_threshold_, bound_threshold_, row_slack_, pair_opposite_, pair_equal_,

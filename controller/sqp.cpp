@@ -146,7 +146,11 @@ bool Sqp::SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd&
   d_saved_ = qp_.d;
   qp_.d.head(n_) -= soc_remainder_;
   qp_.d.tail(n_) += soc_remainder_;
-  const QpStatus qs = qp_solver_.Solve(qp_, &soc_solution_, warm_active_.data(), warm_count_);
+  // Only the rows moved: the solver goes on from the QP's answer when it
+  // solved that QP (not the Riccati recursion).
+  const QpStatus qs = qp_solved_by_solver_
+                          ? qp_solver_.Resolve(qp_, &soc_solution_, warm_active_.data(), warm_count_)
+                          : qp_solver_.Solve(qp_, &soc_solution_, warm_active_.data(), warm_count_);
   qp_.d = d_saved_;
   if (qs != QpStatus::kOptimal) return false;
   *corrected = z + soc_solution_.z;
@@ -307,6 +311,7 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     // solver checks everything.
     qp_.finite_matrices = std::isfinite(qp_.g[n_]) && std::isfinite(qp_.H(n_, n_));
     const bool unconstrained = UnconstrainedQp(z);
+    qp_solved_by_solver_ = !unconstrained;
     const QpStatus qs =
         unconstrained ? QpStatus::kOptimal : qp_solver_.Solve(qp_, &qp_solution_, warm_active_.data(), warm_count_);
     if (qs == QpStatus::kOptimal) {

@@ -166,6 +166,7 @@ class Sqp {
   Eigen::VectorXd d_saved_;
   std::vector<int> warm_active_;  // constraint indices of the last QP's active set
   int warm_count_ = 0;
+  bool qp_solved_by_solver_ = false;  // this iteration's QP, by qp_solver_ (so it may Resolve)
   LqStep lq_step_;
   Eigen::VectorXd lq_dp_;  // its predicted position changes
   double cost_eval_time_s_ = 0.0;

@@ -296,5 +296,102 @@ TEST(GoldfarbIdnaniWarmStart, StopsAtTheIterationLimitWhateverTheGuess) {
   EXPECT_EQ(solver.Solve(qp, &sol), QpStatus::kIterationLimit);
 }
 
+// Resolve: the last problem again with other row right-hand sides, from the
+// last answer's factors (as the SQP's second-order correction asks).
+
+TEST(GoldfarbIdnaniResolve, MatchesEnumerationForNewRightHandSides) {
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> shift(-3.0, 3.0);
+  std::uniform_int_distribution<int> coin(0, 1);
+  int infeasible = 0, optimal = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = 2 + trial % 4, m = 1 + trial % 4;
+    QpProblem qp = RandomQp(rng, n, m, 0.7);
+    std::vector<int> guess;
+    if (trial % 2) guess = AllBounds(n);
+    GoldfarbIdnani solver(n, m);
+    QpSolution first(n, m), sol(n, m);
+    ASSERT_EQ(solver.Solve(qp, &first, guess.data(), static_cast<int>(guess.size())), QpStatus::kOptimal) << trial;
+    for (int r = 0; r < m; ++r)
+      if (coin(rng)) qp.d[r] += shift(rng);
+    const Eigen::VectorXd truth = SolveByEnumeration(qp);
+    const QpStatus status = solver.Resolve(qp, &sol);
+    if (truth.size() == 0) {
+      EXPECT_EQ(status, QpStatus::kInfeasible) << trial;
+      ++infeasible;
+      continue;
+    }
+    ASSERT_EQ(status, QpStatus::kOptimal) << trial;
+    ++optimal;
+    EXPECT_LT((sol.z - truth).lpNorm<Eigen::Infinity>(), 1e-8) << trial;
+    const Kkt k = KktResiduals(qp, sol);
+    EXPECT_LT(k.stationarity, 1e-8 * (1.0 + qp.g.lpNorm<Eigen::Infinity>())) << trial;
+    EXPECT_LT(k.dual, 1e-12) << trial;
+    EXPECT_LT(k.complementarity, 1e-8) << trial;
+  }
+  EXPECT_GT(optimal, 100);
+  EXPECT_GT(infeasible, 0) << "some shifts should leave no feasible point";
+}
+
+TEST(GoldfarbIdnaniResolve, GoesOnFromTheLastAnswer) {
+  // Unchanged right-hand sides: the last answer is the answer, with no
+  // active-set change (a fresh solve would add them all again).
+  State x0;
+  x0 << 0.36, 2.05, 2.4, -6.0;
+  const QpProblem qp = NmpcQp(x0, Eigen::VectorXd::Zero(60));
+  GoldfarbIdnani solver(61, 120, {2000, 1e-9});
+  QpSolution first(61, 120), again(61, 120);
+  ASSERT_EQ(solver.Solve(qp, &first), QpStatus::kOptimal);
+  ASSERT_GT(first.iterations, 20);
+  ASSERT_EQ(solver.Resolve(qp, &again), QpStatus::kOptimal);
+  EXPECT_EQ(again.iterations, 0);
+  EXPECT_LT((again.z - first.z).lpNorm<Eigen::Infinity>(), 1e-9);  // re-solved from the factors: rounding
+  EXPECT_EQ(again.active_count, first.active_count);
+}
+
+TEST(GoldfarbIdnaniResolve, MatchesTheColdSolveOnShiftedNmpcRows) {
+  // The position rows moved as a second-order correction moves them (by a
+  // smooth remainder, the pairs in opposite directions).
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int trial = 0; trial < 12; ++trial) {
+    State x0;
+    x0 << 0.3 * U(rng), M_PI * U(rng), 2.0 * U(rng), 6.0 * U(rng);
+    Eigen::VectorXd u(60);
+    for (int k = 0; k < 60; ++k) u[k] = 0.5 * U(rng);
+    QpProblem qp = NmpcQp(x0, u);
+    GoldfarbIdnani cold(61, 120, {2000, 1e-9}), hot(61, 120, {2000, 1e-9});
+    QpSolution first(61, 120), reference(61, 120), sol(61, 120);
+    ASSERT_EQ(hot.Solve(qp, &first), QpStatus::kOptimal);
+    const double a = 0.05 * U(rng);
+    for (int k = 0; k < 60; ++k) {
+      const double e = a * std::sin(0.1 * k + trial);
+      qp.d[k] -= e;
+      qp.d[60 + k] += e;
+    }
+    ASSERT_EQ(cold.Solve(qp, &reference), QpStatus::kOptimal);
+    ASSERT_EQ(hot.Resolve(qp, &sol), QpStatus::kOptimal) << trial;
+    ExpectTheColdAnswer(qp, sol, reference, trial);
+  }
+}
+
+TEST(GoldfarbIdnaniResolve, SolvesAfreshWhenTheLastSolveDidNotEndOptimal) {
+  std::mt19937 rng(23);
+  const int n = 20, m = 30;
+  const QpProblem qp = RandomQp(rng, n, m, 0.9);
+  GoldfarbIdnani limited(n, m, {2, 1e-9}), solver(n, m);
+  QpSolution sol(n, m), reference(n, m);
+  ASSERT_EQ(solver.Solve(qp, &reference), QpStatus::kOptimal);
+  ASSERT_EQ(limited.Solve(qp, &sol), QpStatus::kIterationLimit);
+  limited.set_max_iterations(2000);
+  ASSERT_EQ(limited.Resolve(qp, &sol), QpStatus::kOptimal);
+  EXPECT_LT((sol.z - reference.z).lpNorm<Eigen::Infinity>(), 1e-9);
+  // A problem of another size is solved afresh as well.
+  const QpProblem small = RandomQp(rng, 5, 3, 0.9);
+  QpSolution small_sol(5, 3);
+  ASSERT_EQ(solver.Resolve(small, &small_sol), QpStatus::kOptimal);
+  EXPECT_LT((small_sol.z - SolveByEnumeration(small)).lpNorm<Eigen::Infinity>(), 1e-8);
+}
+
 }  // namespace
 }  // namespace nmpc

@@ -65,6 +65,7 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       M_(max_variables, max_variables),
       J_(max_variables, max_variables),
       R_(max_variables, max_variables),
+      active_rows_(max_variables, max_variables),
       x_(max_variables),
       x_unconstrained_(max_variables),
       d_(max_variables),
@@ -84,7 +85,8 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       r_fixed_(max_variables),
       hz_(max_variables),
       x_previous_(max_variables),
-      row_weight_(max_variables),
+      row_copy_(max_variables),
+      fixed_rhs_(max_variables),
       cz_opposite_(max_rows),
       cz_equal_(max_rows),
       active_(static_cast<size_t>(max_variables)),
@@ -93,8 +95,9 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       position_(static_cast<size_t>(max_variables)),
       fixed_list_(static_cast<size_t>(max_variables)),
       side_(static_cast<size_t>(max_variables)),
-      moved_before_(static_cast<size_t>(max_variables)),
-      row_index_(static_cast<size_t>(max_variables)) {}
+      moved_before_(static_cast<size_t>(max_variables)) {
+  fixed_rhs_.setZero();  // FixedDualDirection writes all of it only with many fixed
+}
 
 double GoldfarbIdnani::Slack(const QpView& qp, int c) const {
   if (c < n_) return x_[c] - qp.lb[c];
@@ -127,9 +130,9 @@ void GoldfarbIdnani::NormalTimesJ(const QpView& qp, int c) {
       d = -J().row(pos).transpose();
     }
   } else {
-    const int r = c - 2 * n_;
+    const double* coefficients = CopiedRow(qp, c - 2 * n_);
     auto row = tmp_.head(nf_);
-    for (int j = 0; j < nf_; ++j) row[j] = qp.C(r, free_[static_cast<size_t>(j)]);
+    for (int j = 0; j < nf_; ++j) row[j] = coefficients[free_[static_cast<size_t>(j)]];
     d.noalias() = -(J().transpose() * row);
   }
 }
@@ -175,6 +178,7 @@ void GoldfarbIdnani::DropFromFactors(int k) {
   for (int j = k; j < q_ - 1; ++j) {
     active_[j] = active_[j + 1];
     u_[j] = u_[j + 1];
+    active_rows_.col(j).head(n_) = active_rows_.col(j + 1).head(n_);
   }
   --q_;
 }
@@ -325,40 +329,58 @@ void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
       hz[v] = acc;
     }
   }
-  const int rows = GatherActiveRows(r_);
-  const int p_row = p >= 2 * n_ ? p - 2 * n_ : -1;
+  // Every variable's (n_p)_v - (H z)_v - sum r_c (n_c)_v at once, in vector
+  // passes over contiguous rows (C's are strided: its copies of the active
+  // rows and of p's), each entry summed in the order of the scalar formula;
+  // then the fixed ones' entries, signed.
+  // (With few fixed, hz holds only their entries: y's others are left
+  // stale, never read.)
+  auto y = fixed_rhs_.head(n_);
+  if (2 * nb_ >= n_) {
+    y = -hz;
+  } else {
+    for (int b = 0; b < nb_; ++b) {
+      const int v = fixed_list_[static_cast<size_t>(b)];
+      y[v] = -hz[v];
+    }
+  }
+  if (p >= 2 * n_) {
+    y -= Eigen::Map<const Eigen::VectorXd>(CopiedRow(qp, p - 2 * n_), n_);
+  } else if (p < n_) {
+    y[p] += 1.0;
+  } else {
+    y[p - n_] -= 1.0;
+  }
+  for (int j = 0; j < q_; ++j) y += r_[j] * active_rows_.col(j).head(n_);
   for (int b = 0; b < nb_; ++b) {
     const int v = fixed_list_[static_cast<size_t>(b)];
-    const double* cv = qp.C.col(v).data();
-    double acc = -hz[v];
-    if (p_row >= 0) acc -= cv[p_row];
-    else if (p == v) acc += 1.0;
-    else if (p == n_ + v) acc -= 1.0;
-    for (int j = 0; j < rows; ++j) acc += row_weight_[j] * cv[row_index_[static_cast<size_t>(j)]];
-    r_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? acc : -acc;
+    r_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? y[v] : -y[v];
   }
 }
 
-int GoldfarbIdnani::GatherActiveRows(const Eigen::VectorXd& weights) {
-  int rows = 0;
-  for (int j = 0; j < q_; ++j) {
-    const int c = active_[static_cast<size_t>(j)];
-    if (c >= 2 * n_) {
-      row_index_[static_cast<size_t>(rows)] = c - 2 * n_;
-      row_weight_[rows++] = weights[j];
-    }
+const double* GoldfarbIdnani::CopiedRow(const QpView& qp, int r) {
+  if (copied_row_ != r) {
+    row_copy_.head(n_) = qp.C.row(r).transpose();
+    copied_row_ = r;
   }
-  return rows;
+  return row_copy_.data();
+}
+
+void GoldfarbIdnani::AppendActiveRow(const QpView& qp, int c) {
+  active_[static_cast<size_t>(q_)] = c;
+  is_active_[static_cast<size_t>(c)] = 1;
+  active_rows_.col(q_).head(n_) = qp.C.row(c - 2 * n_).transpose();
+  ++q_;
 }
 
 void GoldfarbIdnani::FixedMultipliers(const QpView& qp) {
   // Stationarity H x + g = sum u_c n_c, read at a fixed variable; H x is in hz_.
-  const int rows = GatherActiveRows(u_);
+  const double* rows = active_rows_.data();
+  const Eigen::Index ld = active_rows_.outerStride();
   for (int b = 0; b < nb_; ++b) {
     const int v = fixed_list_[static_cast<size_t>(b)];
     double acc = hz_[v] + qp.g[v];
-    const double* cv = qp.C.col(v).data();
-    for (int j = 0; j < rows; ++j) acc += row_weight_[j] * cv[row_index_[static_cast<size_t>(j)]];
+    for (int j = 0; j < q_; ++j) acc += u_[j] * rows[j * ld + v];
     u_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? acc : -acc;
   }
 }
@@ -428,9 +450,7 @@ int GoldfarbIdnani::WarmStart(const QpView& qp, const int* guess, int count, boo
     const int free = nf_ - q_;
     if (d_.segment(q_, free).squaredNorm() <= dep_tol * d_.head(nf_).squaredNorm()) continue;  // dependent: skip
     AddToFactors();
-    active_[q_] = c;
-    is_active_[static_cast<size_t>(c)] = 1;
-    ++q_;
+    AppendActiveRow(qp, c);
     ++changes;
   }
   // The minimum with the fixed variables at their bounds and the guessed rows
@@ -637,6 +657,7 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
   fixed_by_guess_ = 0;
   freed_ = 0;
   moved_ = 0;
+  copied_row_ = -1;
   out->iterations = 0;
   out->active_count = 0;
   if (n < 1 || n > max_n_ || m > max_m_) {  // a caller's sizing error: report, never write out of range
@@ -903,10 +924,8 @@ QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
           break;
         }
         AddToFactors();
-        active_[q_] = p;
         u_[q_] = u_p;
-        is_active_[p] = 1;
-        ++q_;
+        AppendActiveRow(qp, p);
         break;
       }
       if (kb >= 0) {

@@ -93,9 +93,11 @@ class GoldfarbIdnani {
   // The fixed bounds' multipliers at x_ (no constraint half-added) from
   // stationarity, given H x_ in hz_.
   void FixedMultipliers(const QpView& qp);
-  // The active rows' indices and `weights` (per active position) into
-  // row_index_ and row_weight_; returns their number.
-  int GatherActiveRows(const Eigen::VectorXd& weights);
+  // Row r of C, contiguous (copied once per solve and row, as long as it is
+  // the row asked for).
+  const double* CopiedRow(const QpView& qp, int r);
+  // Row constraint c becomes active position q_ (after AddToFactors).
+  void AppendActiveRow(const QpView& qp, int c);
   // g_F + H_FB x_B (the fixed values taken from x_unconstrained_), into out.
   void ReducedGradient(const QpView& qp, Eigen::Ref<Eigen::VectorXd> out) const;
   void UnconstrainedMinimum(const QpView& qp);  // x_unconstrained_ on the free variables, by J
@@ -118,9 +120,12 @@ class GoldfarbIdnani {
   bool j_formed_ = false;
   bool resolvable_ = false;  // the last solve ended optimal: Resolve may go on from it
   Eigen::MatrixXd R_;       // leading q x q upper triangle used
+  // Column j: the coefficients of active position j's row on every variable
+  // (the active set holds rows only: bounds are fixed, not factored).
+  Eigen::MatrixXd active_rows_;
   // row_norm_ holds 1 / |row| during a solve.
   Eigen::VectorXd x_, x_unconstrained_, d_, step_, r_, u_, row_norm_, row_threshold_, bound_threshold_, row_slack_, pair_opposite_, pair_equal_,
-      householder_, jv_, tmp_, u_fixed_, r_fixed_, hz_, x_previous_, row_weight_, cz_opposite_, cz_equal_;
+      householder_, jv_, tmp_, u_fixed_, r_fixed_, hz_, x_previous_, row_copy_, fixed_rhs_, cz_opposite_, cz_equal_;
   std::vector<int> active_;  // constraint index of each active position
   std::vector<char> is_active_;  // per constraint: in the factors or fixed
   // Free variables (the factors' order) and each variable's position there
@@ -129,7 +134,7 @@ class GoldfarbIdnani {
   std::vector<int> free_, position_, fixed_list_;
   std::vector<signed char> side_;
   std::vector<char> moved_before_;  // per variable: already moved to its other bound by the warm start
-  std::vector<int> row_index_;  // scratch: the active rows' indices
+  int copied_row_ = -1;  // the row in row_copy_
   int nf_ = 0, nb_ = 0;
   int q_ = 0;
   int fixed_by_guess_ = 0, freed_ = 0, moved_ = 0;

@@ -386,12 +386,34 @@ void GoldfarbIdnani::FixedMultipliers(const QpView& qp) {
 }
 
 void GoldfarbIdnani::ReducedGradient(const QpView& qp, Eigen::Ref<Eigen::VectorXd> out) const {
-  for (int j = 0; j < nf_; ++j) {
+  // Four free variables at a time (four independent chains of adds, each
+  // in the order of one alone), then the rest one by one.
+  const int* fixed = fixed_list_.data();
+  const double* xu = x_unconstrained_.data();
+  int j = 0;
+  for (; j + 4 <= nf_; j += 4) {
+    const int* v = free_.data() + j;
+    double a0 = qp.g[v[0]], a1 = qp.g[v[1]], a2 = qp.g[v[2]], a3 = qp.g[v[3]];
+    for (int b = 0; b < nb_; ++b) {
+      const int f = fixed[b];
+      const double* h = qp.H.col(f).data();
+      const double x = xu[f];
+      a0 += h[v[0]] * x;
+      a1 += h[v[1]] * x;
+      a2 += h[v[2]] * x;
+      a3 += h[v[3]] * x;
+    }
+    out[j] = a0;
+    out[j + 1] = a1;
+    out[j + 2] = a2;
+    out[j + 3] = a3;
+  }
+  for (; j < nf_; ++j) {
     const int v = free_[static_cast<size_t>(j)];
     double acc = qp.g[v];
     for (int b = 0; b < nb_; ++b) {
-      const int f = fixed_list_[static_cast<size_t>(b)];
-      acc += qp.H(v, f) * x_unconstrained_[f];
+      const int f = fixed[b];
+      acc += qp.H(v, f) * xu[f];
     }
     out[j] = acc;
   }

@@ -371,10 +371,13 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     // the rows shifted by that curvature restores full steps near a solution.
     //
     // The full step is tried alone (it is the one usually taken); after it,
-    // the points go in batches whose rollouts run side by side (two for
-    // ~1.3 times one rollout's time, three for ~1.9): the corrected full
-    // step, if tried, with the next two step lengths (alpha, alpha / 2), or
-    // two step lengths. The decisions are those of trying one point after another.
+    // the points go in pairs whose rollouts run side by side (~1.3 times
+    // one rollout's time): the corrected full step, if tried, with the next
+    // step length (alpha), or two step lengths (alpha, alpha / 2). (Of the
+    // corrections tried in swing-ups, ~6 % are taken and ~70 % of the rest
+    // take alpha = 1/2: a third point in the batch, at ~0.6 of a rollout
+    // more, pays off less often than it is wasted.) The decisions are those
+    // of trying one point after another.
     double alpha = 1.0;
     int ls = 0;  // step lengths tried
     int accepted = -1;  // the accepted point's place in trials_
@@ -382,7 +385,7 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     while (accepted < 0 && (corrected || ls < config_.max_line_search_steps)) {
       int count = corrected ? 1 : 0;
       const int remaining = config_.max_line_search_steps - ls;
-      const int lengths = remaining <= 0 ? 0 : (ls == 0 || remaining == 1 ? 1 : 2);
+      const int lengths = remaining <= 0 ? 0 : (ls == 0 || remaining == 1 || corrected ? 1 : 2);
       for (int b = 0; b < lengths; ++b) {
         Eigen::VectorXd& t = trials_[static_cast<size_t>(count++)].z;
         t = z + (b == 0 ? alpha : 0.5 * alpha) * dz;

@@ -156,7 +156,7 @@ class Sqp {
     SubstepStates substeps;
     double f = 0.0;  // the objective at z, from its rollout
   };
-  static constexpr int kTrials = 3;
+  static constexpr int kTrials = 2;
   static_assert(kTrials <= EulerModel::kMaxTogether, "a batch is rolled out side by side");
   std::vector<Trial> trials_;
   Trajectory predicted_;

@@ -603,12 +603,35 @@ void GoldfarbIdnani::CarryRowSlacks(const QpView& qp, double t) {
   const int m = m_;
   if (Mirrored(qp)) {
     const int pairs = qp.mirrored_pairs, mc = qp.mirrored_columns;
+    // A lower-triangular mirrored block has column v zero above row v.
+    const bool lower = qp.mirrored_lower_triangular && mc <= pairs;
+    // With no free "equal" column (the NMPC's slack sits on its bound),
+    // only the opposite parts move the slacks, and only from the first
+    // free column's row on.
+    int first = pairs;
+    bool equal_free = false;
+    for (int j = 0; j < nf_; ++j) {
+      const int v = free_[static_cast<size_t>(j)];
+      if (v >= mc) equal_free = true;
+      else first = std::min(first, lower ? v : 0);
+    }
+    if (!equal_free) {
+      auto opposite = cz_opposite_.segment(first, pairs - first);
+      opposite.setZero();
+      for (int j = 0; j < nf_; ++j) {
+        const int v = free_[static_cast<size_t>(j)];
+        const double a = t * step_[j];
+        const int from = lower ? v : 0;
+        cz_opposite_.segment(from, pairs - from) += a * qp.C.col(v).segment(from, pairs - from);
+      }
+      row_slack_.segment(first, pairs - first) -= opposite;
+      row_slack_.segment(pairs + first, pairs - first) += opposite;
+      return;
+    }
     auto opposite = cz_opposite_.head(pairs);
     auto equal = cz_equal_.head(pairs);
     opposite.setZero();
     equal.setZero();
-    // A lower-triangular mirrored block has column v zero above row v.
-    const bool lower = qp.mirrored_lower_triangular && mc <= pairs;
     for (int j = 0; j < nf_; ++j) {
       const int v = free_[static_cast<size_t>(j)];
       const double a = t * step_[j];

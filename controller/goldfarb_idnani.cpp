@@ -276,7 +276,7 @@ void GoldfarbIdnani::FixVariable(const QpView& qp, int p, double u_p) {
   is_active_[static_cast<size_t>(p)] = 1;
 }
 
-void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
+GoldfarbIdnani::Blocking GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
   // From n_p - H z = N r, the row of a fixed bound v (normal s e_v, s = +-1):
   // r_v = s ((n_p)_v - (H z)_v - sum over active rows of r_c (n_c)_v).
   // (H z)_B = H_BF z_F by axpys of H's (contiguous) free columns.
@@ -352,10 +352,20 @@ void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
     y[p - n_] -= 1.0;
   }
   for (int j = 0; j < q_; ++j) y += r_[j] * active_rows_.col(j).head(n_);
+  // The ratio test over the fixed bounds in the same pass.
+  const double dep_tol = 1e3 * std::numeric_limits<double>::epsilon();
+  double t1 = kInf;
+  int kb = -1;
   for (int b = 0; b < nb_; ++b) {
     const int v = fixed_list_[static_cast<size_t>(b)];
-    r_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? y[v] : -y[v];
+    const double r = side_[static_cast<size_t>(v)] < 0 ? y[v] : -y[v];
+    r_fixed_[b] = r;
+    if (r > dep_tol) {
+      const double ratio = std::max(u_fixed_[b], 0.0) / r;
+      if (ratio < t1) { t1 = ratio; kb = b; }
+    }
   }
+  return {t1, kb};
 }
 
 const double* GoldfarbIdnani::CopiedRow(const QpView& qp, int r) {
@@ -922,7 +932,7 @@ QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
         r = d_.head(q_);
         R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(r);
       }
-      if (nb_ > 0) FixedDualDirection(qp, p);
+      const Blocking fixed = nb_ > 0 ? FixedDualDirection(qp, p) : Blocking{};
       double t1 = kInf;
       int k = -1;     // blocking active position, or
       int kb = -1;    // blocking fixed bound
@@ -932,11 +942,10 @@ QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
           if (ratio < t1) { t1 = ratio; k = j; }
         }
       }
-      for (int b = 0; b < nb_; ++b) {
-        if (r_fixed_[b] > dep_tol) {
-          const double ratio = std::max(u_fixed_[b], 0.0) / r_fixed_[b];
-          if (ratio < t1) { t1 = ratio; k = -1; kb = b; }
-        }
+      if (fixed.ratio < t1) {  // a row's ratio wins ties, as when the rows are scanned first
+        t1 = fixed.ratio;
+        k = -1;
+        kb = fixed.bound;
       }
       // z^T n_p = |d_2|^2 exactly; computing it so avoids a cancellation.
       const double zn = d_.segment(q_, free).squaredNorm();

@@ -27,6 +27,7 @@
 // problem up to that size (a QpView of blocks) and allocates nothing.
 
 #include <Eigen/Core>
+#include <limits>
 #include <vector>
 
 #include "controller/qp_problem.hpp"
@@ -88,8 +89,13 @@ class GoldfarbIdnani {
   // it leaves the factors, and its multiplier u_p joins the fixed bounds'.
   void FixVariable(const QpView& qp, int p, double u_p);  // free fixed_list_[b]; false: H not positive definite
   // r_fixed_ = the fixed bounds' part of the dual direction for adding p
-  // (their multipliers change by -t r_fixed_), given step_ and r_.
-  void FixedDualDirection(const QpView& qp, int p);
+  // (their multipliers change by -t r_fixed_), given step_ and r_; returns
+  // the first smallest step at which a fixed bound's multiplier reaches 0.
+  struct Blocking {
+    double ratio = std::numeric_limits<double>::infinity();
+    int bound = -1;  // in fixed_list_, or -1
+  };
+  Blocking FixedDualDirection(const QpView& qp, int p);
   // The fixed bounds' multipliers at x_ (no constraint half-added) from
   // stationarity, given H x_ in hz_.
   void FixedMultipliers(const QpView& qp);

@@ -170,15 +170,40 @@ struct SubstepChain {
 }  // namespace
 
 void EulerModel::JacobiansAlong(const double* entering, double u, StateMatrix* A, State* B) const {
-  SubstepChain chain;
-  State xdot, gu;
-  StateMatrix gx;
-  for (int i = 0; i < substeps_; ++i) {
-    const double* record = entering + kRecord * i;
-    CartPoleRhsJacobians(constants_, Eigen::Map<const State>(record), record[4], record[5], u, &xdot, &gx, &gu);
-    chain.Apply(delta_, gx, gu);
+  JacobiansAlongTogether(1, &entering, &u, &A, &B);
+}
+
+namespace {
+// JacobiansAlongTogether for a count known at compile time (the loop over
+// the samples unrolls).
+template <int kCount>
+void JacobiansSideBySide(const LumpedConstants& k, double delta, int substeps, const double* const* entering,
+                         const double* u, StateMatrix* const* A, State* const* B) {
+  SubstepChain chain[kCount];
+  for (int i = 0; i < substeps; ++i) {
+    for (int b = 0; b < kCount; ++b) {
+      const double* record = entering[b] + EulerModel::kRecord * i;
+      State xdot, gu;
+      StateMatrix gx;
+      CartPoleRhsJacobians(k, Eigen::Map<const State>(record), record[4], record[5], u[b], &xdot, &gx, &gu);
+      chain[b].Apply(delta, gx, gu);
+    }
   }
-  chain.Write(A, B);
+  for (int b = 0; b < kCount; ++b) chain[b].Write(A[b], B[b]);
+}
+}  // namespace
+
+void EulerModel::JacobiansAlongTogether(int count, const double* const* entering, const double* u,
+                                        StateMatrix* const* A, State* const* B) const {
+  // Each sample's chain in order, side by side with the others' (a chain's
+  // update waits on the one before); each result is JacobiansAlong's alone.
+  switch (count) {
+    case 1: JacobiansSideBySide<1>(constants_, delta_, substeps_, entering, u, A, B); break;
+    case 2: JacobiansSideBySide<2>(constants_, delta_, substeps_, entering, u, A, B); break;
+    case 3: JacobiansSideBySide<3>(constants_, delta_, substeps_, entering, u, A, B); break;
+    case 4: JacobiansSideBySide<4>(constants_, delta_, substeps_, entering, u, A, B); break;
+    default: break;  // outside [1, kMaxTogether]: nothing to do
+  }
 }
 
 void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B) const {

@@ -46,6 +46,12 @@ class EulerModel {
   // substeps' Jacobians are independent of each other here, unlike in
   // StepWithJacobians, where each waits for the state before it.
   void JacobiansAlong(const double* entering, double u, StateMatrix* A, State* B) const;
+  // JacobiansAlong of up to kMaxTogether samples at once (entering[b] with
+  // u[b] into A[b], B[b]): each sample's chain through its substeps waits on
+  // itself, so several side by side fill the pipeline. Each result equals
+  // JacobiansAlong's to the bit.
+  void JacobiansAlongTogether(int count, const double* const* entering, const double* u, StateMatrix* const* A,
+                              State* const* B) const;
   // Step and its Jacobians chained substep by substep: the independent
   // reference that JacobiansAlong is tested against, and what
   // DenseSensitivities builds on. (Linearize rolls out first, then uses

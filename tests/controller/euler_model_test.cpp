@@ -101,5 +101,37 @@ TEST(EulerModel, JacobiansAlongRecordedSubstepsMatchTheChainedOnes) {
   }
 }
 
+TEST(EulerModel, JacobiansAlongTogetherAreEachAlonesToTheBit) {
+  const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), 0.025, 10);
+  const State states[4] = {State(0.1, 2.5, 1.1, -4.0), State(-0.3, 0.2, -0.5, 2.0), State(0.0, M_PI, 0.0, 0.0),
+                           State(0.6, -1.0, 2.0, 9.0)};
+  const double u[4] = {-0.35, 0.5, 0.0, -0.5};
+  Eigen::Matrix<double, EulerModel::kRecord, Eigen::Dynamic> entering[4];
+  for (int b = 0; b < 4; ++b) {
+    entering[b].resize(EulerModel::kRecord, 10);
+    model.Step(states[b], u[b], entering[b].data());
+  }
+  for (int count = 1; count <= EulerModel::kMaxTogether; ++count) {
+    const double* e[4];
+    StateMatrix A[4];
+    State B[4];
+    StateMatrix* pa[4];
+    State* pb[4];
+    for (int b = 0; b < count; ++b) {
+      e[b] = entering[b].data();
+      pa[b] = &A[b];
+      pb[b] = &B[b];
+    }
+    model.JacobiansAlongTogether(count, e, u, pa, pb);
+    for (int b = 0; b < count; ++b) {
+      StateMatrix A_alone;
+      State B_alone;
+      model.JacobiansAlong(e[b], u[b], &A_alone, &B_alone);
+      EXPECT_TRUE(A[b] == A_alone) << count << " " << b;
+      EXPECT_TRUE(B[b] == B_alone) << count << " " << b;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace nmpc

@@ -1,6 +1,7 @@
 #include "controller/euler_model.hpp"
 
 #include <cmath>
+#include <cstddef>
 
 namespace nmpc {
 namespace {
@@ -86,6 +87,15 @@ State EulerModel::Step(const State& x, double u, double* entering, SinCos* angle
 }
 
 namespace {
+// The side-by-side loops take their count at compile time; a call picks
+// the instance from a table of them, one per count in [1, kMaxTogether], and
+// does nothing for a count outside it.
+template <class Fn, std::size_t kSize>
+Fn ForCount(const Fn (&table)[kSize], int count) {
+  static_assert(kSize == EulerModel::kMaxTogether);
+  return count >= 1 && count <= static_cast<int>(kSize) ? table[count - 1] : nullptr;
+}
+
 // StepTogether for a count known at compile time, so that the loop over the
 // states unrolls (one state, the usual case, then costs what a plain loop
 // over the substeps does).
@@ -119,14 +129,9 @@ void StepSideBySide(const LumpedConstants& k, double delta, int substeps, State*
 void EulerModel::StepTogether(int count, State* x, const double* u, double* const* entering, SinCos* angle) const {
   // Each state's substeps in order, side by side with the others'; Step is
   // this with one state, so each result is Step's to the bit.
-  static_assert(kMaxTogether == 4);
-  switch (count) {
-    case 1: StepSideBySide<1>(constants_, delta_, substeps_, x, u, entering, angle); break;
-    case 2: StepSideBySide<2>(constants_, delta_, substeps_, x, u, entering, angle); break;
-    case 3: StepSideBySide<3>(constants_, delta_, substeps_, x, u, entering, angle); break;
-    case 4: StepSideBySide<4>(constants_, delta_, substeps_, x, u, entering, angle); break;
-    default: break;  // outside [1, kMaxTogether]: nothing to step
-  }
+  static constexpr decltype(&StepSideBySide<1>) kInstances[] = {StepSideBySide<1>, StepSideBySide<2>,
+                                                                 StepSideBySide<3>, StepSideBySide<4>};
+  if (const auto step = ForCount(kInstances, count)) step(constants_, delta_, substeps_, x, u, entering, angle);
 }
 
 namespace {
@@ -197,13 +202,9 @@ void EulerModel::JacobiansAlongTogether(int count, const double* const* entering
                                         StateMatrix* const* A, State* const* B) const {
   // Each sample's chain in order, side by side with the others' (a chain's
   // update waits on the one before); each result is JacobiansAlong's alone.
-  switch (count) {
-    case 1: JacobiansSideBySide<1>(constants_, delta_, substeps_, entering, u, A, B); break;
-    case 2: JacobiansSideBySide<2>(constants_, delta_, substeps_, entering, u, A, B); break;
-    case 3: JacobiansSideBySide<3>(constants_, delta_, substeps_, entering, u, A, B); break;
-    case 4: JacobiansSideBySide<4>(constants_, delta_, substeps_, entering, u, A, B); break;
-    default: break;  // outside [1, kMaxTogether]: nothing to do
-  }
+  static constexpr decltype(&JacobiansSideBySide<1>) kInstances[] = {
+      JacobiansSideBySide<1>, JacobiansSideBySide<2>, JacobiansSideBySide<3>, JacobiansSideBySide<4>};
+  if (const auto jacobians = ForCount(kInstances, count)) jacobians(constants_, delta_, substeps_, entering, u, A, B);
 }
 
 void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B) const {

@@ -625,38 +625,42 @@ void GoldfarbIdnani::CarryRowSlacks(const QpView& qp, double t) {
       if (v >= mc) equal_free = true;
       else first = std::min(first, lower ? v : 0);
     }
-    if (!equal_free) {
-      auto opposite = cz_opposite_.segment(first, pairs - first);
-      opposite.setZero();
-      for (int j = 0; j < nf_; ++j) {
-        const int v = free_[static_cast<size_t>(j)];
-        const double a = t * step_[j];
-        const int from = lower ? v : 0;
-        cz_opposite_.segment(from, pairs - from) += a * qp.C.col(v).segment(from, pairs - from);
-      }
-      row_slack_.segment(first, pairs - first) -= opposite;
-      row_slack_.segment(pairs + first, pairs - first) += opposite;
-      return;
+    if (equal_free) {
+      first = 0;
+      cz_equal_.head(pairs).setZero();
     }
-    auto opposite = cz_opposite_.head(pairs);
-    auto equal = cz_equal_.head(pairs);
+    auto opposite = cz_opposite_.segment(first, pairs - first);
     opposite.setZero();
-    equal.setZero();
     for (int j = 0; j < nf_; ++j) {
       const int v = free_[static_cast<size_t>(j)];
       const double a = t * step_[j];
-      if (v >= mc) equal += a * qp.C.col(v).head(pairs);
-      else if (lower) opposite.tail(pairs - v) += a * qp.C.col(v).segment(v, pairs - v);
-      else opposite += a * qp.C.col(v).head(pairs);
+      if (v >= mc) {
+        cz_equal_.head(pairs) += a * qp.C.col(v).head(pairs);
+      } else {
+        const int from = lower ? v : 0;
+        cz_opposite_.segment(from, pairs - from) += a * qp.C.col(v).segment(from, pairs - from);
+      }
     }
-    row_slack_.head(pairs) -= opposite + equal;
-    row_slack_.segment(pairs, pairs) -= equal - opposite;
+    if (equal_free) {
+      const auto equal = cz_equal_.head(pairs);
+      row_slack_.head(pairs) -= opposite + equal;
+      row_slack_.segment(pairs, pairs) -= equal - opposite;
+    } else {
+      row_slack_.segment(first, pairs - first) -= opposite;
+      row_slack_.segment(pairs + first, pairs - first) += opposite;
+    }
   } else {
     auto cz = cz_opposite_.head(m);
     cz.setZero();
     for (int j = 0; j < nf_; ++j) cz += (t * step_[j]) * qp.C.col(free_[static_cast<size_t>(j)]);
     row_slack_.head(m) -= cz;
   }
+}
+
+void GoldfarbIdnani::RowThresholds(const QpView& qp) {
+  const double tol = options_.feasibility_tol;
+  for (int r = 0; r < m_; ++r)
+    row_threshold_[r] = std::isfinite(qp.d[r]) ? -tol * (1.0 + std::abs(qp.d[r]) * row_norm_[r]) : -kInf;
 }
 
 bool GoldfarbIdnani::Mirrored(const QpView& qp) const {
@@ -672,11 +676,9 @@ QpStatus GoldfarbIdnani::Finish(const QpView& qp, QpSolution* out, QpStatus stat
   out->lambda_upper.head(n).setZero();
   out->lambda_rows.head(m).setZero();
   int count = 0;
-  for (int j = 0; j < q_; ++j) {
+  for (int j = 0; j < q_; ++j) {  // rows only: bounds are fixed, not factored
     const int c = active_[j];
-    if (c < n) out->lambda_lower[c] = u_[j];
-    else if (c < 2 * n) out->lambda_upper[c - n] = u_[j];
-    else out->lambda_rows[c - 2 * n] = u_[j];
+    out->lambda_rows[c - 2 * n] = u_[j];
     out->active[static_cast<size_t>(count++)] = c;
   }
   auto hx = out->hz.head(n);
@@ -815,8 +817,7 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
     row_norm_[r] = 1.0 / norm;
   }
   if (distinct_norms < m) row_norm.tail(m - distinct_norms) = row_norm.head(distinct_norms);
-  for (int r = 0; r < m; ++r)
-    row_threshold_[r] = std::isfinite(qp.d[r]) ? -tol * (1.0 + std::abs(qp.d[r]) * row_norm_[r]) : -kInf;
+  RowThresholds(qp);
   if (nb_ > 0 || (guess && guess_count > 0)) {
     std::fill(moved_before_.begin(), moved_before_.begin() + n, 0);
     bool not_convex = false;
@@ -843,9 +844,7 @@ QpStatus GoldfarbIdnani::Resolve(const QpView& qp, QpSolution* out, const int* g
     x_.head(n_).setZero();
     return Finish(qp, out, QpStatus::kNonFinite);
   }
-  const double tol = options_.feasibility_tol;
-  for (int r = 0; r < m_; ++r)
-    row_threshold_[r] = std::isfinite(qp.d[r]) ? -tol * (1.0 + std::abs(qp.d[r]) * row_norm_[r]) : -kInf;
+  RowThresholds(qp);
   // The dual loop moved x, not x_unconstrained_: the fixed values anew, then
   // the free variables' minimum given them.
   for (int b = 0; b < nb_; ++b) {

@@ -110,6 +110,7 @@ class GoldfarbIdnani {
   bool Admissible(const QpView& qp, int c) const;
   bool Mirrored(const QpView& qp) const;   // the rows' mirrored-pair promise is usable
   void ExactRowSlacks(const QpView& qp);   // row_slack_ = d - C x
+  void RowThresholds(const QpView& qp);    // row_threshold_ from d and row_norm_
   void CarryRowSlacks(const QpView& qp, double t);  // after x_F += t z: row_slack_ -= t C_F z
   int WarmStart(const QpView& qp, const int* guess, int count, bool* not_convex);  // returns changes made
   QpStatus DualLoop(const QpView& qp, QpSolution* out);  // from a dual-feasible start to the end

@@ -136,7 +136,7 @@ void Sqp::ClipToBounds(Eigen::VectorXd* z) const {
 }
 
 bool Sqp::SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd& dz, const Trajectory& full,
-                                Eigen::VectorXd* corrected) {
+                                bool qp_by_solver, Eigen::VectorXd* corrected) {
   // The rows' second-order remainder along the full step:
   // e_k = p_k(u + du) - p_k(u) - S_k du.
   soc_remainder_.noalias() = qp_.C.topLeftCorner(n_, n_) * dz.head(n_);
@@ -148,7 +148,7 @@ bool Sqp::SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd&
   qp_.d.tail(n_) += soc_remainder_;
   // Only the rows moved: the solver goes on from the QP's answer when it
   // solved that QP (not the Riccati recursion).
-  const QpStatus qs = qp_solved_by_solver_
+  const QpStatus qs = qp_by_solver
                           ? qp_solver_.Resolve(qp_, &soc_solution_, warm_active_.data(), warm_count_)
                           : qp_solver_.Solve(qp_, &soc_solution_, warm_active_.data(), warm_count_);
   qp_.d = d_saved_;
@@ -311,7 +311,6 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     // solver checks everything.
     qp_.finite_matrices = std::isfinite(qp_.g[n_]) && std::isfinite(qp_.H(n_, n_));
     const bool unconstrained = UnconstrainedQp(z);
-    qp_solved_by_solver_ = !unconstrained;
     const QpStatus qs =
         unconstrained ? QpStatus::kOptimal : qp_solver_.Solve(qp_, &qp_solution_, warm_active_.data(), warm_count_);
     if (qs == QpStatus::kOptimal) {
@@ -417,7 +416,7 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
         // and the corrected step would be this one again. (Only the full
         // step is ever corrected: it is alone in trials_[0].)
         if (ls == 0 && (RowsActive() || violation_trial > 0.0))
-          corrected = SecondOrderCorrection(z, dz, t.x, &trials_[0].z);
+          corrected = SecondOrderCorrection(z, dz, t.x, !unconstrained, &trials_[0].z);
         ++ls;
         alpha *= 0.5;
       }

@@ -119,9 +119,10 @@ class Sqp {
   double SlackCost(double s) const { return config_.slack_l1 * s + config_.slack_l2 * s * s; }
   // The full step corrected for the position rows' curvature, given the
   // full step's rollout in `full`: into *corrected (clipped); false when its
-  // QP has no answer.
+  // QP has no answer. `qp_by_solver`: qp_solver_ solved this iteration's QP
+  // (not the Riccati recursion), so that it can go on from that answer.
   bool SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd& dz, const Trajectory& full,
-                             Eigen::VectorXd* corrected);
+                             bool qp_by_solver, Eigen::VectorXd* corrected);
   double KktResidual(const Eigen::VectorXd& z, double max_violation) const;
   bool RowsActive() const;  // a position row is in the last QP's active set
   // The QP at z by the Riccati recursion (LqStep) when the warm start
@@ -145,8 +146,8 @@ class Sqp {
   State rolled_x0_ = State::Zero();
   Eigen::VectorXd rolled_u_;
   // The line search's trial points, rolled out side by side: the full step
-  // alone, then a second-order correction (if tried) with the next two step
-  // lengths, or two step lengths. The substep records go with the rollout:
+  // alone, then a second-order correction (if tried) with the next step
+  // length, or two step lengths. The substep records go with the rollout:
   // what the next LinearizeAlong needs when the point is accepted.
   struct Trial {
     Trial(int variables, int horizon, int substeps_per_sample)
@@ -166,7 +167,6 @@ class Sqp {
   Eigen::VectorXd d_saved_;
   std::vector<int> warm_active_;  // constraint indices of the last QP's active set
   int warm_count_ = 0;
-  bool qp_solved_by_solver_ = false;  // this iteration's QP, by qp_solver_ (so it may Resolve)
   LqStep lq_step_;
   Eigen::VectorXd lq_dp_;  // its predicted position changes
   double cost_eval_time_s_ = 0.0;

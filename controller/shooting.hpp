@@ -49,7 +49,9 @@ struct ShootingWorkspace {
   Eigen::MatrixXd hessian;             // N x N
   Eigen::VectorXd gradient;            // N
   Eigen::MatrixXd position_sensitivity;  // N x N: row k-1 = d p_k / d u (lower triangular)
-  Trajectory forward_sensitivity;      // 4 x N scratch of the condensing sweep
+  // N x 4 scratch of the condensing sweep: column r holds d x_r / d u_j
+  // over j, contiguous, so that the sweep is vector arithmetic across j.
+  Eigen::Matrix<double, Eigen::Dynamic, 4> forward_sensitivity;
   double cost = 0.0;
 };
 

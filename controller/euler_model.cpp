@@ -1,7 +1,9 @@
 #include "controller/euler_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <type_traits>
 
 namespace nmpc {
 namespace {
@@ -139,7 +141,9 @@ namespace {
 // rows for p and theta are unit rows (pdot = v, thetadot = omega), its rows
 // for v and omega do not depend on p, and so A's column for p stays e_p:
 // the product is kept for the other four columns (theta, v, omega and u)
-// only, by rows of four, 10 multiply-adds a column in all.
+// only, by rows of four, 10 multiply-adds a column in all. StepWithJacobians
+// chains it with the rollout; it is the reference that the lanes of
+// JacobiansAlongTogether are tested against.
 struct SubstepChain {
   // Row r, column c: d x_r / d [theta, v, omega, u]_c so far. Each row is
   // one array over the four columns, so that the update is vector
@@ -152,7 +156,7 @@ struct SubstepChain {
 
   // Inlined (GCC would call it): G_x's eight used entries then stay in
   // registers instead of the whole 4 x 4, zeros and all, going through
-  // memory (LinearizeAlong 13.6 -> 12.7 us).
+  // memory.
   EIGEN_ALWAYS_INLINE void Apply(double delta, const StateMatrix& gx, const State& gu) {
     const double vt = gx(kV, kTheta), vv = gx(kV, kV), vw = gx(kV, kOmega);
     const double wt = gx(kOmega, kTheta), wv = gx(kOmega, kV), ww = gx(kOmega, kOmega);
@@ -179,31 +183,88 @@ void EulerModel::JacobiansAlong(const double* entering, double u, StateMatrix* A
 }
 
 namespace {
-// JacobiansAlongTogether for a count known at compile time (the loop over
-// the samples unrolls).
-template <int kCount>
-void JacobiansSideBySide(const LumpedConstants& k, double delta, int substeps, const double* const* entering,
-                         const double* u, StateMatrix* const* A, State* const* B) {
-  SubstepChain chain[kCount];
-  for (int i = 0; i < substeps; ++i) {
-    for (int b = 0; b < kCount; ++b) {
-      const double* record = entering[b] + EulerModel::kRecord * i;
-      State xdot, gu;
-      StateMatrix gx;
-      CartPoleRhsJacobians(k, Eigen::Map<const State>(record), record[4], record[5], u[b], &xdot, &gx, &gu);
-      chain[b].Apply(delta, gx, gu);
-    }
+// d [p, theta, v, omega] / d [theta, v, omega, u] through the substeps (A's
+// column for p stays e_p, as in SubstepChain) for several samples at once,
+// one per lane of T (double for one; an Eigen array for more): the update
+// of SubstepChain, entry by entry and lane by lane, with the substep's
+// partial derivatives computed for all lanes by the same vector operations.
+// (SubstepChain vectorises across the columns and leaves the partials
+// scalar: the 60 samples four at a time took 6.5 us, now 5.0.)
+template <class T>
+struct LaneChain {
+  T e[4][4];  // [row p, theta, v, omega][column theta, v, omega, u]
+
+  LaneChain() {
+    for (auto& row : e)
+      for (T& x : row) x = T(0.0);
+    e[kTheta][0] = e[kV][1] = e[kOmega][2] = T(1.0);
   }
-  for (int b = 0; b < kCount; ++b) chain[b].Write(A[b], B[b]);
+
+  EIGEN_ALWAYS_INLINE void Apply(double delta, const RhsPartials<T>& g) {
+    for (int c = 0; c < 4; ++c) {
+      const T dv = g.v_theta * e[kTheta][c] + g.v_v * e[kV][c] + g.v_omega * e[kOmega][c];
+      const T dw = g.omega_theta * e[kTheta][c] + g.omega_v * e[kV][c] + g.omega_omega * e[kOmega][c];
+      e[kP][c] += delta * e[kV][c];
+      e[kTheta][c] += delta * e[kOmega][c];
+      e[kV][c] += delta * dv;
+      e[kOmega][c] += delta * dw;
+    }
+    e[kV][3] += delta * g.v_u;
+    e[kOmega][3] += delta * g.omega_u;
+  }
+};
+
+// Lane l of x (x itself for double).
+inline double Lane(double x, int) { return x; }
+template <class T>
+double Lane(const T& x, int l) {
+  return x[l];
+}
+
+// value(l) in lane l of T (the last sample's repeated when T has more
+// lanes than there are samples).
+template <class T, int kCount, class Value>
+T InLanes(const Value& value) {
+  if constexpr (std::is_same_v<T, double>) {
+    return value(0);
+  } else {
+    T x;
+    for (int l = 0; l < static_cast<int>(T::SizeAtCompileTime); ++l) x[l] = value(std::min(l, kCount - 1));
+    return x;
+  }
+}
+
+// JacobiansAlongTogether for a count known at compile time, the samples in
+// the lanes of T.
+template <class T, int kCount>
+void JacobiansInLanes(const LumpedConstants& k, double delta, int substeps, const double* const* entering,
+                      const double* u, StateMatrix* const* A, State* const* B) {
+  const T input = InLanes<T, kCount>([&](int l) { return u[l]; });
+  LaneChain<T> chain;
+  for (int i = 0; i < substeps; ++i) {
+    const int at = EulerModel::kRecord * i;
+    auto entry = [&](int j) { return InLanes<T, kCount>([&](int l) { return entering[l][at + j]; }); };
+    chain.Apply(delta, CartPoleRhsPartials(k, entry(kV), entry(kOmega), entry(4), entry(5), input));
+  }
+  for (int b = 0; b < kCount; ++b) {
+    StateMatrix& a = *A[b];
+    a.col(kP) = State::Unit(kP);
+    for (int c = 0; c < 3; ++c)
+      a.col(c + 1) << Lane(chain.e[kP][c], b), Lane(chain.e[kTheta][c], b), Lane(chain.e[kV][c], b),
+          Lane(chain.e[kOmega][c], b);
+    *B[b] << Lane(chain.e[kP][3], b), Lane(chain.e[kTheta][3], b), Lane(chain.e[kV][3], b),
+        Lane(chain.e[kOmega][3], b);
+  }
 }
 }  // namespace
 
 void EulerModel::JacobiansAlongTogether(int count, const double* const* entering, const double* u,
                                         StateMatrix* const* A, State* const* B) const {
-  // Each sample's chain in order, side by side with the others' (a chain's
-  // update waits on the one before); each result is JacobiansAlong's alone.
-  static constexpr decltype(&JacobiansSideBySide<1>) kInstances[] = {
-      JacobiansSideBySide<1>, JacobiansSideBySide<2>, JacobiansSideBySide<3>, JacobiansSideBySide<4>};
+  // The samples side by side in vector lanes (the last lane repeats the
+  // third sample for three); each result is JacobiansAlong's alone.
+  static constexpr decltype(&JacobiansInLanes<double, 1>) kInstances[] = {
+      JacobiansInLanes<double, 1>, JacobiansInLanes<Eigen::Array2d, 2>, JacobiansInLanes<Eigen::Array4d, 3>,
+      JacobiansInLanes<Eigen::Array4d, 4>};
   if (const auto jacobians = ForCount(kInstances, count)) jacobians(constants_, delta_, substeps_, entering, u, A, B);
 }
 

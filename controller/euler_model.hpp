@@ -47,9 +47,9 @@ class EulerModel {
   // StepWithJacobians, where each waits for the state before it.
   void JacobiansAlong(const double* entering, double u, StateMatrix* A, State* B) const;
   // JacobiansAlong of up to kMaxTogether samples at once (entering[b] with
-  // u[b] into A[b], B[b]): each sample's chain through its substeps waits on
-  // itself, so several side by side fill the pipeline. Each result equals
-  // JacobiansAlong's to the bit.
+  // u[b] into A[b], B[b]), one per lane of a vector: the samples' chains
+  // through their substeps are independent, so each operation serves all
+  // of them. Each result equals JacobiansAlong's to the bit.
   void JacobiansAlongTogether(int count, const double* const* entering, const double* u, StateMatrix* const* A,
                               State* const* B) const;
   // Step and its Jacobians chained substep by substep: the independent

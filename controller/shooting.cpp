@@ -175,8 +175,8 @@ void LinearizeAlong(const EulerModel& model, const CostWeights& w,
   const int n = ws->horizon;
   const int m = model.substeps();
   double cost = 0.0;
-  // The samples' Jacobians four at a time, side by side (7.1 -> 6.4 us for
-  // the 60; two already give most of it).
+  // The samples' Jacobians four at a time, in vector lanes (7.1 -> 5.0 us
+  // for the 60).
   constexpr int kTogether = EulerModel::kMaxTogether;
   for (int k = 0; k < n; k += kTogether) {
     const int count = std::min(kTogether, n - k);

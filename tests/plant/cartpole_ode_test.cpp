@@ -2,13 +2,15 @@
 //   (M + m) p'' - m l cos(th) th'' + m l sin(th) th'^2 = F - f_c v
 //   -m l cos(th) p'' + J_p th'' - m g l sin(th) = -f_p w
 // solved as a 2x2 linear system at random states; and the Jacobians of (17)
-// against central differences.
+// against central differences; the partials in array lanes against the
+// scalar ones.
 
 #include "plant/cartpole_ode.hpp"
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <cmath>
 #include <random>
 
 namespace nmpc {
@@ -78,6 +80,45 @@ TEST(CartPoleOde, UprightIsAnUnstableEquilibriumAndHangingAStableOne) {
   EXPECT_GT(gx(kOmega, kTheta), 0.0);  // gravity pushes a tilted pendulum further
   CartPoleRhsJacobians(c, down, 0.0, &xdot, &gx, &gu);
   EXPECT_LT(gx(kOmega, kTheta), 0.0);
+}
+
+TEST(CartPoleOde, PartialsInArrayLanesAreTheScalarOnesToTheBit) {
+  // Four states in the lanes of an Eigen array against each alone (the
+  // Jacobians of the linearisation rely on it); the scalar partials are
+  // CartPoleRhsJacobians' entries.
+  const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    Eigen::Array4d v, w, s, co, u;
+    for (int l = 0; l < 4; ++l) {
+      const double theta = 3.5 * U(rng);
+      v[l] = 2.0 * U(rng);
+      w[l] = 8.0 * U(rng);
+      s[l] = std::sin(theta);
+      co[l] = std::cos(theta);
+      u[l] = 0.5 * U(rng);
+    }
+    const RhsPartials<Eigen::Array4d> lanes = CartPoleRhsPartials(c, v, w, s, co, u);
+    for (int l = 0; l < 4; ++l) {
+      const RhsPartials<double> one = CartPoleRhsPartials(c, v[l], w[l], s[l], co[l], u[l]);
+      EXPECT_EQ(lanes.v_theta[l], one.v_theta);
+      EXPECT_EQ(lanes.v_v[l], one.v_v);
+      EXPECT_EQ(lanes.v_omega[l], one.v_omega);
+      EXPECT_EQ(lanes.v_u[l], one.v_u);
+      EXPECT_EQ(lanes.omega_theta[l], one.omega_theta);
+      EXPECT_EQ(lanes.omega_v[l], one.omega_v);
+      EXPECT_EQ(lanes.omega_omega[l], one.omega_omega);
+      EXPECT_EQ(lanes.omega_u[l], one.omega_u);
+      State x, xdot, gu;
+      StateMatrix gx;
+      x << 0.0, std::atan2(s[l], co[l]), v[l], w[l];
+      CartPoleRhsJacobians(c, x, s[l], co[l], u[l], &xdot, &gx, &gu);
+      EXPECT_EQ(gx(kV, kTheta), one.v_theta);
+      EXPECT_EQ(gx(kOmega, kOmega), one.omega_omega);
+      EXPECT_EQ(gu[kOmega], one.omega_u);
+    }
+  }
 }
 
 }  // namespace

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <type_traits>
 
 namespace nmpc {
 namespace {
@@ -185,19 +184,19 @@ void EulerModel::JacobiansAlong(const double* entering, double u, StateMatrix* A
 namespace {
 // d [p, theta, v, omega] / d [theta, v, omega, u] through the substeps (A's
 // column for p stays e_p, as in SubstepChain) for several samples at once,
-// one per lane of T (double for one; an Eigen array for more): the update
-// of SubstepChain, entry by entry and lane by lane, with the substep's
-// partial derivatives computed for all lanes by the same vector operations.
-// (SubstepChain vectorises across the columns and leaves the partials
-// scalar: the 60 samples four at a time took 6.5 us, now 5.0.)
+// one per lane of the Eigen array T: the update of SubstepChain, entry by
+// entry and lane by lane, with the substep's partial derivatives computed
+// for all lanes by the same vector operations. (SubstepChain vectorises
+// across the columns and leaves the partials scalar: for one sample it is
+// the faster, for the 60 four at a time it took 6.5 us, the lanes 4.5.)
 template <class T>
 struct LaneChain {
   T e[4][4];  // [row p, theta, v, omega][column theta, v, omega, u]
 
   LaneChain() {
     for (auto& row : e)
-      for (T& x : row) x = T(0.0);
-    e[kTheta][0] = e[kV][1] = e[kOmega][2] = T(1.0);
+      for (T& x : row) x = T::Zero();
+    e[kTheta][0] = e[kV][1] = e[kOmega][2] = T::Ones();
   }
 
   EIGEN_ALWAYS_INLINE void Apply(double delta, const RhsPartials<T>& g) {
@@ -214,24 +213,27 @@ struct LaneChain {
   }
 };
 
-// Lane l of x (x itself for double).
-inline double Lane(double x, int) { return x; }
-template <class T>
-double Lane(const T& x, int l) {
-  return x[l];
-}
-
 // value(l) in lane l of T (the last sample's repeated when T has more
 // lanes than there are samples).
 template <class T, int kCount, class Value>
 T InLanes(const Value& value) {
-  if constexpr (std::is_same_v<T, double>) {
-    return value(0);
-  } else {
-    T x;
-    for (int l = 0; l < static_cast<int>(T::SizeAtCompileTime); ++l) x[l] = value(std::min(l, kCount - 1));
-    return x;
+  T x;
+  for (int l = 0; l < static_cast<int>(T::SizeAtCompileTime); ++l) x[l] = value(std::min(l, kCount - 1));
+  return x;
+}
+
+// One sample's Jacobians by SubstepChain.
+void JacobiansOfOne(const LumpedConstants& k, double delta, int substeps, const double* const* entering,
+                    const double* u, StateMatrix* const* A, State* const* B) {
+  SubstepChain chain;
+  for (int i = 0; i < substeps; ++i) {
+    const double* record = entering[0] + EulerModel::kRecord * i;
+    State xdot, gu;
+    StateMatrix gx;
+    CartPoleRhsJacobians(k, Eigen::Map<const State>(record), record[4], record[5], u[0], &xdot, &gx, &gu);
+    chain.Apply(delta, gx, gu);
   }
+  chain.Write(A[0], B[0]);
 }
 
 // JacobiansAlongTogether for a count known at compile time, the samples in
@@ -246,25 +248,24 @@ void JacobiansInLanes(const LumpedConstants& k, double delta, int substeps, cons
     auto entry = [&](int j) { return InLanes<T, kCount>([&](int l) { return entering[l][at + j]; }); };
     chain.Apply(delta, CartPoleRhsPartials(k, entry(kV), entry(kOmega), entry(4), entry(5), input));
   }
+  const auto& e = chain.e;
   for (int b = 0; b < kCount; ++b) {
     StateMatrix& a = *A[b];
     a.col(kP) = State::Unit(kP);
-    for (int c = 0; c < 3; ++c)
-      a.col(c + 1) << Lane(chain.e[kP][c], b), Lane(chain.e[kTheta][c], b), Lane(chain.e[kV][c], b),
-          Lane(chain.e[kOmega][c], b);
-    *B[b] << Lane(chain.e[kP][3], b), Lane(chain.e[kTheta][3], b), Lane(chain.e[kV][3], b),
-        Lane(chain.e[kOmega][3], b);
+    for (int c = 0; c < 3; ++c) a.col(c + 1) << e[kP][c][b], e[kTheta][c][b], e[kV][c][b], e[kOmega][c][b];
+    *B[b] << e[kP][3][b], e[kTheta][3][b], e[kV][3][b], e[kOmega][3][b];
   }
 }
 }  // namespace
 
 void EulerModel::JacobiansAlongTogether(int count, const double* const* entering, const double* u,
                                         StateMatrix* const* A, State* const* B) const {
-  // The samples side by side in vector lanes (the last lane repeats the
-  // third sample for three); each result is JacobiansAlong's alone.
-  static constexpr decltype(&JacobiansInLanes<double, 1>) kInstances[] = {
-      JacobiansInLanes<double, 1>, JacobiansInLanes<Eigen::Array2d, 2>, JacobiansInLanes<Eigen::Array4d, 3>,
-      JacobiansInLanes<Eigen::Array4d, 4>};
+  // One sample by SubstepChain, more in vector lanes (the last lane
+  // repeats the third sample for three); each result is one sample's alone
+  // to the bit.
+  static constexpr decltype(&JacobiansOfOne) kInstances[] = {JacobiansOfOne, JacobiansInLanes<Eigen::Array2d, 2>,
+                                                             JacobiansInLanes<Eigen::Array4d, 3>,
+                                                             JacobiansInLanes<Eigen::Array4d, 4>};
   if (const auto jacobians = ForCount(kInstances, count)) jacobians(constants_, delta_, substeps_, entering, u, A, B);
 }
 

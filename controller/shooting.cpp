@@ -175,7 +175,7 @@ void LinearizeAlong(const EulerModel& model, const CostWeights& w,
   const int n = ws->horizon;
   const int m = model.substeps();
   double cost = 0.0;
-  // The samples' Jacobians four at a time, in vector lanes (7.1 -> 5.0 us
+  // The samples' Jacobians four at a time, in vector lanes (7.1 -> 4.5 us
   // for the 60).
   constexpr int kTogether = EulerModel::kMaxTogether;
   for (int k = 0; k < n; k += kTogether) {

@@ -41,7 +41,9 @@ struct RhsPartials {
 // RhsPartials at (v, omega, sin theta, cos theta, u), for T = double or an
 // Eigen array that holds several states lane by lane: element-wise the same
 // operations in the same order, so that each lane is the double result to
-// the bit. CartPoleRhsJacobians takes its entries from here.
+// the bit. CartPoleRhsJacobians takes its entries from here. Always
+// inlined (GCC had called it and returned the eight arrays through memory:
+// the linearisation's 60 Jacobians took 4.9 us instead of 4.5).
 template <class T>
 RhsPartials<T> CartPoleRhsPartials(const LumpedConstants& c, const T& v, const T& w, const T& s, const T& co,
                                    const T& u);
@@ -58,8 +60,8 @@ inline State CartPoleRhs(const LumpedConstants& c, const State& x, double s, dou
 }
 
 template <class T>
-RhsPartials<T> CartPoleRhsPartials(const LumpedConstants& c, const T& v, const T& w, const T& s, const T& co,
-                                   const T& u) {
+EIGEN_ALWAYS_INLINE RhsPartials<T> CartPoleRhsPartials(const LumpedConstants& c, const T& v, const T& w, const T& s,
+                                                       const T& co, const T& u) {
   const T w1 = c.k1 * u - w * w * s - c.k2 * v;
   const T w2 = c.g * s - c.k3 * w;
   const T d = c.b - co * co;

@@ -101,6 +101,49 @@ TEST(EulerModel, JacobiansAlongRecordedSubstepsMatchTheChainedOnes) {
   }
 }
 
+TEST(EulerModel, StepTogetherIsEachStepToTheBit) {
+  // The line search's rollouts side by side against one at a time: states
+  // whose angle increments take the short series, the long one and the
+  // library (|omega| 10 and 40 rad/s at delta = 2.5 ms), mixed across the
+  // states, with and without records and carried angles, over three samples.
+  const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), 0.025, 10);
+  const double rates[] = {-3.0, 9.99, 10.01, -25.0, 39.9, -45.0};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int trial = 0; trial < 60; ++trial) {
+    for (int count = 1; count <= EulerModel::kMaxTogether; ++count) {
+      for (bool carry : {false, true}) {
+        State x[4], alone[4];
+        double u[4];
+        EulerModel::SinCos angle[4], angle_alone[4];
+        Eigen::Matrix<double, EulerModel::kRecord, Eigen::Dynamic> rec[4], rec_alone[4];
+        double* records[4];
+        for (int b = 0; b < count; ++b) {
+          x[b] << 0.3 * U(rng), 3.0 * U(rng), 2.0 * U(rng), rates[(trial + 2 * b) % 6] + 0.1 * U(rng);
+          alone[b] = x[b];
+          u[b] = 0.5 * U(rng);
+          angle[b] = angle_alone[b] = EulerModel::SinCosOf(x[b]);
+          rec[b] = rec_alone[b] = Eigen::MatrixXd::Zero(EulerModel::kRecord, 10);
+          records[b] = b % 2 == 0 ? rec[b].data() : nullptr;  // some states unrecorded
+        }
+        for (int sample = 0; sample < 3; ++sample) {
+          model.StepTogether(count, x, u, records, carry ? angle : nullptr);
+          for (int b = 0; b < count; ++b) {
+            alone[b] = model.Step(alone[b], u[b], b % 2 == 0 ? rec_alone[b].data() : nullptr,
+                                  carry ? &angle_alone[b] : nullptr);
+            EXPECT_TRUE(x[b] == alone[b]) << "trial " << trial << " count " << count << " state " << b;
+            EXPECT_TRUE(rec[b] == rec_alone[b]) << "trial " << trial << " count " << count << " state " << b;
+            if (carry) {
+              EXPECT_EQ(angle[b].s, angle_alone[b].s);
+              EXPECT_EQ(angle[b].c, angle_alone[b].c);
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(EulerModel, JacobiansAlongTogetherAreEachAlonesToTheBit) {
   const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), 0.025, 10);
   const State states[4] = {State(0.1, 2.5, 1.1, -4.0), State(-0.3, 0.2, -0.5, 2.0), State(0.0, M_PI, 0.0, 0.0),

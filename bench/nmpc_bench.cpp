@@ -158,6 +158,52 @@ void BM_ClosedLoopStep(benchmark::State& state) {
   }
 }
 
+// The mid-swing steps of a running loop: the run of BM_ClosedLoopStep (the
+// swing-up on the CVODE plant) is played once, and the controller is kept
+// as the loop left it before each sample whose command came out saturated
+// with the pendulum between 0.8 and 2.6 rad from upright. Repetition i times
+// the step of snapshot i mod their number from that controller (its warm
+// start and estimator history), so the median and max are over the real
+// saturated mid-swing steps. BM_ControlStep/swing is the same regime
+// entered from a reset (a warm start computed with no velocity yet), which
+// is harder.
+void BM_ControlStepMidSwing(benchmark::State& state) {
+  struct Snapshot {
+    NmpcController ctl;
+    double p, theta;
+  };
+  static const std::vector<Snapshot> snapshots = [] {
+    const LumpedConstants constants = DeriveLumpedConstants(PhysicalParameters{});
+    ReferencePlant plant(constants);
+    State x0;
+    x0 << 0.0, M_PI, 0.0, 0.0;
+    plant.Reset(x0);
+    NmpcController ctl(constants, NmpcConfig{});
+    std::vector<Snapshot> kept;
+    for (int k = 0; k < 400; ++k) {
+      const State x = plant.state();
+      const NmpcController before = ctl;
+      const double u = ctl.Step(x[kP], x[kTheta]).u;
+      const double from_upright = std::abs(std::remainder(x[kTheta], 2.0 * M_PI));
+      if (std::abs(u) >= NmpcConfig{}.u_max && from_upright > 0.8 && from_upright < 2.6)
+        kept.push_back({before, x[kP], x[kTheta]});
+      plant.Advance(NmpcConfig{}.sample_s, u);
+    }
+    return kept;
+  }();
+  static NmpcController ctl = snapshots.front().ctl;
+  static size_t next = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const Snapshot& s = snapshots[next++ % snapshots.size()];
+    ctl = s.ctl;
+    state.ResumeTiming();
+    const ControlRecord& r = ctl.Step(s.p, s.theta);
+    benchmark::DoNotOptimize(r.u);
+  }
+  state.counters["samples"] = static_cast<double>(snapshots.size());
+}
+
 #define NMPC_PER_CALL(fn)                                                         \
   BENCHMARK(fn)->Unit(benchmark::kMicrosecond)->Iterations(1)->Repetitions(300)   \
       ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true)
@@ -170,6 +216,7 @@ void BM_ClosedLoopStep(benchmark::State& state) {
 NMPC_PER_CALL_CAPTURE(BM_ControlStep, hanging, Hanging());
 NMPC_PER_CALL_CAPTURE(BM_ControlStep, swing, Swing());
 NMPC_PER_CALL_CAPTURE(BM_ControlStep, upright, Upright());
+NMPC_PER_CALL(BM_ControlStepMidSwing);
 NMPC_PER_CALL(BM_Linearize);
 NMPC_PER_CALL(BM_QpSolve);
 NMPC_PER_CALL(BM_QpSolveWarm);

@@ -191,6 +191,10 @@ void BM_ControlStepMidSwing(benchmark::State& state) {
     }
     return kept;
   }();
+  if (snapshots.empty()) {
+    state.SkipWithError("the swing-up had no saturated mid-swing sample");
+    return;
+  }
   static NmpcController ctl = snapshots.front().ctl;
   static size_t next = 0;
   for (auto _ : state) {

@@ -379,7 +379,7 @@ const double* GoldfarbIdnani::CopiedRow(const QpView& qp, int r) {
 void GoldfarbIdnani::AppendActiveRow(const QpView& qp, int c) {
   active_[static_cast<size_t>(q_)] = c;
   is_active_[static_cast<size_t>(c)] = 1;
-  active_rows_.col(q_).head(n_) = qp.C.row(c - 2 * n_).transpose();
+  active_rows_.col(q_).head(n_) = Eigen::Map<const Eigen::VectorXd>(CopiedRow(qp, c - 2 * n_), n_);
   ++q_;
 }
 
@@ -830,8 +830,9 @@ QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* gue
 QpStatus GoldfarbIdnani::Resolve(const QpView& qp, QpSolution* out, const int* guess, int guess_count) {
   // The last solve's end is a dual-feasible start for the new right-hand
   // sides once its active rows are re-solved as equalities: H, g, C and the
-  // bounds are the same, so its fixed variables, factors, row norms and the
-  // free variables' unconstrained minimum all stay valid.
+  // bounds are the same, so its fixed variables, factors and row norms stay
+  // valid; the unconstrained minimum is formed again for the free set the
+  // dual loop left.
   if (!resolvable_ || qp.num_variables() != n_ || qp.num_rows() != m_) return Solve(qp, out, guess, guess_count);
   resolvable_ = false;
   out->iterations = 0;

@@ -84,10 +84,10 @@ class GoldfarbIdnani {
   void FormJ();                 // J = L^{-T}, once per solve, on first need
   void AddToFactors();          // append the constraint whose J^T n is in d_
   void DropFromFactors(int k);  // remove active position k
-  bool FreeVariable(const QpView& qp, int b);
+  bool FreeVariable(const QpView& qp, int b);  // free fixed_list_[b]; false: H not positive definite
   // Add bound p of a free variable (J^T n_p in d_) by fixing the variable:
   // it leaves the factors, and its multiplier u_p joins the fixed bounds'.
-  void FixVariable(const QpView& qp, int p, double u_p);  // free fixed_list_[b]; false: H not positive definite
+  void FixVariable(const QpView& qp, int p, double u_p);
   // r_fixed_ = the fixed bounds' part of the dual direction for adding p
   // (their multipliers change by -t r_fixed_), given step_ and r_; returns
   // the first smallest step at which a fixed bound's multiplier reaches 0.
@@ -102,7 +102,8 @@ class GoldfarbIdnani {
   // Row r of C, contiguous (copied once per solve and row, as long as it is
   // the row asked for).
   const double* CopiedRow(const QpView& qp, int r);
-  // Row constraint c becomes active position q_ (after AddToFactors).
+  // Row constraint c becomes active position q_ (after AddToFactors; its
+  // row is the one just copied for its J^T n).
   void AppendActiveRow(const QpView& qp, int c);
   // g_F + H_FB x_B (the fixed values taken from x_unconstrained_), into out.
   void ReducedGradient(const QpView& qp, Eigen::Ref<Eigen::VectorXd> out) const;

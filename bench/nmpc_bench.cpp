@@ -1,14 +1,15 @@
-// Timing of the control path. Each repetition times exactly one call, so the
-// reported median and max are those of single calls:
-//   ./build/bench/nmpc_bench --benchmark_filter=. 
+// Timing of the control path. Each repetition times exactly one call (by the
+// steady clock around it alone, per_call.hpp), so the reported median and
+// max are those of single calls:
+//   ./build/bench/nmpc_bench
 // (Release build; pin to one core with `taskset -c 1` for steadier figures.)
 
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
 #include <cmath>
 #include <vector>
 
+#include "bench/per_call.hpp"
 #include "controller/lq_step.hpp"
 #include "controller/nmpc_controller.hpp"
 #include "controller/shooting.hpp"
@@ -19,7 +20,7 @@
 namespace nmpc {
 namespace {
 
-double Max(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
+using bench::TimeOneCall;
 
 struct Situation {
   double p_prev, theta_prev, p, theta;
@@ -38,13 +39,12 @@ void BM_ControlStep(benchmark::State& state, Situation s) {
   static NmpcController ctl(DeriveLumpedConstants(PhysicalParameters{}), NmpcConfig{});
   int iters = 0;
   for (auto _ : state) {
-    state.PauseTiming();
     ctl.Reset();
     ctl.Step(s.p_prev, s.theta_prev);  // warm plan and estimator history
-    state.ResumeTiming();
-    const ControlRecord& r = ctl.Step(s.p, s.theta);
-    benchmark::DoNotOptimize(r.u);
-    iters = r.sqp_iterations;
+    const ControlRecord* r = nullptr;
+    TimeOneCall(state, [&] { r = &ctl.Step(s.p, s.theta); });
+    benchmark::DoNotOptimize(r->u);
+    iters = r->sqp_iterations;
   }
   state.counters["sqp_iterations"] = iters;
 }
@@ -63,7 +63,7 @@ void BM_Linearize(benchmark::State& state) {
   x0 << 0.3, 2.2, 1.0, -3.0;
   const Eigen::VectorXd u = Eigen::VectorXd::Constant(s.cfg.horizon, 0.3);
   for (auto _ : state) {
-    Linearize(s.model, s.w, x0, u, &s.ws);
+    TimeOneCall(state, [&] { Linearize(s.model, s.w, x0, u, &s.ws); });
     benchmark::DoNotOptimize(s.ws.hessian.data());
   }
 }
@@ -87,7 +87,7 @@ void BM_QpSolve(benchmark::State& state) {
   QpSolution sol(n, m);
   int it = 0;
   for (auto _ : state) {
-    solver.Solve(qp, &sol);
+    TimeOneCall(state, [&] { solver.Solve(qp, &sol); });
     it = sol.iterations;
   }
   state.counters["active_set_changes"] = it;
@@ -103,7 +103,7 @@ void BM_QpSolveWarm(benchmark::State& state) {
   solver.Solve(qp, &cold);
   int freed = 0;
   for (auto _ : state) {
-    solver.Solve(qp, &sol, cold.active.data(), cold.active_count);
+    TimeOneCall(state, [&] { solver.Solve(qp, &sol, cold.active.data(), cold.active_count); });
     freed = solver.freed();
   }
   state.counters["fixed"] = solver.fixed_by_guess();
@@ -122,7 +122,7 @@ void BM_LqStep(benchmark::State& state) {
   LqStep lq(s.cfg.horizon);
   Eigen::VectorXd du(s.cfg.horizon), dp(s.cfg.horizon);
   for (auto _ : state) {
-    lq.Solve(s.ws, s.w, u, &du, &dp);
+    TimeOneCall(state, [&] { lq.Solve(s.ws, s.w, u, &du, &dp); });
     benchmark::DoNotOptimize(du.data());
   }
 }
@@ -146,15 +146,12 @@ void BM_ClosedLoopStep(benchmark::State& state) {
   };
   static Loop loop;
   for (auto _ : state) {
-    state.PauseTiming();
     const State x = loop.plant.state();
-    state.ResumeTiming();
-    const ControlRecord& r = loop.ctl.Step(x[kP], x[kTheta]);
-    state.PauseTiming();
-    loop.u = r.u;
+    const ControlRecord* r = nullptr;
+    TimeOneCall(state, [&] { r = &loop.ctl.Step(x[kP], x[kTheta]); });
+    loop.u = r->u;
     loop.plant.Advance(NmpcConfig{}.sample_s, loop.u);
-    state.counters["sqp_iterations"] = r.sqp_iterations;
-    state.ResumeTiming();
+    state.counters["sqp_iterations"] = r->sqp_iterations;
   }
 }
 
@@ -198,23 +195,18 @@ void BM_ControlStepMidSwing(benchmark::State& state) {
   static NmpcController ctl = snapshots.front().ctl;
   static size_t next = 0;
   for (auto _ : state) {
-    state.PauseTiming();
     const Snapshot& s = snapshots[next++ % snapshots.size()];
     ctl = s.ctl;
-    state.ResumeTiming();
-    const ControlRecord& r = ctl.Step(s.p, s.theta);
-    benchmark::DoNotOptimize(r.u);
+    const ControlRecord* r = nullptr;
+    TimeOneCall(state, [&] { r = &ctl.Step(s.p, s.theta); });
+    benchmark::DoNotOptimize(r->u);
   }
   state.counters["samples"] = static_cast<double>(snapshots.size());
 }
 
-#define NMPC_PER_CALL(fn)                                                         \
-  BENCHMARK(fn)->Unit(benchmark::kMicrosecond)->Iterations(1)->Repetitions(300)   \
-      ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true)
-
-#define NMPC_PER_CALL_CAPTURE(fn, name, arg)                                               \
-  BENCHMARK_CAPTURE(fn, name, arg)->Unit(benchmark::kMicrosecond)->Iterations(1)->Repetitions(300) \
-      ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true)
+#define NMPC_PER_CALL(fn) BENCHMARK(fn)->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 300)
+#define NMPC_PER_CALL_CAPTURE(fn, name, arg) \
+  BENCHMARK_CAPTURE(fn, name, arg)->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 300)
 
 // BM_ControlStep/hanging, /swing, /upright
 NMPC_PER_CALL_CAPTURE(BM_ControlStep, hanging, Hanging());
@@ -225,8 +217,7 @@ NMPC_PER_CALL(BM_Linearize);
 NMPC_PER_CALL(BM_QpSolve);
 NMPC_PER_CALL(BM_QpSolveWarm);
 NMPC_PER_CALL(BM_LqStep);
-BENCHMARK(BM_ClosedLoopStep)->Unit(benchmark::kMicrosecond)->Iterations(1)->Repetitions(400)
-    ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ClosedLoopStep)->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 400);
 
 }  // namespace
 }  // namespace nmpc

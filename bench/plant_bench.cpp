@@ -1,23 +1,21 @@
 // Plant speed: one 25 ms control interval and 10 s of simulated time, for
 // the Bullet plant (5 kHz physics) and the CVODE reference plant.
 //   ./build/bench/plant_bench
-// Each repetition times one call; median and max over the repetitions.
+// Each repetition times one call (by the steady clock around it alone,
+// per_call.hpp); median and max over the repetitions.
 
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <vector>
 
+#include "bench/per_call.hpp"
 #include "plant/bullet_plant.hpp"
 #include "plant/lumped_constants.hpp"
 #include "plant/reference_plant.hpp"
 
 namespace nmpc {
 namespace {
-
-double Max(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
 
 State Hanging() {
   State x;
@@ -28,12 +26,12 @@ State Hanging() {
 template <class MakePlant>
 void Run(benchmark::State& state, MakePlant make, double seconds) {
   auto plant = make();
+  const int samples = static_cast<int>(std::lround(seconds / 0.025));
   for (auto _ : state) {
-    state.PauseTiming();
     plant->Reset(Hanging());
-    state.ResumeTiming();
-    const int samples = static_cast<int>(std::lround(seconds / 0.025));
-    for (int k = 0; k < samples; ++k) plant->Advance(0.025, 0.3 * std::sin(0.1 * k));
+    bench::TimeOneCall(state, [&] {
+      for (int k = 0; k < samples; ++k) plant->Advance(0.025, 0.3 * std::sin(0.1 * k));
+    });
     benchmark::DoNotOptimize(plant->state());
   }
 }
@@ -54,14 +52,13 @@ void BM_BulletPlant_PhysicsStep(benchmark::State& state) {
   }
 }
 
+// Many steps a repetition (each far shorter than the clock reads), so the
+// harness's own timer is fine here.
 BENCHMARK(BM_BulletPlant_PhysicsStep)->Unit(benchmark::kNanosecond)->Repetitions(20)
-    ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true);
-BENCHMARK(BM_BulletPlant_ControlInterval)->Unit(benchmark::kMicrosecond)->Iterations(1)->Repetitions(300)
-    ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true);
-BENCHMARK(BM_BulletPlant_10s)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(15)
-    ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true);
-BENCHMARK(BM_ReferencePlant_10s)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(15)
-    ->ComputeStatistics("max", Max)->ReportAggregatesOnly(true);
+    ->ComputeStatistics("max", bench::Max)->ReportAggregatesOnly(true);
+BENCHMARK(BM_BulletPlant_ControlInterval)->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 300);
+BENCHMARK(BM_BulletPlant_10s)->NMPC_PER_CALL_OPTIONS(benchmark::kMillisecond, 15);
+BENCHMARK(BM_ReferencePlant_10s)->NMPC_PER_CALL_OPTIONS(benchmark::kMillisecond, 15);
 
 }  // namespace
 }  // namespace nmpc

@@ -3,6 +3,10 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <limits>
 
 #include "controller/all_finite.hpp"
@@ -74,6 +78,7 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       u_(max_variables),
       row_norm_(max_rows),
       row_threshold_(max_rows),
+      row_limit_(max_rows),
       bound_threshold_(2 * max_variables),
       row_slack_(max_rows),
       pair_opposite_(max_rows),
@@ -175,6 +180,7 @@ void GoldfarbIdnani::DropFromFactors(int k) {
     RotateColumns(J(), j, j + 1, g);
   }
   is_active_[static_cast<size_t>(active_[k])] = 0;
+  row_limit_[active_[k] - 2 * n_] = row_threshold_[active_[k] - 2 * n_];
   for (int j = k; j < q_ - 1; ++j) {
     active_[j] = active_[j + 1];
     u_[j] = u_[j + 1];
@@ -379,6 +385,7 @@ const double* GoldfarbIdnani::CopiedRow(const QpView& qp, int r) {
 void GoldfarbIdnani::AppendActiveRow(const QpView& qp, int c) {
   active_[static_cast<size_t>(q_)] = c;
   is_active_[static_cast<size_t>(c)] = 1;
+  row_limit_[c - 2 * n_] = -kInf;
   active_rows_.col(q_).head(n_) = Eigen::Map<const Eigen::VectorXd>(CopiedRow(qp, c - 2 * n_), n_);
   ++q_;
 }
@@ -659,8 +666,53 @@ void GoldfarbIdnani::CarryRowSlacks(const QpView& qp, double t) {
 
 void GoldfarbIdnani::RowThresholds(const QpView& qp) {
   const double tol = options_.feasibility_tol;
-  for (int r = 0; r < m_; ++r)
+  for (int r = 0; r < m_; ++r) {
     row_threshold_[r] = std::isfinite(qp.d[r]) ? -tol * (1.0 + std::abs(qp.d[r]) * row_norm_[r]) : -kInf;
+    row_limit_[r] = is_active_[static_cast<size_t>(2 * n_ + r)] ? -kInf : row_threshold_[r];
+  }
+}
+
+int GoldfarbIdnani::MostViolatedRow(double worst) const {
+  // The first row of least normalised slack s_r among those below their
+  // limit, if that least is below `worst`: what a scan keeping the first
+  // strict improvement picks. First the least, in a branch-free pass (two
+  // rows a vector; a row that is no candidate counts as `worst`), then the
+  // first row that attains it; s_r is the same product in both passes.
+  const int m = m_;
+  const double* slack = row_slack_.data();
+  const double* norm = row_norm_.data();
+  const double* limit = row_limit_.data();
+  double least = worst;
+  int r = 0;
+#if defined(__SSE2__)
+  const __m128d fallback = _mm_set1_pd(worst);
+  __m128d best = fallback;
+  for (; r + 2 <= m; r += 2) {
+    const __m128d s = _mm_mul_pd(_mm_loadu_pd(slack + r), _mm_loadu_pd(norm + r));
+    const __m128d candidate = _mm_cmplt_pd(s, _mm_loadu_pd(limit + r));
+    best = _mm_min_pd(best, _mm_or_pd(_mm_and_pd(candidate, s), _mm_andnot_pd(candidate, fallback)));
+  }
+  least = std::min(_mm_cvtsd_f64(best), _mm_cvtsd_f64(_mm_unpackhi_pd(best, best)));
+#endif
+  for (; r < m; ++r) {
+    const double s = slack[r] * norm[r];
+    if (s < limit[r] && s < least) least = s;
+  }
+  if (!(least < worst)) return -1;
+  r = 0;
+#if defined(__SSE2__)
+  const __m128d target = _mm_set1_pd(least);
+  for (; r + 2 <= m; r += 2) {
+    const __m128d s = _mm_mul_pd(_mm_loadu_pd(slack + r), _mm_loadu_pd(norm + r));
+    const int hit = _mm_movemask_pd(_mm_and_pd(_mm_cmplt_pd(s, _mm_loadu_pd(limit + r)), _mm_cmpeq_pd(s, target)));
+    if (hit) return r + ((hit & 1) ? 0 : 1);
+  }
+#endif
+  for (; r < m; ++r) {
+    const double s = slack[r] * norm[r];
+    if (s < limit[r] && s == least) return r;
+  }
+  return -1;  // not reached: the least was attained
 }
 
 bool GoldfarbIdnani::Mirrored(const QpView& qp) const {
@@ -862,13 +914,12 @@ QpStatus GoldfarbIdnani::Resolve(const QpView& qp, QpSolution* out, const int* g
 }
 
 QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
-  const int n = n_, m = m_;
+  const int n = n_;
   auto x = x_.head(n);
   auto finish = [&](QpStatus status) { return Finish(qp, out, status); };
   const double dep_tol = 1e3 * std::numeric_limits<double>::epsilon();
   bool ordered_bounds = true;  // lb <= ub everywhere (NaN was excluded above)
   for (int v = 0; v < n; ++v) ordered_bounds = ordered_bounds && qp.lb[v] <= qp.ub[v];
-  auto row_slack = row_slack_.head(m);
   bool slack_fresh = false;  // row_slack_ valid for the current x
   bool slack_exact = false;  // ... and computed, not carried
 
@@ -908,10 +959,7 @@ QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
       ExactRowSlacks(qp);
       slack_fresh = slack_exact = true;
     }
-    for (int r = 0; r < m; ++r) {
-      const double s = row_slack[r] * row_norm_[r];
-      if (s < row_threshold_[r] && s < worst && !is_active_[2 * n + r]) { worst = s; p = 2 * n + r; }
-    }
+    if (const int r = MostViolatedRow(worst); r >= 0) p = 2 * n + r;
     if (p < 0 && !slack_exact) {
       slack_fresh = false;
       continue;

@@ -111,7 +111,8 @@ class GoldfarbIdnani {
   bool Admissible(const QpView& qp, int c) const;
   bool Mirrored(const QpView& qp) const;   // the rows' mirrored-pair promise is usable
   void ExactRowSlacks(const QpView& qp);   // row_slack_ = d - C x
-  void RowThresholds(const QpView& qp);    // row_threshold_ from d and row_norm_
+  void RowThresholds(const QpView& qp);    // row_threshold_ (and row_limit_) from d and row_norm_
+  int MostViolatedRow(double worst) const;  // the row the dual step adds, if any beats `worst`
   void CarryRowSlacks(const QpView& qp, double t);  // after x_F += t z: row_slack_ -= t C_F z
   int WarmStart(const QpView& qp, const int* guess, int count, bool* not_convex);  // returns changes made
   QpStatus DualLoop(const QpView& qp, QpSolution* out);  // from a dual-feasible start to the end
@@ -131,8 +132,10 @@ class GoldfarbIdnani {
   // Column j: the coefficients of active position j's row on every variable
   // (the active set holds rows only: bounds are fixed, not factored).
   Eigen::MatrixXd active_rows_;
-  // row_norm_ holds 1 / |row| during a solve.
-  Eigen::VectorXd x_, x_unconstrained_, d_, step_, r_, u_, row_norm_, row_threshold_, bound_threshold_, row_slack_, pair_opposite_, pair_equal_,
+  // row_norm_ holds 1 / |row| during a solve. row_limit_ is row_threshold_
+  // for an inactive row and -inf for an active one: what the scan compares
+  // with, so that it reads no flags.
+  Eigen::VectorXd x_, x_unconstrained_, d_, step_, r_, u_, row_norm_, row_threshold_, row_limit_, bound_threshold_, row_slack_, pair_opposite_, pair_equal_,
       householder_, jv_, tmp_, u_fixed_, r_fixed_, hz_, x_previous_, row_copy_, fixed_rhs_, cz_opposite_, cz_equal_;
   std::vector<int> active_;  // constraint index of each active position
   std::vector<char> is_active_;  // per constraint: in the factors or fixed

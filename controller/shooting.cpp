@@ -33,7 +33,7 @@ ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
       adjoint(static_cast<size_t>(n) + 1),
       hessian(n, n),
       gradient(n),
-      position_sensitivity(n, n),
+      position_sensitivity(Eigen::MatrixXd::Zero(n, n)),  // the zeros above the diagonal are never written
       forward_sensitivity(n, 4) {}
 
 double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
@@ -122,7 +122,6 @@ void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, 
   // (g_p b_p + g_v b_v) + (g_theta b_theta + g_omega b_omega), and
   // 0 g_p + x = x, so the results are the same to the bit (up to the sign
   // of a zero). LinearizeAlong 12.2 -> 11.3 us.
-  S.triangularView<Eigen::StrictlyUpper>().setZero();  // p_k does not depend on u_j, j >= k
   auto& G = ws->forward_sensitivity;  // N x 4, rows 0..i used at step i
   double* __restrict gp = G.col(kP).data();
   double* __restrict gt = G.col(kTheta).data();

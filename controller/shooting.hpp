@@ -48,7 +48,7 @@ struct ShootingWorkspace {
   std::vector<State> adjoint;          // N+1 (entries 1..N used)
   Eigen::MatrixXd hessian;             // N x N
   Eigen::VectorXd gradient;            // N
-  Eigen::MatrixXd position_sensitivity;  // N x N: row k-1 = d p_k / d u (lower triangular)
+  Eigen::MatrixXd position_sensitivity;  // N x N: row k-1 = d p_k / d u (lower triangular; zeros above from construction)
   // N x 4 scratch of the condensing sweep: column r holds d x_r / d u_j
   // over j, contiguous, so that the sweep is vector arithmetic across j.
   Eigen::Matrix<double, Eigen::Dynamic, 4> forward_sensitivity;
@@ -78,9 +78,14 @@ void LinearizeAlong(const EulerModel& model, const CostWeights& w,
                     const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws);
 
 // Both with the N x N Hessian and position sensitivities written into the
-// caller's storage (every entry) instead of ws->hessian and
-// ws->position_sensitivity, which are left as they were: the SQP passes
-// blocks of its QP, so that they reach the solver without a copy.
+// caller's storage instead of ws->hessian and ws->position_sensitivity,
+// which are left as they were: the SQP passes blocks of its QP, so that they
+// reach the solver without a copy. Every entry of the Hessian is written,
+// and the position sensitivities' lower triangle with the diagonal; the
+// strictly upper triangle is not (p_k does not depend on u_j, j >= k) and
+// must hold zeros already, as InitNmpcQp leaves a QP's block and as
+// ws->position_sensitivity holds them from construction (zeroing them on
+// every linearisation was 1-2 % of a swing step).
 void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws,
                Eigen::Ref<Eigen::MatrixXd> hessian, Eigen::Ref<Eigen::MatrixXd> position_sensitivity);

@@ -14,17 +14,30 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 void BuildNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp) {
   const int n = ws.horizon;
+  InitNmpcQp(config, qp);
   qp->H.topLeftCorner(n, n) = ws.hessian;
-  qp->C.topLeftCorner(n, n) = ws.position_sensitivity;
+  qp->C.topLeftCorner(n, n).triangularView<Eigen::Lower>() = ws.position_sensitivity;
   CompleteNmpcQp(ws, config, z, qp);
+}
+
+void InitNmpcQp(const NmpcConfig& config, QpProblem* qp) {
+  const int n = qp->num_variables() - 1;
+  qp->H.col(n).head(n).setZero();
+  qp->H.row(n).head(n).setZero();
+  qp->H(n, n) = 2.0 * config.slack_l2;
+  // Rows k-1 and N + k-1 (+-p_k) do not depend on u_j, j >= k.
+  qp->C.topLeftCorner(n, n).triangularView<Eigen::StrictlyUpper>().setZero();
+  qp->C.bottomLeftCorner(n, n).triangularView<Eigen::StrictlyUpper>().setZero();
+  qp->C.col(n).setConstant(-1.0);
+  qp->ub[n] = kInf;
+  qp->mirrored_pairs = n;  // opposite in du, equal in ds
+  qp->mirrored_columns = n;
+  qp->mirrored_lower_triangular = true;  // row k-1 is d p_k / du: zero beyond u_{k-1}
 }
 
 void CompleteNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp) {
   const int n = ws.horizon;
   const double s = z[n];
-  qp->H.col(n).head(n).setZero();
-  qp->H.row(n).head(n).setZero();
-  qp->H(n, n) = 2.0 * config.slack_l2;
   qp->g.head(n) = ws.gradient;
   qp->g[n] = config.slack_l1 + 2.0 * config.slack_l2 * s;
   for (int k = 0; k < n; ++k) {
@@ -32,23 +45,15 @@ void CompleteNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const
     qp->ub[k] = config.u_max - z[k];
   }
   qp->lb[n] = -s;
-  qp->ub[n] = kInf;
   // Rows k-1: p_k + S_k du - (s + ds) <= p_max, and N + k-1: -p_k - S_k du - (s + ds) <= p_max.
-  // S is lower triangular (written so by Condense): its negation by columns,
-  // from the diagonal down, and zeros above.
-  for (int j = 0; j < n; ++j) {
-    qp->C.col(j).segment(n, j).setZero();
-    qp->C.col(j).segment(n + j, n - j) = -qp->C.col(j).segment(j, n - j);
-  }
-  qp->C.col(n).setConstant(-1.0);
+  // S is lower triangular: its negation by columns, from the diagonal down
+  // (the zeros above are InitNmpcQp's).
+  for (int j = 0; j < n; ++j) qp->C.col(j).segment(n + j, n - j) = -qp->C.col(j).segment(j, n - j);
   for (int k = 1; k <= n; ++k) {
     const double p = ws.x(kP, k);
     qp->d[k - 1] = config.p_max - p + s;
     qp->d[n + k - 1] = config.p_max + p + s;
   }
-  qp->mirrored_pairs = n;  // opposite in du, equal in ds
-  qp->mirrored_columns = n;
-  qp->mirrored_lower_triangular = true;  // row k-1 is d p_k / du: zero beyond u_{k-1}
 }
 
 const char* ToString(SqpStatus s) {
@@ -81,7 +86,9 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       d_saved_(2 * config.horizon),
       warm_active_(static_cast<size_t>(config.horizon + 1)),
       lq_step_(config.horizon),
-      lq_dp_(config.horizon) {}
+      lq_dp_(config.horizon) {
+  InitNmpcQp(config_, &qp_);
+}
 
 void Sqp::FeedbackGains(std::vector<Eigen::RowVector4d>* gains) const { LqrGains(shooting_, weights_, gains); }
 

@@ -37,10 +37,14 @@ const char* ToString(SqpStatus s);
 // written. Allocates nothing.
 void BuildNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp);
 
-// The same when the linearisation was written into the QP already (its
-// H(0..N-1, 0..N-1) the Hessian and C(0..N-1, 0..N-1) the position
-// sensitivities, by Linearize with those blocks as outputs): the rest of the
-// QP from ws, z and the configuration.
+// The SQP's QP in two parts, so that an iteration writes only what changes.
+// InitNmpcQp, once: the entries that are the same in every iteration (the
+// slack's row and column of H and column of C, the zeros above both
+// sensitivity blocks' diagonals, ub of the slack and the structure flags).
+// Then per iteration Linearize with H(0..N-1, 0..N-1) and C(0..N-1, 0..N-1)
+// as outputs, and CompleteNmpcQp: the rest, from ws, z and the
+// configuration. Together they write every entry, as BuildNmpcQp does.
+void InitNmpcQp(const NmpcConfig& config, QpProblem* qp);
 void CompleteNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp);
 
 struct SqpIterate {

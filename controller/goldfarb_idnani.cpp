@@ -3,11 +3,11 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #if defined(__SSE2__)
-#include <emmintrin.h>
+#include <emmintrin.h>  // the row scan's two-lane pass (x86-64 has SSE2 always)
 #endif
-#include <limits>
 
 #include "controller/all_finite.hpp"
 

@@ -153,20 +153,17 @@ struct SubstepChain {
   Eigen::Array4d v = Eigen::Vector4d::Unit(1).array();
   Eigen::Array4d omega = Eigen::Vector4d::Unit(2).array();
 
-  // Inlined (GCC would call it): G_x's eight used entries then stay in
-  // registers instead of the whole 4 x 4, zeros and all, going through
-  // memory.
-  EIGEN_ALWAYS_INLINE void Apply(double delta, const StateMatrix& gx, const State& gu) {
-    const double vt = gx(kV, kTheta), vv = gx(kV, kV), vw = gx(kV, kOmega);
-    const double wt = gx(kOmega, kTheta), wv = gx(kOmega, kV), ww = gx(kOmega, kOmega);
-    const Eigen::Array4d dv = vt * theta + vv * v + vw * omega;
-    const Eigen::Array4d dw = wt * theta + wv * v + ww * omega;
+  // G_x and G_u by their entries that are neither 0 nor 1 (the rows for v
+  // and omega).
+  EIGEN_ALWAYS_INLINE void Apply(double delta, const RhsPartials<double>& g) {
+    const Eigen::Array4d dv = g.v_theta * theta + g.v_v * v + g.v_omega * omega;
+    const Eigen::Array4d dw = g.omega_theta * theta + g.omega_v * v + g.omega_omega * omega;
     p += delta * v;
     theta += delta * omega;
     v += delta * dv;
     omega += delta * dw;
-    v[3] += delta * gu[kV];
-    omega[3] += delta * gu[kOmega];
+    v[3] += delta * g.v_u;
+    omega[3] += delta * g.omega_u;
   }
 
   void Write(StateMatrix* A, State* B) const {
@@ -211,6 +208,13 @@ struct LaneChain {
     e[kV][3] += delta * g.v_u;
     e[kOmega][3] += delta * g.omega_u;
   }
+
+  // Lane l's A and B, laid out as SubstepChain::Write lays them.
+  void Write(int l, StateMatrix* A, State* B) const {
+    A->col(kP) = State::Unit(kP);
+    for (int c = 0; c < 3; ++c) A->col(c + 1) << e[kP][c][l], e[kTheta][c][l], e[kV][c][l], e[kOmega][c][l];
+    *B << e[kP][3][l], e[kTheta][3][l], e[kV][3][l], e[kOmega][3][l];
+  }
 };
 
 // value(l) in lane l of T (the last sample's repeated when T has more
@@ -228,10 +232,7 @@ void JacobiansOfOne(const LumpedConstants& k, double delta, int substeps, const 
   SubstepChain chain;
   for (int i = 0; i < substeps; ++i) {
     const double* record = entering[0] + EulerModel::kRecord * i;
-    State xdot, gu;
-    StateMatrix gx;
-    CartPoleRhsJacobians(k, Eigen::Map<const State>(record), record[4], record[5], u[0], &xdot, &gx, &gu);
-    chain.Apply(delta, gx, gu);
+    chain.Apply(delta, CartPoleRhsPartials(k, record[kV], record[kOmega], record[4], record[5], u[0]));
   }
   chain.Write(A[0], B[0]);
 }
@@ -248,13 +249,7 @@ void JacobiansInLanes(const LumpedConstants& k, double delta, int substeps, cons
     auto entry = [&](int j) { return InLanes<T, kCount>([&](int l) { return entering[l][at + j]; }); };
     chain.Apply(delta, CartPoleRhsPartials(k, entry(kV), entry(kOmega), entry(4), entry(5), input));
   }
-  const auto& e = chain.e;
-  for (int b = 0; b < kCount; ++b) {
-    StateMatrix& a = *A[b];
-    a.col(kP) = State::Unit(kP);
-    for (int c = 0; c < 3; ++c) a.col(c + 1) << e[kP][c][b], e[kTheta][c][b], e[kV][c][b], e[kOmega][c][b];
-    *B[b] << e[kP][3][b], e[kTheta][3][b], e[kV][3][b], e[kOmega][3][b];
-  }
+  for (int b = 0; b < kCount; ++b) chain.Write(b, A[b], B[b]);
 }
 }  // namespace
 
@@ -274,12 +269,9 @@ void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateM
   // [A B] <- (I + delta G_x) [A B] + [0 delta G_u].
   SubstepChain chain;
   State xi = x;
-  State xdot, gu;
-  StateMatrix gx;
   SinCos a = SinCosOf(x);
   for (int i = 0; i < substeps_; ++i) {
-    CartPoleRhsJacobians(constants_, xi, a.s, a.c, u, &xdot, &gx, &gu);
-    chain.Apply(delta_, gx, gu);
+    chain.Apply(delta_, CartPoleRhsPartials(constants_, xi[kV], xi[kOmega], a.s, a.c, u));
     Substep(constants_, delta_, u, i + 1 >= substeps_, &xi, &a.s, &a.c, nullptr);  // Step's arithmetic
   }
   *next = xi;

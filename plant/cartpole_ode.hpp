@@ -41,7 +41,8 @@ struct RhsPartials {
 // RhsPartials at (v, omega, sin theta, cos theta, u), for T = double or an
 // Eigen array that holds several states lane by lane: element-wise the same
 // operations in the same order, so that each lane is the double result to
-// the bit. CartPoleRhsJacobians takes its entries from here. Always
+// the bit. CartPoleRhsJacobians takes its entries from here, and the
+// controller's Jacobian chains use them directly (no 4 x 4 matrix). Always
 // inlined (GCC had called it and returned the eight arrays through memory:
 // the linearisation's 60 Jacobians took 4.9 us instead of 4.5).
 template <class T>

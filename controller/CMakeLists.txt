@@ -6,6 +6,7 @@ add_library(controller
   shooting.cpp
   lq_step.cpp
   goldfarb_idnani.cpp
+  goldfarb_idnani_factors.cpp
   sqp.cpp
   state_estimator.cpp
   nmpc_controller.cpp)

@@ -1,27 +1,42 @@
 #pragma once
-// The dual active-set method of Goldfarb and Idnani (1983) for strictly convex
-// QPs, in the numerically stable form that Powell (1985) analysed: the
-// factors J = L^{-T} Q and the upper-triangular R of the active normals
-// (L L^T = H, L^{-1} N = Q [R; 0]) are only ever updated by orthogonal
-// transformations (a Householder reflection to add a constraint, Givens
-// rotations to drop one), never re-formed or inverted; the step to a
-// constraint is computed from its freshly evaluated slack; linear dependence
-// is decided on |z^T n| against the scale of the data.
+// The dual active-set method of Goldfarb and Idnani (1983) for strictly
+// convex QPs, in the numerically stable form that Powell (1985) analysed.
 //
-// It starts from the unconstrained minimum, adds the most violated constraint
-// (normalised by its row norm), and drops constraints whose multiplier would
-// turn negative. Bounds cost O(n) per step (a row of J), not O(n^2).
+// Notation (the paper's, with the QP of qp_problem.hpp written as
+// minimise 1/2 x^T G x + a^T x subject to n_c^T x >= b_c for every c):
+//   G = H, a = g       the QP's Hessian and gradient
+//   n_c, b_c           constraint c: a lower bound e_v^T x >= lb_v, an upper
+//                      bound -e_v^T x >= -ub_v, or a row -C_r x >= -d_r
+//   s_c(x)             its slack n_c^T x - b_c (violated when negative)
+//   A, q               the active set and its size; N = [n_c, c in A]
+//   L                  Cholesky factor, G = L L^T
+//   L^{-1} N = Q [R; 0]  Q orthogonal, R upper triangular (q x q)
+//   J = L^{-T} Q       = [J_1 J_2], J_1 its first q columns; J^T G J = I
+//   p, n+              the constraint being added, its normal
+//   d = J^T n+         = [d_1; d_2] (jt_n_ here: qp.d is the rows' bound)
+//   z = J_2 d_2        the primal step direction (the paper's z = H n+)
+//   r = R^{-1} d_1     the dual step direction (the paper's r = N* n+)
+//   u, u+              the active set's multipliers, and with p's appended
+//   t_1, t_2           the partial (dual) and full (primal) step lengths
 //
-// Bounds named by the warm-start guess are not put into the factors: their
-// variables are fixed and eliminated, and the factors cover only the free
-// variables (n_F x n_F), which is what makes a warm-started solve cheap when
-// most variables sit at a bound, as the NMPC's inputs do during a swing. A
-// fixed bound is an active constraint like any other: its multiplier, known
-// from stationarity, takes part in the dual ratio test, and when it would
-// turn negative the variable is freed by appending it to the factors
-// (O(n_F^2 + q n_F): one row and column of J, R re-triangularised by Givens
-// rotations). The iterates, and so the answer, are those of the dual method
-// on the whole problem.
+// The factors J and R are only ever updated by orthogonal transformations
+// (a Householder reflection to add a constraint, Givens rotations to drop
+// one), never re-formed or inverted.
+//
+// Active bounds are not columns of N: a bound is made active by fixing its
+// variable at the bound and eliminating it, so the factors cover only the
+// free variables F (G_FF = L L^T, n_F x n_F). Its multiplier, known from
+// stationarity, takes part in the dual ratio test like a row's; when it
+// would turn negative the variable is freed again by appending it to the
+// factors. The iterates, and so the answer, are those of the method on the
+// whole problem; a bound costs O(n_F) where a row costs O(n_F^2), which is
+// what makes the NMPC's QPs cheap when most inputs are saturated.
+//
+// A warm start names the constraints believed active: its bounds fix their
+// variables, its rows enter the factors, and the multipliers of that start
+// that are negative are dropped (rows), or their variable moved to its other
+// bound once and freed if that is wrong as well, until none is. The dual
+// method goes on from that dual-feasible point to the same optimum.
 //
 // All storage is sized at construction for at most (n, m); Solve takes any
 // problem up to that size (a QpView of blocks) and allocates nothing.
@@ -35,8 +50,8 @@
 namespace nmpc {
 
 struct GoldfarbIdnaniOptions {
-  int max_iterations = 400;        // active-set changes (adds, drops, fixings, freeings)
-  double feasibility_tol = 1e-9;   // relative violation that counts as satisfied
+  int max_iterations = 400;       // active-set changes (adds, drops, fixings, freeings)
+  double feasibility_tol = 1e-9;  // violation that counts as satisfied, relative to 1 + |b_c|
 };
 
 class GoldfarbIdnani {
@@ -44,15 +59,9 @@ class GoldfarbIdnani {
   GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOptions options = {});
 
   // `guess` (optional): constraints believed active, e.g. the previous QP's,
-  // in the numbering of QpSolution::active. Its finite bounds fix their
-  // variables; its rows are put into the factors. Multipliers of this start
-  // that are negative are dropped (rows) or, for bounds, the variable moved
-  // to its other bound once and freed if that is wrong as well, a few at a
-  // time, until none is; the dual method then goes on from that
-  // dual-feasible point, so the result is the same optimum, reached in
-  // fewer active-set changes.
-  // The problem may be smaller than the solver's capacity; `out` must hold at
-  // least its (n, m), and only the leading n (m) entries are written.
+  // in the numbering of QpSolution::active. The problem may be smaller than
+  // the solver's capacity; `out` must hold at least its (n, m), and only the
+  // leading n (m) entries are written.
   QpStatus Solve(const QpView& qp, QpSolution* out, const int* guess = nullptr, int guess_count = 0);
 
   // The problem of the last Solve (or Resolve) again with other row
@@ -66,89 +75,111 @@ class GoldfarbIdnani {
   const GoldfarbIdnaniOptions& options() const { return options_; }
   void set_max_iterations(int n) { options_.max_iterations = n; }
 
-  // Of the last Solve: variables fixed by the guess, and how many of them
-  // had to be freed on the way (0 when the guess's bounds were right).
+  // Of the last Solve: variables fixed by the guess, how many of them had to
+  // be freed on the way (0 when the guess's bounds were right), and how many
+  // the warm start moved to their other bound instead.
   int fixed_by_guess() const { return fixed_by_guess_; }
   int freed() const { return freed_; }
-  // ... and how many the warm start moved to their other bound instead.
   int moved() const { return moved_; }
 
  private:
-  // Constraint index c: [0, n) lower bound on z_c; [n, 2n) upper bound on
-  // z_{c-n}; [2n, 2n+m) general row c-2n. Each is written n_c^T z >= b_c.
-  // n_ and m_ are the current problem's size; storage is for the capacity.
-  // The factors' rows follow the free variables in the order free_ lists them.
-  double Slack(const QpView& qp, int c) const;             // n_c^T z - b_c
-  double NormalOn(const QpView& qp, int c, int v) const;   // (n_c)_v
-  void NormalTimesJ(const QpView& qp, int c);              // d_ = J^T (n_c on the free variables)
-  void FormJ();                 // J = L^{-T}, once per solve, on first need
-  void AddToFactors();          // append the constraint whose J^T n is in d_
-  void DropFromFactors(int k);  // remove active position k
-  bool FreeVariable(const QpView& qp, int b);  // free fixed_list_[b]; false: H not positive definite
-  // Add bound p of a free variable (J^T n_p in d_) by fixing the variable:
-  // it leaves the factors, and its multiplier u_p joins the fixed bounds'.
-  void FixVariable(const QpView& qp, int p, double u_p);
-  // r_fixed_ = the fixed bounds' part of the dual direction for adding p
-  // (their multipliers change by -t r_fixed_), given step_ and r_; returns
-  // the first smallest step at which a fixed bound's multiplier reaches 0.
-  struct Blocking {
-    double ratio = std::numeric_limits<double>::infinity();
-    int bound = -1;  // in fixed_list_, or -1
-  };
-  Blocking FixedDualDirection(const QpView& qp, int p);
-  // The fixed bounds' multipliers at x_ (no constraint half-added) from
-  // stationarity, given H x_ in hz_.
-  void FixedMultipliers(const QpView& qp);
-  // Row r of C, contiguous (copied once per solve and row, as long as it is
-  // the row asked for).
-  const double* CopiedRow(const QpView& qp, int r);
-  // Row constraint c becomes active position q_ (after AddToFactors; its
-  // row is the one just copied for its J^T n).
-  void AppendActiveRow(const QpView& qp, int c);
-  // g_F + H_FB x_B (the fixed values taken from x_unconstrained_), into out.
-  void ReducedGradient(const QpView& qp, Eigen::Ref<Eigen::VectorXd> out) const;
-  void UnconstrainedMinimum(const QpView& qp);  // x_unconstrained_ on the free variables, by J
-  bool Admissible(const QpView& qp, int c) const;
-  bool Mirrored(const QpView& qp) const;   // the rows' mirrored-pair promise is usable
-  void ExactRowSlacks(const QpView& qp);   // row_slack_ = d - C x
-  void RowThresholds(const QpView& qp);    // row_threshold_ (and row_limit_) from d and row_norm_
-  int MostViolatedRow(double worst) const;  // the row the dual step adds, if any beats `worst`
-  void CarryRowSlacks(const QpView& qp, double t);  // after x_F += t z: row_slack_ -= t C_F z
-  int WarmStart(const QpView& qp, const int* guess, int count, bool* not_convex);  // returns changes made
-  QpStatus DualLoop(const QpView& qp, QpSolution* out);  // from a dual-feasible start to the end
-  QpStatus Finish(const QpView& qp, QpSolution* out, QpStatus status);  // the answer into out
-  Eigen::Block<Eigen::MatrixXd> J() { return J_.topLeftCorner(nf_, nf_); }
-  int FixedBound(int b) const;  // constraint index of fixed_list_[b]'s bound
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
 
-  int max_n_, max_m_;
-  int n_ = 0, m_ = 0;
+  // Constraint c: [0, n) lower bound on x_c; [n, 2n) upper bound on x_{c-n};
+  // [2n, 2n+m) row c-2n.
+  bool IsBound(int c) const { return c < 2 * n_; }
+  int BoundVariable(int c) const { return c < n_ ? c : c - n_; }
+  int Row(int c) const { return c - 2 * n_; }
+  double Slack(const QpView& qp, int c) const;             // s_c(x)
+  double NormalOn(const QpView& qp, int c, int v) const;   // (n_c)_v
+  double Threshold(const QpView& qp, int c) const;         // the normalised slack below which c is violated
+  bool Admissible(const QpView& qp, int c) const;          // a constraint index, inactive, with a finite bound
+  int FixedBound(int b) const;                             // the constraint that fixes fixed_[b]
+
+  // The method's phases.
+  QpStatus Start(const QpView& qp, QpSolution* out, const int* guess, int guess_count);  // step 0
+  bool WarmStart(const QpView& qp, const int* guess, int count, int* changes);  // false: G_FF not positive definite
+  QpStatus DualLoop(const QpView& qp, QpSolution* out);                         // steps 1 and 2
+  int MostViolated(const QpView& qp);                                           // step 1
+  void StepDirections(const QpView& qp, int p);                                 // step 2(a)
+  struct Blocking {
+    double t1 = kInf;
+    int row = -1;    // active position of the blocking row, or
+    int bound = -1;  // place in fixed_ of the blocking bound
+  };
+  Blocking PartialStep() const;                // step 2(b): t_1
+  double FullStep(const QpView& qp, int p) const;  // step 2(b): t_2
+  QpStatus Finish(const QpView& qp, QpSolution* out, QpStatus status);
+
+
+  // Equality-constrained minimum on the current active set, and its multipliers.
+  void MinimumOnActiveSet(const QpView& qp);
+  void FixedMultipliers(const QpView& qp);  // u of the fixed bounds, from stationarity at x
+  void FreeMinimum(const QpView& qp);       // x_base_: the minimum with only the fixed bounds active
+
+  // The factors (goldfarb_idnani_factors.cpp).
+  bool FactorFreeHessian(const QpView& qp);  // G_FF = L L^T; false: not positive definite
+  void FormJ();                              // J = L^{-T}, on first need
+  void MultiplyNormalByJ(const QpView& qp, int c);  // jt_n_ = J^T n_c (on the free variables)
+  void AddNormal();  // R and J updated for the normal whose J^T n is in jt_n_ (R's column q_)
+  void AddRow(int c, double u_c);  // row c becomes active position q_ (jt_n_ = J^T n_c)
+  void DropRow(int k);                       // active position k leaves; R, J updated
+  void FixVariable(const QpView& qp, int c, double u_c);  // bound c of a free variable becomes active
+  bool FreeVariable(const QpView& qp, int b);  // fixed_[b] is freed; false: G_FF not positive definite
+
+  int max_n_;
+  int max_m_;
   GoldfarbIdnaniOptions options_;
-  Eigen::MatrixXd L_;       // Cholesky factor of H_FF, in place (leading nf x nf)
-  Eigen::MatrixXd M_;       // scratch for L^{-1}
-  Eigen::MatrixXd J_;       // leading nf x nf used
+  int n_ = 0;  // the current problem's size
+  int m_ = 0;
+
+  // Factors, in the leading n_F x n_F (q x q) blocks.
+  Eigen::MatrixXd L_;  // Cholesky factor of G_FF (lower triangle), until J is formed
+  Eigen::MatrixXd J_;  // J = L^{-T} Q; row i belongs to free variable free_[i]
+  Eigen::MatrixXd R_;  // upper triangular
   bool j_formed_ = false;
-  bool resolvable_ = false;  // the last solve ended optimal: Resolve may go on from it
-  Eigen::MatrixXd R_;       // leading q x q upper triangle used
-  // Column j: the coefficients of active position j's row on every variable
-  // (the active set holds rows only: bounds are fixed, not factored).
-  Eigen::MatrixXd active_rows_;
-  // row_norm_ holds 1 / |row| during a solve. row_limit_ is row_threshold_
-  // for an inactive row and -inf for an active one: what the scan compares
-  // with, so that it reads no flags.
-  Eigen::VectorXd x_, x_unconstrained_, d_, step_, r_, u_, row_norm_, row_threshold_, row_limit_, bound_threshold_, row_slack_, pair_opposite_, pair_equal_,
-      householder_, jv_, tmp_, u_fixed_, r_fixed_, hz_, x_previous_, row_copy_, fixed_rhs_, cz_opposite_, cz_equal_;
-  std::vector<int> active_;  // constraint index of each active position
-  std::vector<char> is_active_;  // per constraint: in the factors or fixed
-  // Free variables (the factors' order) and each variable's position there
-  // (-1 when fixed); fixed variables and the side of their bound (-1 lower,
-  // +1 upper; 0 free).
-  std::vector<int> free_, position_, fixed_list_;
-  std::vector<signed char> side_;
+
+  // Iterates and directions.
+  Eigen::VectorXd x_;         // the iterate
+  Eigen::VectorXd x_base_;    // fixed variables at their bounds, the free ones minimising with no row active
+  Eigen::VectorXd jt_n_;      // d = J^T n+
+  Eigen::VectorXd z_;         // primal direction, on the free variables
+  Eigen::VectorXd r_;         // dual direction of the active rows
+  Eigen::VectorXd u_;         // multipliers of the active rows
+  Eigen::VectorXd r_fixed_;   // dual direction of the fixed bounds
+  Eigen::VectorXd u_fixed_;   // multipliers of the fixed bounds
+  Eigen::VectorXd row_scale_;  // 1 / |C_r|
+  Eigen::VectorXd row_slack_;  // d - C x
+  Eigen::VectorXd gradient_;   // G x + a (and the answer's stationarity residual)
+  Eigen::VectorXd gradient_free_;     // G x + a on the free variables
+  Eigen::VectorXd equality_rhs_;      // w of the equality solve on the active set
+  Eigen::VectorXd reduced_gradient_;  // a_F + G_FB x_B
+  Eigen::VectorXd projected_;         // J^T (a_F + G_FB x_B)
+  // Scratch of the factor updates, each for one use.
+  Eigen::VectorXd householder_;    // the reflection's vector
+  Eigen::VectorXd j_times_v_;      // J_2 v, of the reflection
+  Eigen::VectorXd normal_free_;    // n_c on the free variables
+  Eigen::VectorXd h_column_;       // G_Fv of a variable being freed
+  Eigen::VectorXd jt_h_;           // J^T G_Fv
+  Eigen::VectorXd new_row_;        // the row a freed variable adds below [R; 0]
+  Eigen::VectorXd free_solution_;  // x_F of the free minimum, or J_1 w of the equality solve
+
+  // The active set: rows in the factors, bounds as fixed variables.
+  std::vector<int> active_;      // constraint of each active position (rows only)
+  std::vector<char> is_active_;  // per constraint
+  std::vector<int> free_;        // free variables, in the factors' order
+  std::vector<int> position_;    // per variable: its place in free_, or -1 when fixed
+  std::vector<int> fixed_;       // fixed variables
+  std::vector<signed char> side_;  // per variable: -1 at its lower bound, +1 at its upper, 0 free
   std::vector<char> moved_before_;  // per variable: already moved to its other bound by the warm start
-  int copied_row_ = -1;  // the row in row_copy_
-  int nf_ = 0, nb_ = 0;
-  int q_ = 0;
-  int fixed_by_guess_ = 0, freed_ = 0, moved_ = 0;
+  int q_ = 0;   // active rows
+  int nf_ = 0;  // free variables
+  int nb_ = 0;  // fixed variables
+
+  int fixed_by_guess_ = 0;
+  int freed_ = 0;
+  int moved_ = 0;
+  bool resolvable_ = false;  // the last solve ended optimal: Resolve may go on from it
 };
 
 }  // namespace nmpc

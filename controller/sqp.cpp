@@ -30,9 +30,6 @@ void InitNmpcQp(const NmpcConfig& config, QpProblem* qp) {
   qp->C.bottomLeftCorner(n, n).triangularView<Eigen::StrictlyUpper>().setZero();
   qp->C.col(n).setConstant(-1.0);
   qp->ub[n] = kInf;
-  qp->mirrored_pairs = n;  // opposite in du, equal in ds
-  qp->mirrored_columns = n;
-  qp->mirrored_lower_triangular = true;  // row k-1 is d p_k / du: zero beyond u_{k-1}
 }
 
 void CompleteNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp) {
@@ -75,7 +72,7 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       shooting_(config.horizon, config.euler_substeps),
       qp_(config.horizon + 1, 2 * config.horizon),
       qp_solution_(config.horizon + 1, 2 * config.horizon),
-      qp_solver_(config.horizon + 1, 2 * config.horizon, GoldfarbIdnaniOptions{config.max_qp_iterations, 1e-9}),
+      qp_solver_(config.horizon + 1, 2 * config.horizon, GoldfarbIdnaniOptions{config.max_qp_iterations}),
       start_(config.horizon + 1),
       rolled_u_(config.horizon),
       trials_(kTrials, Trial(config.horizon + 1, config.horizon, config.euler_substeps)),
@@ -313,10 +310,6 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     z_rollout = &shooting_.x;
     z_objective = f0;
     CompleteNmpcQp(shooting_, config_, z, &qp_);
-    // The rest of H, g and C is -S and the slack's terms (from z's slack and
-    // the weights, neither checked before): unless those are finite, the
-    // solver checks everything.
-    qp_.finite_matrices = std::isfinite(qp_.g[n_]) && std::isfinite(qp_.H(n_, n_));
     const bool unconstrained = UnconstrainedQp(z);
     const QpStatus qs =
         unconstrained ? QpStatus::kOptimal : qp_solver_.Solve(qp_, &qp_solution_, warm_active_.data(), warm_count_);

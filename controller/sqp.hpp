@@ -32,15 +32,14 @@ const char* ToString(SqpStatus s);
 
 // The QP of an SQP iteration at the plan z = [u_0..u_{N-1}, s], in the step
 // (du, ds), from the linearisation in ws: bounds -u_max - u <= du <= u_max - u
-// and ds >= -s, rows +-(p_k + S_k du) - (s + ds) <= p_max in mirrored,
-// lower-triangular pairs. qp must be sized (N + 1, 2N); every entry is
+// and ds >= -s, rows +-(p_k + S_k du) - (s + ds) <= p_max. qp must be sized (N + 1, 2N); every entry is
 // written. Allocates nothing.
 void BuildNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp);
 
 // The SQP's QP in two parts, so that an iteration writes only what changes.
 // InitNmpcQp, once: the entries that are the same in every iteration (the
 // slack's row and column of H and column of C, the zeros above both
-// sensitivity blocks' diagonals, ub of the slack and the structure flags).
+// sensitivity blocks' diagonals, ub of the slack).
 // Then per iteration Linearize with H(0..N-1, 0..N-1) and C(0..N-1, 0..N-1)
 // as outputs, and CompleteNmpcQp: the rest, from ws, z and the
 // configuration. Together they write every entry, as BuildNmpcQp does.

@@ -137,9 +137,8 @@ TEST(GoldfarbIdnani, RejectsIndefiniteAndNonFiniteData) {
   EXPECT_EQ(solver.Solve(qp, &sol), QpStatus::kNonFinite);
 }
 
-TEST(GoldfarbIdnani, ChecksBoundsAndRowsWhenTheMatricesArePromisedFinite) {
-  // The promise covers H, g and C only: a NaN bound or right-hand side is
-  // still refused, and the promise itself changes nothing else.
+TEST(GoldfarbIdnani, RefusesNonFiniteBoundsAndRows) {
+  // A NaN bound or right-hand side is refused; +-inf means an absent one.
   QpProblem qp(2, 1);
   qp.H.setIdentity();
   qp.g << -2.0, -2.0;
@@ -148,19 +147,37 @@ TEST(GoldfarbIdnani, ChecksBoundsAndRowsWhenTheMatricesArePromisedFinite) {
   qp.C << 1.0, 1.0;
   qp.d << 1.0;
   GoldfarbIdnani solver(2, 1);
-  QpSolution plain(2, 1), promised(2, 1);
-  ASSERT_EQ(solver.Solve(qp, &plain), QpStatus::kOptimal);
-  qp.finite_matrices = true;
-  ASSERT_EQ(solver.Solve(qp, &promised), QpStatus::kOptimal);
-  EXPECT_TRUE(promised.z == plain.z);
-  EXPECT_NEAR(plain.z[0], 0.5, 1e-12);  // the analytic answer: the row active, z0 = z1
+  QpSolution sol(2, 1);
+  ASSERT_EQ(solver.Solve(qp, &sol), QpStatus::kOptimal);
+  EXPECT_NEAR(sol.z[0], 0.5, 1e-12);  // the analytic answer: the row active, z0 = z1
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (double* entry : {&qp.lb[1], &qp.ub[0], &qp.d[0]}) {
+  for (double* entry : {&qp.lb[1], &qp.ub[0], &qp.d[0], &qp.C(0, 1), &qp.H(1, 0)}) {
     const double kept = *entry;
     *entry = nan;
-    EXPECT_EQ(solver.Solve(qp, &promised), QpStatus::kNonFinite);
+    EXPECT_EQ(solver.Solve(qp, &sol), QpStatus::kNonFinite);
     *entry = kept;
   }
+  qp.d[0] = std::numeric_limits<double>::infinity();  // the row absent: the unconstrained minimum (1, 1), clipped
+  ASSERT_EQ(solver.Solve(qp, &sol), QpStatus::kOptimal);
+  EXPECT_NEAR(sol.z[0], 1.0, 1e-12);
+}
+
+TEST(GoldfarbIdnani, ReportsSizesThatDoNotFitAsInvalidInput) {
+  QpProblem qp(3, 2);
+  qp.H.setIdentity();
+  qp.g.setZero();
+  qp.lb.setConstant(-1.0);
+  qp.ub.setConstant(1.0);
+  qp.C.setOnes();
+  qp.d.setOnes();
+  GoldfarbIdnani small(2, 2), few_rows(3, 1), fits(3, 2);
+  QpSolution sol(3, 2), short_out(2, 2);
+  EXPECT_EQ(small.Solve(qp, &sol), QpStatus::kInvalidInput);
+  EXPECT_EQ(few_rows.Solve(qp, &sol), QpStatus::kInvalidInput);
+  EXPECT_EQ(fits.Solve(qp, &short_out), QpStatus::kInvalidInput);
+  EXPECT_EQ(fits.Solve(qp, &sol), QpStatus::kOptimal);
+  const int negative_count = -1;
+  EXPECT_EQ(fits.Solve(qp, &sol, nullptr, negative_count), QpStatus::kInvalidInput);
 }
 
 }  // namespace
@@ -241,7 +258,7 @@ TEST(GoldfarbIdnani, SolvesAProblemSmallerThanItsCapacityThroughAView) {
     EXPECT_LT((big_sol.z.head(n) - SolveByEnumeration(qp)).lpNorm<Eigen::Infinity>(), 1e-8) << trial;
   }
   QpProblem too_big(cap_n + 1, 0);
-  EXPECT_EQ(big.Solve(too_big, &big_sol), QpStatus::kNonFinite);  // reported, nothing written out of range
+  EXPECT_EQ(big.Solve(too_big, &big_sol), QpStatus::kInvalidInput);  // reported, nothing written out of range
 }
 
 }  // namespace
@@ -249,82 +266,6 @@ TEST(GoldfarbIdnani, SolvesAProblemSmallerThanItsCapacityThroughAView) {
 
 namespace nmpc {
 namespace {
-
-// Rows in mirrored pairs, as the NMPC's: C = [A  b; -A  b].
-QpProblem MirroredQp(std::mt19937& rng, int n, int pairs, int mirrored_columns) {
-  std::normal_distribution<double> N01;
-  QpProblem base = RandomQp(rng, n, pairs, 0.7);
-  QpProblem qp(n, 2 * pairs);
-  qp.H = base.H;
-  qp.g = 3.0 * base.g;
-  qp.lb = base.lb;
-  qp.ub = base.ub;
-  for (int r = 0; r < pairs; ++r) {
-    for (int j = 0; j < n; ++j) {
-      const double c = N01(rng);
-      qp.C(r, j) = c;
-      qp.C(pairs + r, j) = j < mirrored_columns ? -c : c;
-    }
-    qp.d[r] = 0.5 + std::abs(N01(rng));
-    qp.d[pairs + r] = 0.5 + std::abs(N01(rng));  // z = 0 is strictly feasible
-  }
-  qp.lb = qp.lb.cwiseMin(-0.1);
-  qp.ub = qp.ub.cwiseMax(0.1);
-  return qp;
-}
-
-TEST(GoldfarbIdnani, MirroredRowPairsGiveTheSameAnswerAsPlainRows) {
-  std::mt19937 rng(64);
-  int with_rows_active = 0;
-  for (int trial = 0; trial < 60; ++trial) {
-    const int n = 3 + trial % 10, pairs = 1 + trial % 7, mc = trial % (n + 1);
-    QpProblem qp = MirroredQp(rng, n, pairs, mc);
-    GoldfarbIdnani solver(n, 2 * pairs, {1000, 1e-10});
-    QpSolution plain(n, 2 * pairs), mirrored(n, 2 * pairs);
-    ASSERT_EQ(solver.Solve(qp, &plain), QpStatus::kOptimal) << trial;
-    qp.mirrored_pairs = pairs;
-    qp.mirrored_columns = mc;
-    ASSERT_EQ(solver.Solve(qp, &mirrored), QpStatus::kOptimal) << trial;
-    EXPECT_LT((mirrored.z - plain.z).lpNorm<Eigen::Infinity>(), 1e-9) << trial;
-    const Kkt k = KktResiduals(qp, mirrored);
-    EXPECT_LT(k.primal, 1e-9) << trial;
-    EXPECT_LT(k.stationarity, 1e-8 * (1.0 + qp.g.lpNorm<Eigen::Infinity>())) << trial;
-    if (n <= 5 && pairs <= 2) {
-      EXPECT_LT((mirrored.z - SolveByEnumeration(qp)).lpNorm<Eigen::Infinity>(), 1e-8) << trial;
-    }
-    for (int r = 0; r < 2 * pairs; ++r) with_rows_active += mirrored.lambda_rows[r] > 0.0;
-  }
-  EXPECT_GT(with_rows_active, 20);  // the rows mattered
-}
-
-TEST(GoldfarbIdnani, LowerTriangularMirroredRowsGiveTheSameAnswerAsPlainRows) {
-  // The promise the NMPC makes (p_k depends on u_0..u_{k-1} only), used by
-  // the row scans; solved cold and warm-started with every bound guessed, so
-  // that the carried slacks see free variables in every order.
-  std::mt19937 rng(65);
-  int with_rows_active = 0;
-  for (int trial = 0; trial < 60; ++trial) {
-    const int pairs = 2 + trial % 9, n = 3 + trial % 8, mc = std::min(n, trial % (pairs + 2));
-    QpProblem qp = MirroredQp(rng, n, pairs, mc);
-    for (int r = 0; r < pairs; ++r)
-      for (int j = r + 1; j < mc; ++j) qp.C(r, j) = qp.C(pairs + r, j) = 0.0;
-    std::vector<int> guess;
-    for (int c = 0; c < 2 * n; ++c) guess.push_back(c);
-    GoldfarbIdnani solver(n, 2 * pairs, {1000, 1e-10});
-    QpSolution plain(n, 2 * pairs), cold(n, 2 * pairs), warm(n, 2 * pairs);
-    ASSERT_EQ(solver.Solve(qp, &plain), QpStatus::kOptimal) << trial;
-    qp.mirrored_pairs = pairs;
-    qp.mirrored_columns = mc;
-    qp.mirrored_lower_triangular = true;
-    ASSERT_EQ(solver.Solve(qp, &cold), QpStatus::kOptimal) << trial;
-    ASSERT_EQ(solver.Solve(qp, &warm, guess.data(), static_cast<int>(guess.size())), QpStatus::kOptimal) << trial;
-    EXPECT_LT((cold.z - plain.z).lpNorm<Eigen::Infinity>(), 1e-9) << trial;
-    EXPECT_LT((warm.z - plain.z).lpNorm<Eigen::Infinity>(), 1e-9) << trial;
-    EXPECT_LT(KktResiduals(qp, warm).primal, 1e-9) << trial;
-    for (int r = 0; r < 2 * pairs; ++r) with_rows_active += warm.lambda_rows[r] > 0.0;
-  }
-  EXPECT_GT(with_rows_active, 20);
-}
 
 }  // namespace
 }  // namespace nmpc

@@ -87,9 +87,7 @@ TEST(Sqp, QpBuiltInPlaceEqualsTheCopiedOne) {
       EXPECT_TRUE(in_place.ub == copied.ub) << c.name << ", iteration " << iteration;
       EXPECT_TRUE(in_place.C == copied.C) << c.name << ", iteration " << iteration;
       EXPECT_TRUE(in_place.d == copied.d) << c.name << ", iteration " << iteration;
-      EXPECT_EQ(in_place.mirrored_pairs, copied.mirrored_pairs);
-      EXPECT_EQ(in_place.mirrored_lower_triangular, copied.mirrored_lower_triangular);
-      // The promise of mirrored_lower_triangular: nothing above either block's diagonal.
+      // Nothing above either sensitivity block's diagonal.
       EXPECT_TRUE(copied.C.topLeftCorner(n, n).triangularView<Eigen::StrictlyUpper>().toDenseMatrix().isZero(0.0));
       EXPECT_TRUE(copied.C.bottomLeftCorner(n, n).triangularView<Eigen::StrictlyUpper>().toDenseMatrix().isZero(0.0));
     }

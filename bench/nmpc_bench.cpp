@@ -12,6 +12,7 @@
 #include "bench/per_call.hpp"
 #include "controller/lq_step.hpp"
 #include "controller/nmpc_controller.hpp"
+#include "controller/nmpc_qp.hpp"
 #include "controller/shooting.hpp"
 #include "controller/sqp.hpp"
 #include "plant/physical_parameters.hpp"
@@ -73,10 +74,9 @@ QpProblem MidSwingQp() {
   Shooting s;
   State x0;
   x0 << 0.36, 2.05, 2.4, -6.0;
-  Linearize(s.model, s.w, x0, Eigen::VectorXd::Zero(s.cfg.horizon), &s.ws);
-  QpProblem qp(s.cfg.horizon + 1, 2 * s.cfg.horizon);
-  BuildNmpcQp(s.ws, s.cfg, Eigen::VectorXd::Zero(s.cfg.horizon + 1), &qp);
-  return qp;
+  NmpcQp qp(s.cfg);
+  qp.Update(s.model, s.w, x0, Eigen::VectorXd::Zero(s.cfg.horizon + 1), false, &s.ws);
+  return qp.problem();
 }
 
 // Goldfarb-Idnani on all 61 variables from a cold start.

@@ -5,7 +5,13 @@
 // with the Gauss-Newton Hessian (15), QP subproblems by Goldfarb-Idnani
 // (warm-started, the guessed bounds' inputs eliminated), and a
 // backtracking (Armijo) line search on the l1 merit function (8),
-//   phi(z) = f(z) + (1/mu) |c(z)^+|_1,  1/mu = |lambda|_inf + 0.1.
+//   phi(z) = f(z) + (1/mu) |c(z)^+|_1,  1/mu = |lambda|_inf + 0.1,
+// with a second-order correction of the full step.
+//
+// Each iteration: linearise, check, solve the QP (the Riccati recursion
+// when nothing binds, else Goldfarb-Idnani), penalty and KKT residual, line
+// search, accept.
+//
 // Model (EulerModel, NmpcConfig) and workspace (everything below) are apart;
 // Solve allocates nothing and ends within max_sqp_iterations iterations.
 
@@ -16,6 +22,7 @@
 #include "controller/goldfarb_idnani.hpp"
 #include "controller/lq_step.hpp"
 #include "controller/nmpc_config.hpp"
+#include "controller/nmpc_qp.hpp"
 #include "controller/shooting.hpp"
 
 namespace nmpc {
@@ -29,22 +36,6 @@ enum class SqpStatus {
 };
 
 const char* ToString(SqpStatus s);
-
-// The QP of an SQP iteration at the plan z = [u_0..u_{N-1}, s], in the step
-// (du, ds), from the linearisation in ws: bounds -u_max - u <= du <= u_max - u
-// and ds >= -s, rows +-(p_k + S_k du) - (s + ds) <= p_max. qp must be sized (N + 1, 2N); every entry is
-// written. Allocates nothing.
-void BuildNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp);
-
-// The SQP's QP in two parts, so that an iteration writes only what changes.
-// InitNmpcQp, once: the entries that are the same in every iteration (the
-// slack's row and column of H and column of C, the zeros above both
-// sensitivity blocks' diagonals, ub of the slack).
-// Then per iteration Linearize with H(0..N-1, 0..N-1) and C(0..N-1, 0..N-1)
-// as outputs, and CompleteNmpcQp: the rest, from ws, z and the
-// configuration. Together they write every entry, as BuildNmpcQp does.
-void InitNmpcQp(const NmpcConfig& config, QpProblem* qp);
-void CompleteNmpcQp(const ShootingWorkspace& ws, const NmpcConfig& config, const Eigen::VectorXd& z, QpProblem* qp);
 
 struct SqpIterate {
   double merit_before = 0.0;  // phi at the start of the iteration
@@ -84,8 +75,8 @@ class Sqp {
   const NmpcConfig& config() const { return config_; }
   // The NLP's size as the solver holds it: the QP's variables, and its
   // constraints (two bounds on each input, the slack's lower bound, the rows).
-  int num_variables() const { return qp_.num_variables(); }
-  int num_constraints() const { return 2 * (qp_.num_variables() - 1) + 1 + qp_.num_rows(); }
+  int num_variables() const { return n_ + 1; }
+  int num_constraints() const { return 2 * n_ + 1 + 2 * n_; }
   void set_set_point(double p_ref) { weights_.reference[kP] = p_ref; }
   // The QP warm start: the last QP's active set, shifted by `samples` when
   // the plan is (constraints on u_k and p_k move to k - samples), or forgotten.
@@ -105,73 +96,88 @@ class Sqp {
                      const std::vector<Eigen::RowVector4d>& gains, const Trajectory& planned,
                      Eigen::VectorXd* start);
   // Wall time spent in cost-function evaluations (rollouts) by the last
-  // Solve, and their number (a pair rolled out side by side counts two):
-  // the paper's Fig. 7 (bottom).
+  // Solve, and their number: the paper's Fig. 7 (bottom).
   double cost_eval_time_s() const { return cost_eval_time_s_; }
   int cost_evals() const { return cost_evals_; }
 
-  // Objective f, l1 constraint violation and largest violation of a plan,
-  // from a fresh rollout (for tests and references; allocation-free).
-  double Objective(const State& x0, const Eigen::VectorXd& z);
-  double Violation(const Eigen::VectorXd& z, const Trajectory& x, double* max_violation) const;
-
  private:
-  void ClipToBounds(Eigen::VectorXd* z) const;
-  // f at trials_[0..count) (into each one's f), their rollouts side by side.
-  void Objectives(const State& x0, int count);
-  double SlackCost(double s) const { return config_.slack_l1 * s + config_.slack_l2 * s * s; }
+  // The l1 merit function's parts at the current plan, for one iteration.
+  struct Merit {
+    double penalty = 0.0;  // 1/mu
+    double value = 0.0;    // phi(z)
+    double slope = 0.0;    // phi's directional derivative along the QP step
+    double kkt = 0.0;      // the scaled KKT residual
+  };
+  // The line search's outcome: the accepted point is in trial_.
+  struct Step {
+    bool accepted = false;
+    double length = 0.0;  // alpha
+    double merit = 0.0;   // phi at the accepted point
+    bool second_order_correction = false;
+  };
+
+  // The phases of an iteration.
+  bool LinearisationFinite() const;
+  QpStatus SolveQp(const Eigen::VectorXd& z, SqpIterate* trace);
+  Merit MeritAt(const Eigen::VectorXd& z, double objective) const;
+  Step LineSearch(const State& x0, const Eigen::VectorXd& z, const Merit& merit, bool qp_by_solver);
+  void Accept(Eigen::VectorXd* z);
+  SqpResult Finish(const State& x0, Eigen::VectorXd* z, SqpResult result, double objective, bool have_rollout);
+
+  // The QP at z by the Riccati recursion (LqStep) when the warm start
+  // predicts nothing active but the slack's bound and the unconstrained
+  // minimiser satisfies every bound and row: qp_solution_ is then the QP's
+  // exact solution, as Goldfarb-Idnani would return it. False: solve it.
+  bool UnconstrainedQp(const Eigen::VectorXd& z);
   // The full step corrected for the position rows' curvature, given the
   // full step's rollout in `full`: into *corrected (clipped); false when its
   // QP has no answer. `qp_by_solver`: qp_solver_ solved this iteration's QP
   // (not the Riccati recursion), so that it can go on from that answer.
   bool SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd& dz, const Trajectory& full,
                              bool qp_by_solver, Eigen::VectorXd* corrected);
+  // phi's parts at a trial point: f from its rollout (into trial_), then
+  // the l1 violation.
+  double TrialMerit(const State& x0, double penalty, double* violation);
   double KktResidual(const Eigen::VectorXd& z, double max_violation) const;
   bool RowsActive() const;  // a position row is in the last QP's active set
-  // The QP at z by the Riccati recursion (LqStep) when the warm start
-  // predicts nothing active but the slack's bound and the unconstrained
-  // minimiser satisfies every bound and row: qp_solution_ is then the QP's
-  // exact solution, as Goldfarb-Idnani would return it. False: solve it.
-  bool UnconstrainedQp(const Eigen::VectorXd& z);
+  void ClipToBounds(Eigen::VectorXd* z) const;
+  double SlackCost(double s) const { return config_.slack_l1 * s + config_.slack_l2 * s * s; }
+  // l1 constraint violation of a plan and its rollout, and the largest one.
+  double Violation(const Eigen::VectorXd& z, const Trajectory& x, double* max_violation) const;
 
   EulerModel model_;
   NmpcConfig config_;
   CostWeights weights_;
   int n_;  // horizon
 
-  ShootingWorkspace shooting_;  // its hessian and position_sensitivity stay unused: Linearize writes them into qp_
-  QpProblem qp_;
+  ShootingWorkspace shooting_;  // the linearisation; its hessian and position_sensitivity go unused (NmpcQp holds them)
+  NmpcQp qp_;
   QpSolution qp_solution_;
   GoldfarbIdnani qp_solver_;
-  Eigen::VectorXd start_;
+  LqStep lq_step_;
+  Eigen::VectorXd lq_dp_;  // the Riccati step's predicted position changes
+  Eigen::VectorXd start_;  // the plan Solve began from, restored on a non-finite end
   // FeedbackStart's rollout in shooting_ is of these, until the next Solve.
   bool start_rolled_out_ = false;
   State rolled_x0_ = State::Zero();
   Eigen::VectorXd rolled_u_;
-  // The line search's trial points, rolled out side by side: the full step
-  // alone, then a second-order correction (if tried) with the next step
-  // length, or two step lengths. The substep records go with the rollout:
-  // what the next LinearizeAlong needs when the point is accepted.
+  // A line search's trial point with its rollout and substep records (what
+  // the next linearisation needs when the point is accepted).
   struct Trial {
     Trial(int variables, int horizon, int substeps_per_sample)
         : z(variables), x(4, horizon + 1), substeps(EulerModel::kRecord, horizon * substeps_per_sample) {}
     Eigen::VectorXd z;
     Trajectory x;
     SubstepStates substeps;
-    double f = 0.0;  // the objective at z, from its rollout
+    double f = 0.0;  // the objective at z
   };
-  static constexpr int kTrials = 2;
-  static_assert(kTrials <= EulerModel::kMaxTogether, "a batch is rolled out side by side");
-  std::vector<Trial> trials_;
+  Trial trial_;
   Trajectory predicted_;
   std::vector<SqpIterate> trace_;
   QpSolution soc_solution_;
-  Eigen::VectorXd soc_remainder_;
-  Eigen::VectorXd d_saved_;
-  std::vector<int> warm_active_;  // constraint indices of the last QP's active set
+  Eigen::VectorXd soc_remainder_;  // e_k = p_k(u + du) - p_k(u) - S_k du
+  std::vector<int> warm_active_;   // constraint indices of the last QP's active set
   int warm_count_ = 0;
-  LqStep lq_step_;
-  Eigen::VectorXd lq_dp_;  // its predicted position changes
   double cost_eval_time_s_ = 0.0;
   int cost_evals_ = 0;
 };

@@ -28,8 +28,9 @@ nmpc_add_test(shooting_test SOURCES controller/shooting_test.cpp LIBS controller
 nmpc_add_test(lq_step_test SOURCES controller/lq_step_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_test SOURCES controller/goldfarb_idnani_test.cpp controller/qp_test_support.cpp
   LIBS controller LABELS unit)
-nmpc_add_test(goldfarb_idnani_warm_start_test SOURCES controller/goldfarb_idnani_warm_start_test.cpp controller/qp_test_support.cpp
-  LIBS controller LABELS unit)
+nmpc_add_test(goldfarb_idnani_warm_start_test SOURCES controller/goldfarb_idnani_warm_start_test.cpp
+  controller/qp_test_support.cpp controller/nmpc_qp_support.cpp LIBS controller LABELS unit)
+nmpc_add_test(nmpc_qp_test SOURCES controller/nmpc_qp_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(sqp_test SOURCES controller/sqp_test.cpp controller/ipopt_reference.cpp
               LIBS controller PkgConfig::IPOPT LABELS unit)
 nmpc_add_test(state_estimator_test SOURCES controller/state_estimator_test.cpp LIBS controller LABELS unit)

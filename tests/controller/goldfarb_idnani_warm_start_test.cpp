@@ -10,13 +10,14 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <vector>
 
 #include "controller/nmpc_config.hpp"
 #include "controller/shooting.hpp"
-#include "controller/sqp.hpp"
 #include "plant/physical_parameters.hpp"
+#include "tests/controller/nmpc_qp_support.hpp"
 #include "tests/controller/qp_test_support.hpp"
 
 namespace nmpc {
@@ -32,17 +33,11 @@ std::vector<int> AllBounds(int n) {
 }
 
 // The NMPC's QP at the plan u (slack zero) from x0, as the SQP poses it:
-// 61 variables, input bounds, the 120 mirrored position rows.
+// 61 variables, input bounds, the 120 position rows.
 QpProblem NmpcQp(const State& x0, const Eigen::VectorXd& u) {
   const NmpcConfig cfg;
   const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps);
-  ShootingWorkspace ws(cfg.horizon, cfg.euler_substeps);
-  Linearize(model, CostWeightsOf(cfg), x0, u, &ws);
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(cfg.horizon + 1);
-  z.head(cfg.horizon) = u;
-  QpProblem qp(cfg.horizon + 1, 2 * cfg.horizon);
-  BuildNmpcQp(ws, cfg, z, &qp);
-  return qp;
+  return NmpcQpAt(model, cfg, x0, u);
 }
 
 // The next SQP iterate's plan: the full step, clipped to the bounds.
@@ -100,7 +95,7 @@ TEST(GoldfarbIdnaniWarmStart, MatchesTheColdSolveOnNmpcQps) {
   int corrected = 0;
   for (int trial = 0; trial < 12; ++trial) {
     State x0;
-    x0 << 0.3 * U(rng), M_PI * U(rng), 2.0 * U(rng), 6.0 * U(rng);
+    x0 << 0.3 * U(rng), std::numbers::pi * U(rng), 2.0 * U(rng), 6.0 * U(rng);
     Eigen::VectorXd u(60);
     for (int k = 0; k < 60; ++k) u[k] = 0.5 * U(rng);
     const QpProblem first_qp = NmpcQp(x0, u);
@@ -356,7 +351,7 @@ TEST(GoldfarbIdnaniResolve, MatchesTheColdSolveOnShiftedNmpcRows) {
   std::uniform_real_distribution<double> U(-1.0, 1.0);
   for (int trial = 0; trial < 12; ++trial) {
     State x0;
-    x0 << 0.3 * U(rng), M_PI * U(rng), 2.0 * U(rng), 6.0 * U(rng);
+    x0 << 0.3 * U(rng), std::numbers::pi * U(rng), 2.0 * U(rng), 6.0 * U(rng);
     Eigen::VectorXd u(60);
     for (int k = 0; k < 60; ++k) u[k] = 0.5 * U(rng);
     QpProblem qp = NmpcQp(x0, u);

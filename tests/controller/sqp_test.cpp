@@ -46,54 +46,6 @@ TEST(Sqp, ReportsThePapersDimensions) {
   EXPECT_EQ(sqp.num_constraints(), 241);
 }
 
-// The SQP has InitNmpcQp write its QP's fixed entries once, then on every
-// iteration Linearize write into the QP and CompleteNmpcQp fill in the rest:
-// on each iteration that must be the QP that BuildNmpcQp copies together
-// from the workspace, entry for entry, whatever the storage held before.
-TEST(Sqp, QpBuiltInPlaceEqualsTheCopiedOne) {
-  const NmpcConfig cfg;
-  const int n = cfg.horizon;
-  const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps);
-  const CostWeights w = CostWeightsOf(cfg);
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  auto poisoned = [&] {
-    QpProblem qp(n + 1, 2 * n);
-    qp.H.setConstant(nan);
-    qp.g.setConstant(nan);
-    qp.lb.setConstant(nan);
-    qp.ub.setConstant(nan);
-    qp.C.setConstant(nan);
-    qp.d.setConstant(nan);
-    return qp;
-  };
-  for (const Case& c : Cases()) {
-    QpProblem in_place = poisoned();
-    InitNmpcQp(cfg, &in_place);
-    ShootingWorkspace bare(n, cfg.euler_substeps);
-    // Two iterations at different plans into the same storage.
-    for (int iteration = 0; iteration < 2; ++iteration) {
-      Eigen::VectorXd z = Eigen::VectorXd::LinSpaced(n + 1, -0.4, 0.45) * (iteration == 0 ? 1.0 : -0.7);
-      z[n] = 0.01 * (iteration + 1);  // a slack, so that its terms are not zero
-      ShootingWorkspace ws(n, cfg.euler_substeps);
-      Linearize(model, w, c.x0, z.head(n), &ws);
-      QpProblem copied = poisoned();
-      BuildNmpcQp(ws, cfg, z, &copied);
-
-      Linearize(model, w, c.x0, z.head(n), &bare, in_place.H.topLeftCorner(n, n), in_place.C.topLeftCorner(n, n));
-      CompleteNmpcQp(bare, cfg, z, &in_place);
-      EXPECT_TRUE(in_place.H == copied.H) << c.name << ", iteration " << iteration;
-      EXPECT_TRUE(in_place.g == copied.g) << c.name << ", iteration " << iteration;
-      EXPECT_TRUE(in_place.lb == copied.lb) << c.name << ", iteration " << iteration;
-      EXPECT_TRUE(in_place.ub == copied.ub) << c.name << ", iteration " << iteration;
-      EXPECT_TRUE(in_place.C == copied.C) << c.name << ", iteration " << iteration;
-      EXPECT_TRUE(in_place.d == copied.d) << c.name << ", iteration " << iteration;
-      // Nothing above either sensitivity block's diagonal.
-      EXPECT_TRUE(copied.C.topLeftCorner(n, n).triangularView<Eigen::StrictlyUpper>().toDenseMatrix().isZero(0.0));
-      EXPECT_TRUE(copied.C.bottomLeftCorner(n, n).triangularView<Eigen::StrictlyUpper>().toDenseMatrix().isZero(0.0));
-    }
-  }
-}
-
 TEST(Sqp, ConvergedSolutionMatchesIpopt) {
   const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
   const NmpcConfig c = ConvergedConfig(1e-9, 300);
@@ -170,9 +122,10 @@ TEST(Sqp, RespectsTheIterationCap) {
     EXPECT_LE(z.head(c.horizon).cwiseAbs().maxCoeff(), c.u_max);
     // The reported objective and prediction belong to the returned plan.
     Trajectory x(4, c.horizon + 1);
-    Rollout(model, CostWeightsOf(c), Cases()[1].x0, z.head(c.horizon), &x);
+    const double v = Rollout(model, CostWeightsOf(c), Cases()[1].x0, z.head(c.horizon), &x);
+    const double s = z[c.horizon];
     EXPECT_EQ(sqp.predicted(), x);
-    EXPECT_EQ(r.objective, sqp.Objective(Cases()[1].x0, z));
+    EXPECT_EQ(r.objective, v + c.slack_l1 * s + c.slack_l2 * s * s);
   }
 }
 

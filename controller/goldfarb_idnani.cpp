@@ -59,7 +59,8 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       position_(static_cast<size_t>(max_variables)),
       fixed_(static_cast<size_t>(max_variables)),
       side_(static_cast<size_t>(max_variables)),
-      moved_before_(static_cast<size_t>(max_variables)) {}
+      moved_before_(static_cast<size_t>(max_variables)),
+      refactor_guess_(static_cast<size_t>(max_variables)) {}
 
 // ---------------------------------------------------------------------------
 // Constraints
@@ -99,7 +100,26 @@ int GoldfarbIdnani::FixedBound(int b) const {
 // Entry points
 
 QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* guess, int guess_count) {
-  return Start(qp, out, guess, guess_count);
+  refactored_ = false;
+  restarted_cold_ = false;
+  QpStatus status = Start(qp, out, guess, guess_count);
+  if (status == QpStatus::kIterationLimit && guess != nullptr && guess_count > 0) status = RestartCold(qp, out);
+  return status == QpStatus::kOptimal ? Verified(qp, out) : status;
+}
+
+QpStatus GoldfarbIdnani::RestartCold(const QpView& qp, QpSolution* out) {
+  // A guess far from the answer can cost more active-set changes than the
+  // cold start (each wrong fixing is undone one partial step at a time):
+  // the cold start, with a budget of its own, is the fallback.
+  const int iterations = out->iterations;
+  const int fixed_by_guess = fixed_by_guess_, freed = freed_, moved = moved_;
+  const QpStatus status = Start(qp, out, nullptr, 0);
+  out->iterations += iterations;
+  fixed_by_guess_ = fixed_by_guess;
+  freed_ += freed;
+  moved_ += moved;
+  restarted_cold_ = true;
+  return status;
 }
 
 QpStatus GoldfarbIdnani::Resolve(const QpView& qp, QpSolution* out, const int* guess, int guess_count) {
@@ -109,6 +129,8 @@ QpStatus GoldfarbIdnani::Resolve(const QpView& qp, QpSolution* out, const int* g
   // valid.
   if (!resolvable_ || qp.num_variables() != n_ || qp.num_rows() != m_) return Solve(qp, out, guess, guess_count);
   resolvable_ = false;
+  refactored_ = false;
+  restarted_cold_ = false;
   out->iterations = 0;
   fixed_by_guess_ = nb_;
   freed_ = 0;
@@ -130,7 +152,82 @@ QpStatus GoldfarbIdnani::Resolve(const QpView& qp, QpSolution* out, const int* g
   int changes = 0;
   if (!WarmStart(qp, nullptr, 0, &changes)) return Finish(qp, out, QpStatus::kNotConvex);
   out->iterations += changes;
-  return DualLoop(qp, out);
+  QpStatus status = DualLoop(qp, out);
+  if (status == QpStatus::kIterationLimit) status = RestartCold(qp, out);
+  return status == QpStatus::kOptimal ? Verified(qp, out) : status;
+}
+
+QpStatus GoldfarbIdnani::Verified(const QpView& qp, QpSolution* out) {
+  // The dual loop's x and u are sums of many steps, each rounded: refine
+  // them on the final active set, and if that is not enough (factors that
+  // drifted through many updates), factor that active set afresh, which is
+  // a dual-feasible start the dual method confirms in no or few steps.
+  if (Refined(qp, out)) return QpStatus::kOptimal;
+  const int count = out->active_count;
+  std::copy_n(out->active.begin(), count, refactor_guess_.begin());
+  const int iterations = out->iterations;
+  const int fixed_by_guess = fixed_by_guess_, freed = freed_, moved = moved_;
+  const QpStatus status = Start(qp, out, refactor_guess_.data(), count);
+  out->iterations += iterations;
+  fixed_by_guess_ = fixed_by_guess;
+  freed_ += freed;
+  moved_ += moved;
+  refactored_ = true;
+  if (status == QpStatus::kOptimal) Refined(qp, out);
+  return status;
+}
+
+bool GoldfarbIdnani::Refined(const QpView& qp, QpSolution* out) {
+  for (int step = 0;; ++step) {
+    if (KeepsPromise(qp, *out)) return true;
+    if (step == tolerance::kRefinementSteps) return false;
+    RefineOnActiveSet(qp);
+    Finish(qp, out, QpStatus::kOptimal);
+  }
+}
+
+void GoldfarbIdnani::RefineOnActiveSet(const QpView& qp) {
+  // One step of iterative refinement of the active set's KKT system
+  //   G_FF dx - N_F du = -r_d,  N_F^T dx = -s_A,
+  // r_d = (G x + a - N u)_F and s_A the active rows' slacks: with dx = J y,
+  // J^T G J = I and N_F^T J = [R^T 0] give R^T y_1 = -s_A,
+  // y_2 = -J_2^T r_d and R du = y_1 + J_1^T r_d.
+  auto gradient = gradient_.head(n_);
+  gradient.noalias() = qp.H * x_.head(n_);
+  gradient += qp.g;
+  auto r_d = gradient_free_.head(nf_);
+  for (int i = 0; i < nf_; ++i) {
+    const int v = free_[static_cast<size_t>(i)];
+    double sum = gradient[v];
+    for (int j = 0; j < q_; ++j) sum -= u_[j] * NormalOn(qp, active_[static_cast<size_t>(j)], v);
+    r_d[i] = sum;
+  }
+  const auto J = J_.topLeftCorner(nf_, nf_);
+  auto y = projected_.head(nf_);
+  y.noalias() = -(J.transpose() * r_d);  // y_2, and -J_1^T r_d above it
+  if (q_ > 0) {
+    const auto R = R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>();
+    auto y1 = equality_rhs_.head(q_);
+    for (int j = 0; j < q_; ++j) y1[j] = -Slack(qp, active_[static_cast<size_t>(j)]);
+    R.transpose().solveInPlace(y1);
+    auto du = r_.head(q_);
+    du = y1 - y.head(q_);  // y_1 + J_1^T r_d
+    R.solveInPlace(du);
+    u_.head(q_) += du;
+    y.head(q_) = y1;
+  }
+  auto dx = free_solution_.head(nf_);
+  dx.noalias() = J * y;
+  for (int i = 0; i < nf_; ++i) x_[free_[static_cast<size_t>(i)]] += dx[i];
+}
+
+bool GoldfarbIdnani::KeepsPromise(const QpView& qp, const QpSolution& out) {
+  // The stationarity residual G x + a - lambda_l + lambda_u + C^T lambda_r;
+  // feasibility and the multipliers' signs hold by construction.
+  auto residual = gradient_.head(n_);
+  residual = out.hz.head(n_) + qp.g - out.lambda_lower.head(n_) + out.lambda_upper.head(n_);
+  if (m_ > 0) residual.noalias() += qp.C.transpose() * out.lambda_rows.head(m_);
+  return residual.lpNorm<Eigen::Infinity>() <= options_.kkt_tolerance * (1.0 + qp.g.lpNorm<Eigen::Infinity>());
 }
 
 // ---------------------------------------------------------------------------

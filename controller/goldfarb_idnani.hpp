@@ -36,7 +36,13 @@
 // variables, its rows enter the factors, and the multipliers of that start
 // that are negative are dropped (rows), or their variable moved to its other
 // bound once and freed if that is wrong as well, until none is. The dual
-// method goes on from that dual-feasible point to the same optimum.
+// method goes on from that dual-feasible point to the same optimum. A guess
+// so wrong that this runs out of iterations is dropped for the cold start.
+//
+// The answer keeps a stated accuracy (GoldfarbIdnaniOptions): when it
+// misses it, a step or two of iterative refinement on the final active set
+// follow, and if the factors, updated many times, have drifted too far for
+// that, the final active set is factored afresh and refined again.
 //
 // All storage is sized at construction for at most (n, m); Solve takes any
 // problem up to that size (a QpView of blocks) and allocates nothing.
@@ -52,6 +58,9 @@ namespace nmpc {
 struct GoldfarbIdnaniOptions {
   int max_iterations = 400;       // active-set changes (adds, drops, fixings, freeings)
   double feasibility_tol = 1e-9;  // violation that counts as satisfied, relative to 1 + |b_c|
+  // The answer's promise: |G x + a - N u|_inf <= kkt_tolerance (1 + |a|_inf),
+  // with u >= 0 and every constraint within feasibility_tol.
+  double kkt_tolerance = 1e-10;
 };
 
 class GoldfarbIdnani {
@@ -81,6 +90,13 @@ class GoldfarbIdnani {
   int fixed_by_guess() const { return fixed_by_guess_; }
   int freed() const { return freed_; }
   int moved() const { return moved_; }
+  // Whether the last answer missed the accuracy promise and was finished
+  // from freshly factored constraints.
+  bool refactored() const { return refactored_; }
+  // Whether the warm start of the last solve ran out of iterations and the
+  // cold start was taken instead (each with max_iterations: a solve makes at
+  // most 2 max_iterations active-set changes, 3 with a refactoring).
+  bool restarted_cold() const { return restarted_cold_; }
 
  private:
   static constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -110,7 +126,13 @@ class GoldfarbIdnani {
   Blocking PartialStep() const;                // step 2(b): t_1
   double FullStep(const QpView& qp, int p) const;  // step 2(b): t_2
   QpStatus Finish(const QpView& qp, QpSolution* out, QpStatus status);
-
+  // An optimal answer that misses the accuracy promise is solved again
+  // from its own active set, freshly factored.
+  QpStatus Verified(const QpView& qp, QpSolution* out);
+  bool Refined(const QpView& qp, QpSolution* out);  // refinement steps until the promise holds; false: it does not
+  void RefineOnActiveSet(const QpView& qp);
+  QpStatus RestartCold(const QpView& qp, QpSolution* out);  // after a warm start ran out of iterations
+  bool KeepsPromise(const QpView& qp, const QpSolution& out);
 
   // Equality-constrained minimum on the current active set, and its multipliers.
   void MinimumOnActiveSet(const QpView& qp);
@@ -179,7 +201,10 @@ class GoldfarbIdnani {
   int fixed_by_guess_ = 0;
   int freed_ = 0;
   int moved_ = 0;
+  bool refactored_ = false;
+  bool restarted_cold_ = false;
   bool resolvable_ = false;  // the last solve ended optimal: Resolve may go on from it
+  std::vector<int> refactor_guess_;  // the active set a refactoring starts from
 };
 
 }  // namespace nmpc

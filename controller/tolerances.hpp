@@ -32,6 +32,12 @@ inline constexpr double kCholeskyPivot = 1e-12;
 // kCholeskyPivot: the same test, on the squared pivot.
 inline constexpr double kFreedPivot = kCholeskyPivot * kCholeskyPivot;
 
+// Goldfarb-Idnani: iterative refinement steps on the final active set when
+// the answer misses its accuracy promise. Each step gains the digits that
+// the factors' accuracy allows; two reach rounding level when the factors
+// are sound, and more would not rescue factors that are not.
+inline constexpr int kRefinementSteps = 2;
+
 // The SQP's l1 penalty 1/mu = |lambda|_inf + kPenaltyMargin: the paper's
 // mu = 1 / (|lambda*|_inf + 0.1), after Nocedal & Wright (18.35). The margin
 // keeps the penalty exact when the multipliers are zero.

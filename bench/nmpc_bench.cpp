@@ -14,6 +14,7 @@
 #include "controller/nmpc_controller.hpp"
 #include "controller/shooting.hpp"
 #include "controller/sqp.hpp"
+#include "plant/angle.hpp"
 #include "plant/physical_parameters.hpp"
 #include "plant/reference_plant.hpp"
 
@@ -181,7 +182,7 @@ void BM_ControlStepMidSwing(benchmark::State& state) {
       const State x = plant.state();
       const NmpcController before = ctl;
       const double u = ctl.Step(x[kP], x[kTheta]).u;
-      const double from_upright = std::abs(std::remainder(x[kTheta], 2.0 * M_PI));
+      const double from_upright = std::abs(WrapAngle(x[kTheta]));
       if (std::abs(u) >= NmpcConfig{}.u_max && from_upright > 0.8 && from_upright < 2.6)
         kept.push_back({before, x[kP], x[kTheta]});
       plant.Advance(NmpcConfig{}.sample_s, u);

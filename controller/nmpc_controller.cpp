@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "plant/angle.hpp"
+
 namespace nmpc {
 
 const char* ToString(Fallback f) {
@@ -117,7 +119,7 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
     // not belong to.
     has_gains_ = usable && config_.warm_start == WarmStart::kFeedback;
     for (int k = 0; k <= n && has_gains_; ++k)
-      has_gains_ = std::abs(std::remainder(sqp_.predicted()(kTheta, k), 2.0 * M_PI)) < config_.feedback_angle_rad;
+      has_gains_ = std::abs(WrapAngle(sqp_.predicted()(kTheta, k))) < config_.feedback_angle_rad;
     if (has_gains_) {
       sqp_.FeedbackGains(&gains_);
       planned_ = sqp_.predicted();

@@ -2,16 +2,8 @@
 
 #include <cmath>
 #include <limits>
-#include <numbers>
 
 namespace nmpc {
-
-double WrapAngle(double theta) {
-  constexpr double kTwoPi = 2.0 * std::numbers::pi;
-  double w = std::fmod(theta + std::numbers::pi, kTwoPi);
-  if (w <= 0.0) w += kTwoPi;  // fmod keeps the sign of its argument
-  return w - std::numbers::pi;
-}
 
 State StateEstimator::Update(double p, double theta, double dt) {
   const double span = dt > 0.0 ? dt : sample_s_;

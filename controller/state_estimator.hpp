@@ -6,6 +6,7 @@
 // too, so a measurement that wraps (or one that counts whole turns) gives no
 // velocity spike as long as |omega| Delta < pi.
 
+#include "plant/angle.hpp"  // WrapAngle, which Update applies
 #include "plant/cartpole_ode.hpp"
 
 namespace nmpc {
@@ -24,8 +25,5 @@ class StateEstimator {
   bool has_previous_ = false;
   double p_prev_ = 0.0, theta_prev_ = 0.0;
 };
-
-// theta mapped to (-pi, pi].
-double WrapAngle(double theta);
 
 }  // namespace nmpc

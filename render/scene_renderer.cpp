@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "plant/angle.hpp"
 #include "render/text_atlas.hpp"
 
 namespace nmpc {
@@ -202,8 +203,6 @@ Matrix4f Model(const Vector3f& centre, const Vector3f& scale, float angle_about_
   a.scale(scale);
   return a.matrix();
 }
-
-double WrapPi(double a) { return std::remainder(a, 2.0 * std::numbers::pi); }
 
 }  // namespace
 
@@ -426,7 +425,7 @@ void SceneRenderer::Draw(double t) {
     const std::u32string lines[5] = {
         [&] { std::string s = fmt::format("t  {:6.3f} s", t); return std::u32string(s.begin(), s.end()); }(),
         [&] { std::string s = fmt::format("p  {:+6.3f} m", st.p); return std::u32string(s.begin(), s.end()); }(),
-        [&] { std::string s = fmt::format("  {:+6.3f} rad", WrapPi(st.theta)); std::u32string u(s.begin(), s.end()); return U"\u03b8" + u; }(),
+        [&] { std::string s = fmt::format("  {:+6.3f} rad", WrapAngle(st.theta)); std::u32string u(s.begin(), s.end()); return U"\u03b8" + u; }(),
         [&] { std::string s = fmt::format("u  {:+6.3f}", st.u); return std::u32string(s.begin(), s.end()); }(),
         [&] { std::string s = fmt::format("solve {:5.2f} ms  {} SQP", st.solve_ms, st.sqp_iterations); return std::u32string(s.begin(), s.end()); }(),
     };
@@ -456,7 +455,7 @@ void SceneRenderer::Draw(double t) {
       bool first = true;
       for (const RecordedSample& s : r.samples) {
         if (s.t > t) break;
-        const double v = c == 0 ? s.p : c == 1 ? WrapPi(s.theta) : s.u;
+        const double v = c == 0 ? s.p : c == 1 ? WrapAngle(s.theta) : s.u;
         if (!first && std::abs(v - prev_v) < 0.9 * ranges[c]) g.Line(X(prev_t), Y(prev_v), X(s.t), Y(v), 2.0f, kSig[c]);
         prev_t = s.t;
         prev_v = v;

@@ -20,6 +20,7 @@ nmpc_add_test(physical_parameters_test SOURCES plant/physical_parameters_test.cp
 nmpc_add_test(cartpole_ode_test SOURCES plant/cartpole_ode_test.cpp LIBS plant LABELS unit)
 nmpc_add_test(reference_plant_test SOURCES plant/reference_plant_test.cpp LIBS plant LABELS unit)
 nmpc_add_test(encoder_test SOURCES plant/encoder_test.cpp LIBS plant LABELS unit)
+nmpc_add_test(angle_test SOURCES plant/angle_test.cpp LIBS plant_model LABELS unit)
 # The Bullet plant's tests carry the prefix "bullet." so that `ctest -R bullet` selects them.
 nmpc_add_test(bullet_plant_test SOURCES plant/bullet_plant_test.cpp LIBS plant LABELS bullet PREFIX bullet.)
 nmpc_add_test(all_finite_test SOURCES controller/all_finite_test.cpp LIBS controller LABELS unit)

@@ -35,14 +35,6 @@ TEST(StateEstimator, WrapsTheAngleWithoutVelocitySpikes) {
   EXPECT_NEAR(w.Update(0.0, WrapAngle(pi + 0.05))[kOmega], 0.1 / 0.025, 1e-9);
 }
 
-TEST(StateEstimator, WrapAngleRange) {
-  const double pi = std::numbers::pi;
-  EXPECT_DOUBLE_EQ(WrapAngle(pi), pi);
-  EXPECT_DOUBLE_EQ(WrapAngle(-pi), pi);
-  EXPECT_NEAR(WrapAngle(3.0 * pi + 0.1), -pi + 0.1, 1e-12);
-  EXPECT_NEAR(WrapAngle(-0.3), -0.3, 1e-15);
-}
-
 TEST(StateEstimator, BadSampleDoesNotPoisonTheNext) {
   StateEstimator est(0.025);
   est.Update(0.0, 0.0);

@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "bench/per_call.hpp"
@@ -28,7 +29,7 @@ struct Situation {
 };
 
 // Two consecutive measurements (the estimator differentiates them).
-Situation Hanging() { return {0.0, M_PI, 0.0, M_PI - 0.001}; }
+Situation Hanging() { return {0.0, std::numbers::pi, 0.0, std::numbers::pi - 0.001}; }
 Situation Swing() { return {0.30, 2.20, 0.36, 2.05}; }       // mid-swing, input saturated
 Situation Upright() { return {0.10, 0.10, 0.13, 0.14}; }     // upright after a push
 
@@ -138,7 +139,7 @@ void BM_ClosedLoopStep(benchmark::State& state) {
     Loop() : plant(DeriveLumpedConstants(PhysicalParameters{})),
              ctl(DeriveLumpedConstants(PhysicalParameters{}), NmpcConfig{}) {
       State x0;
-      x0 << 0.0, M_PI, 0.0, 0.0;
+      x0 << 0.0, std::numbers::pi, 0.0, 0.0;
       plant.Reset(x0);
     }
     ReferencePlant plant;
@@ -174,7 +175,7 @@ void BM_ControlStepMidSwing(benchmark::State& state) {
     const LumpedConstants constants = DeriveLumpedConstants(PhysicalParameters{});
     ReferencePlant plant(constants);
     State x0;
-    x0 << 0.0, M_PI, 0.0, 0.0;
+    x0 << 0.0, std::numbers::pi, 0.0, 0.0;
     plant.Reset(x0);
     NmpcController ctl(constants, NmpcConfig{});
     std::vector<Snapshot> kept;

@@ -1,6 +1,7 @@
 #include "controller/nmpc_config.hpp"
 
 #include <cmath>
+#include <numbers>
 
 #include <fmt/format.h>
 
@@ -19,7 +20,7 @@ std::string ValidateNmpcConfig(const NmpcConfig& c) {
   if (!finite_pos(c.slack_l1)) return "slack_l1 must be positive";
   if (!finite_pos(c.slack_l2)) return "slack_l2 must be positive";
   if (!(c.delay_compensation_s >= 0.0 && c.delay_compensation_s < c.sample_s)) return "delay_compensation_s outside [0, sample_s)";
-  if (!(c.feedback_angle_rad > 0.0 && c.feedback_angle_rad <= M_PI)) return "feedback_angle_rad outside (0, pi]";
+  if (!(c.feedback_angle_rad > 0.0 && c.feedback_angle_rad <= std::numbers::pi)) return "feedback_angle_rad outside (0, pi]";
   if (c.max_sqp_iterations < 1 || c.max_sqp_iterations > 1000) return "max_sqp_iterations outside [1, 1000]";
   if (!(c.kkt_tolerance >= 0.0) || !std::isfinite(c.kkt_tolerance)) return "kkt_tolerance must be >= 0";
   if (c.max_qp_iterations < 1) return "max_qp_iterations must be >= 1";

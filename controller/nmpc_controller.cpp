@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include "plant/angle.hpp"
@@ -38,8 +39,8 @@ NmpcController::NmpcController(const LumpedConstants& model_constants, const Nmp
   // They touch every page of the workspace and bind every library call, so
   // that the first real step is not a cold one (1.9 ms instead of ~0.6 on
   // this machine); Reset leaves nothing of them behind.
-  Step(0.0, M_PI);
-  Step(0.005, M_PI - 0.02);
+  Step(0.0, std::numbers::pi);
+  Step(0.005, std::numbers::pi - 0.02);
   Reset();
 }
 

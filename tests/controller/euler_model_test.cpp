@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "plant/physical_parameters.hpp"
@@ -146,7 +147,7 @@ TEST(EulerModel, StepTogetherIsEachStepToTheBit) {
 
 TEST(EulerModel, JacobiansAlongTogetherAreEachAlonesToTheBit) {
   const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), 0.025, 10);
-  const State states[4] = {State(0.1, 2.5, 1.1, -4.0), State(-0.3, 0.2, -0.5, 2.0), State(0.0, M_PI, 0.0, 0.0),
+  const State states[4] = {State(0.1, 2.5, 1.1, -4.0), State(-0.3, 0.2, -0.5, 2.0), State(0.0, std::numbers::pi, 0.0, 0.0),
                            State(0.6, -1.0, 2.0, 9.0)};
   const double u[4] = {-0.35, 0.5, 0.0, -0.5};
   Eigen::Matrix<double, EulerModel::kRecord, Eigen::Dynamic> entering[4];

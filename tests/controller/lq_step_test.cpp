@@ -9,6 +9,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <numbers>
 #include <limits>
 #include <random>
 
@@ -30,7 +31,7 @@ TEST(LqStep, IsTheCondensedQpsUnconstrainedMinimiser) {
     if (trial % 2) w.reference[kP] = 0.3 * U(rng);  // a cart set-point
     State x0;
     // Upright and balancing, then anywhere (swinging, hanging).
-    const double spread = trial < 10 ? 0.1 : M_PI;
+    const double spread = trial < 10 ? 0.1 : std::numbers::pi;
     x0 << 0.3 * U(rng), spread * U(rng), 1.0 * U(rng), 3.0 * U(rng);
     Eigen::VectorXd u(cfg.horizon);
     for (int k = 0; k < cfg.horizon; ++k) u[k] = 0.5 * U(rng);

@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <limits>
 #include <new>
+#include <numbers>
 
 #include "plant/physical_parameters.hpp"
 
@@ -47,7 +48,7 @@ TEST(NmpcController, ControlStepAllocatesNothing) {
   NmpcController ctl(Model(), NmpcConfig{});
   ctl.Reset();
   // Measurements along a plausible swing, plus bad ones.
-  const double samples[][2] = {{0.0, M_PI},  {0.01, 3.1}, {0.05, 2.9}, {0.1, 2.5},
+  const double samples[][2] = {{0.0, std::numbers::pi},  {0.01, 3.1}, {0.05, 2.9}, {0.1, 2.5},
                                {0.3, 1.5},   {0.6, 0.4},  {0.69, 0.1}, {0.5, 0.02},
                                {NAN, 0.0},   {0.2, INFINITY}, {0.1, 0.0}};
   long total = 0;
@@ -169,7 +170,7 @@ TEST(NmpcController, FeedbackWarmStartFollowsThePreviousPlan) {
 TEST(NmpcController, ResetLeavesNothingOfEarlierSteps) {
   // What the constructor's warm-up relies on: after Reset, a controller that
   // has run a swing and a balance commands exactly what a new one does.
-  const double frames[][2] = {{0.0, M_PI}, {0.01, 3.0}, {0.03, 2.7}, {0.1, 0.2}, {0.12, 0.18}};
+  const double frames[][2] = {{0.0, std::numbers::pi}, {0.01, 3.0}, {0.03, 2.7}, {0.1, 0.2}, {0.12, 0.18}};
   NmpcController used(Model(), NmpcConfig{});
   for (const auto& f : frames) used.Step(f[0], f[1]);
   used.Reset();

@@ -9,6 +9,7 @@
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -173,7 +174,7 @@ TEST(Shooting, RolloutCarriesTheAngleAsThePlainSubstepsWouldEvaluateIt) {
     }
     worst_state = std::max(worst_state, (ws.x.col(k + 1) - y).lpNorm<Eigen::Infinity>() / (1.0 + y.lpNorm<Eigen::Infinity>()));
   }
-  EXPECT_GT(std::abs(ws.x(kTheta, f.n) - f.x0[kTheta]), 2.0 * M_PI) << "the swing should pass a whole turn";
+  EXPECT_GT(std::abs(ws.x(kTheta, f.n) - f.x0[kTheta]), 2.0 * std::numbers::pi) << "the swing should pass a whole turn";
   EXPECT_LT(worst_angle, 1e-13);
   EXPECT_LT(worst_state, 1e-11);
 }

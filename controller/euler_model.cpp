@@ -278,4 +278,13 @@ void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateM
   chain.Write(A, B);
 }
 
+State EulerModel::Advance(const State& x, double u, double duration_s) const {
+  if (!(duration_s > 0.0)) return x;
+  const int steps = static_cast<int>(std::ceil(duration_s / delta_));
+  const double h = duration_s / steps;
+  State xi = x;
+  for (int i = 0; i < steps; ++i) xi += h * CartPoleRhs(constants_, xi, u);
+  return xi;
+}
+
 }  // namespace nmpc

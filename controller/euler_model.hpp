@@ -57,6 +57,13 @@ class EulerModel {
   // DenseSensitivities builds on. (Linearize rolls out first, then uses
   // JacobiansAlong.)
   void StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B) const;
+  // x advanced by duration_s >= 0 under u held, by explicit Euler on eq.
+  // (17) as written (CartPoleRhs, sin and cos at every step) in
+  // ceil(duration_s / delta) equal steps, none longer than delta: for a
+  // duration that is not a whole sample, such as the loop delay the
+  // controller predicts over. Over one whole sample it is Step but for the
+  // last bits. A duration of zero returns x.
+  State Advance(const State& x, double u, double duration_s) const;
 
   const LumpedConstants& constants() const { return constants_; }
   double sample_s() const { return sample_s_; }

@@ -68,10 +68,7 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
   if (config_.delay_compensation_s > 0.0 && x0.allFinite()) {
     // Predict over the loop delay with the command now on the motor.
     const double u_now = has_plan_ ? last_u_ : 0.0;
-    const double delta = config_.sample_s / config_.euler_substeps;
-    const int steps = static_cast<int>(std::ceil(config_.delay_compensation_s / delta));
-    const double h = config_.delay_compensation_s / steps;
-    for (int i = 0; i < steps; ++i) x0 += h * CartPoleRhs(model_.constants(), x0, u_now);
+    x0 = model_.Advance(x0, u_now, config_.delay_compensation_s);
   }
 
   // Warm start: the previous plan shifted by the samples elapsed, its last

@@ -177,5 +177,72 @@ TEST(EulerModel, JacobiansAlongTogetherAreEachAlonesToTheBit) {
   }
 }
 
+// x advanced over t by classical Runge-Kutta in n steps: the truth that
+// Advance's first-order steps converge to.
+State Rk4(const LumpedConstants& c, State x, double u, double t, int n) {
+  const double h = t / n;
+  for (int i = 0; i < n; ++i) {
+    const State k1 = CartPoleRhs(c, x, u);
+    const State k2 = CartPoleRhs(c, x + 0.5 * h * k1, u);
+    const State k3 = CartPoleRhs(c, x + 0.5 * h * k2, u);
+    const State k4 = CartPoleRhs(c, x + h * k3, u);
+    x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  return x;
+}
+
+TEST(EulerModel, AdvanceOverAWholeSampleIsStep) {
+  // Step's regrouped substeps and carried sines against Advance's plain
+  // ones: the same map, to the tolerance IsMExplicitEulerSubsteps allows.
+  const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
+  for (int substeps : {1, 3, 7, 10}) {
+    const EulerModel model(c, 0.025, substeps);
+    for (double omega : {-1.0, 12.0, -35.0}) {
+      State x;
+      x << 0.1, 3.0, 0.2, omega;
+      const State y = model.Advance(x, 0.3, model.sample_s());
+      EXPECT_LT((model.Step(x, 0.3) - y).lpNorm<Eigen::Infinity>(), 1e-15 * (1.0 + y.lpNorm<Eigen::Infinity>()))
+          << "M " << substeps << " omega " << omega;
+    }
+  }
+}
+
+TEST(EulerModel, AdvanceIsFirstOrderInTheStep) {
+  // Over 9 ms (not a whole substep at any M below) against a fine RK4: M =
+  // 10, 20, 40 give ceil(3.6), ceil(7.2), ceil(14.4) = 4, 8, 15 steps, and a
+  // first-order method's error falls as the steps' count rises (to within
+  // the next order's share, under 5 % here).
+  const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
+  const double t = 0.009;
+  const int substeps[3] = {10, 20, 40};
+  const double steps[3] = {4.0, 8.0, 15.0};
+  for (double omega : {0.5, -6.0, 15.0}) {
+    State x;
+    x << 0.1, 0.4, -0.3, omega;
+    const State truth = Rk4(c, x, -0.2, t, 9000);
+    double error[3];
+    for (int i = 0; i < 3; ++i) {
+      const EulerModel model(c, 0.025, substeps[i]);
+      error[i] = (model.Advance(x, -0.2, t) - truth).lpNorm<Eigen::Infinity>();
+    }
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(error[i] / error[i + 1], steps[i + 1] / steps[i], 0.05 * steps[i + 1] / steps[i])
+          << "omega " << omega << " M " << substeps[i];
+    }
+  }
+}
+
+TEST(EulerModel, AdvanceTakesEqualStepsNoLongerThanDelta) {
+  // 9 ms at delta = 2.5 ms: four steps of 2.25 ms, written out.
+  const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
+  const EulerModel model(c, 0.025, 10);
+  State x;
+  x << 0.1, 0.4, -0.3, 2.0;
+  State y = x;
+  for (int i = 0; i < 4; ++i) y += (0.009 / 4) * CartPoleRhs(c, y, 0.1);
+  EXPECT_TRUE(model.Advance(x, 0.1, 0.009) == y);
+  EXPECT_TRUE(model.Advance(x, 0.1, 0.0) == x);
+}
+
 }  // namespace
 }  // namespace nmpc

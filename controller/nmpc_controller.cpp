@@ -59,100 +59,119 @@ void NmpcController::Reset() {
 const ControlRecord& NmpcController::Step(double p_measured, double theta_measured,
                                           double dt) noexcept {
   const auto t_start = std::chrono::steady_clock::now();
-  const int n = config_.horizon;
-  ControlRecord& rec = record_;
-  rec = ControlRecord{};
+  record_ = ControlRecord{};
   ++counters_.steps;
 
-  State x0 = estimator_.Update(p_measured, theta_measured, dt);
-  if (config_.delay_compensation_s > 0.0 && x0.allFinite()) {
-    // Predict over the loop delay with the command now on the motor.
-    const double u_now = has_plan_ ? last_u_ : 0.0;
-    x0 = model_.Advance(x0, u_now, config_.delay_compensation_s);
-  }
+  // Estimate: x_0 by the finite differences (19), theta wrapped.
+  const State measured = estimator_.Update(p_measured, theta_measured, dt);
+  // Predict over the delay: x_0 as it will be when the command reaches the motor.
+  const State x0 = PredictOverDelay(measured);
+  record_.estimate = x0;
+  // Warm start: the previous plan shifted by the samples elapsed.
+  PrepareWarmStart(x0, dt);
+  // Solve: the SQP from the warm start; whether its plan can be used.
+  const bool usable = SolvePlan(x0);
+  // Track: the plan's LQR gains for the next warm start, while balancing.
+  KeepFeedbackGains(usable);
+  // Choose the command: the plan's first input, else the shifted plan's, else zero.
+  const double u = ChooseCommand(usable);
+  // Bound it: within [-u_max, u_max]; it stays on the motor until the next step.
+  record_.u = std::clamp(u, -config_.u_max, config_.u_max);
+  last_u_ = record_.u;
 
-  // Warm start: the previous plan shifted by the samples elapsed, its last
-  // input repeated; with WarmStart::kFeedback rolled out from the new
-  // estimate under the last plan's LQR gains, so that the predicted
-  // trajectory follows the last one instead of diverging from it.
-  if (has_plan_) {
-    const double ratio = dt > 0.0 ? dt / config_.sample_s : 1.0;
-    const int shift = std::clamp(static_cast<int>(std::lround(std::isfinite(ratio) ? ratio : 1.0)), 1, n);
-    if (config_.warm_start == WarmStart::kFeedback && has_gains_ && x0.allFinite()) {
-      sqp_.FeedbackStart(x0, plan_, shift, gains_, planned_, &shifted_);
-    } else {
-      for (int k = 0; k < n; ++k) shifted_[k] = plan_[std::min(k + shift, n - 1)];
-    }
-    shifted_[n] = plan_[n];
-    sqp_.ShiftWarmStart(shift);
-  } else {
+  record_.solve_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return record_;
+}
+
+State NmpcController::PredictOverDelay(const State& x0) const noexcept {
+  if (!(config_.delay_compensation_s > 0.0) || !x0.allFinite()) return x0;
+  const double u_now = has_plan_ ? last_u_ : 0.0;  // the command on the motor now
+  return model_.Advance(x0, u_now, config_.delay_compensation_s);
+}
+
+int NmpcController::SamplesElapsed(double dt) const noexcept {
+  const double ratio = dt > 0.0 ? dt / config_.sample_s : 1.0;
+  return std::clamp(static_cast<int>(std::lround(std::isfinite(ratio) ? ratio : 1.0)), 1, config_.horizon);
+}
+
+void NmpcController::PrepareWarmStart(const State& x0, double dt) noexcept {
+  if (!has_plan_) {
     shifted_.setZero();
     sqp_.ResetWarmStart();
+    return;
   }
-  if (!shifted_.allFinite()) shifted_.setZero();
-
-  rec.estimate = x0;
-  bool usable = false;
-  if (x0.allFinite()) {
-    plan_ = shifted_;
-    const SqpResult r = sqp_.Solve(x0, &plan_);
-    rec.sqp_iterations = r.iterations;
-    rec.qp_iterations = r.qp_iterations;
-    rec.status = r.status;
-    rec.cost = r.objective;
-    rec.max_violation = r.max_violation;
-    rec.kkt_residual = r.kkt_residual;
-    if (r.status == SqpStatus::kQpFailed) ++counters_.qp_failures;
-    if (r.status == SqpStatus::kNonFinite) ++counters_.non_finite;
-    // A failed QP after accepted steps still leaves a plan better than the
-    // warm start; only a plan the solver never improved counts as a fallback.
-    const bool failed = r.status == SqpStatus::kNonFinite ||
-                        (r.status == SqpStatus::kQpFailed && r.accepted_steps == 0);
-    usable = !failed && plan_.allFinite() && std::isfinite(r.objective);
-    // The gains and states the next warm start follows: only in the
-    // balancing regime (the whole plan within feedback_angle_rad of
-    // upright), where the linearisation along the plan describes its
-    // neighbours; a swing-up's plan, clipped and far from converged, is not
-    // worth tracking. None after a failure, whose fallback plan they would
-    // not belong to.
-    has_gains_ = usable && config_.warm_start == WarmStart::kFeedback;
-    for (int k = 0; k <= n && has_gains_; ++k)
-      has_gains_ = std::abs(WrapAngle(sqp_.predicted()(kTheta, k))) < config_.feedback_angle_rad;
-    if (has_gains_) {
-      sqp_.FeedbackGains(&gains_);
-      planned_ = sqp_.predicted();
-    }
+  // The inputs shifted, the last one repeated; with WarmStart::kFeedback
+  // rolled out from the new estimate under the last plan's LQR gains, so
+  // that the predicted trajectory follows the last one instead of
+  // diverging from it.
+  const int n = config_.horizon;
+  const int shift = SamplesElapsed(dt);
+  if (config_.warm_start == WarmStart::kFeedback && has_gains_ && x0.allFinite()) {
+    sqp_.FeedbackStart(x0, plan_, shift, gains_, planned_, &shifted_);
   } else {
-    rec.status = SqpStatus::kNonFinite;
+    for (int k = 0; k < n; ++k) shifted_[k] = plan_[std::min(k + shift, n - 1)];
+  }
+  shifted_[n] = plan_[n];
+  sqp_.ShiftWarmStart(shift);
+  if (!shifted_.allFinite()) shifted_.setZero();
+}
+
+bool NmpcController::SolvePlan(const State& x0) noexcept {
+  if (!x0.allFinite()) {
+    record_.status = SqpStatus::kNonFinite;
     ++counters_.non_finite;
-    has_gains_ = false;
+    return false;
   }
+  plan_ = shifted_;
+  const SqpResult r = sqp_.Solve(x0, &plan_);
+  record_.sqp_iterations = r.iterations;
+  record_.qp_iterations = r.qp_iterations;
+  record_.status = r.status;
+  record_.cost = r.objective;
+  record_.max_violation = r.max_violation;
+  record_.kkt_residual = r.kkt_residual;
+  if (r.status == SqpStatus::kQpFailed) ++counters_.qp_failures;
+  if (r.status == SqpStatus::kNonFinite) ++counters_.non_finite;
+  // A failed QP after accepted steps still leaves a plan better than the
+  // warm start; only a plan the solver never improved counts as a fallback.
+  const bool failed = r.status == SqpStatus::kNonFinite ||
+                      (r.status == SqpStatus::kQpFailed && r.accepted_steps == 0);
+  return !failed && plan_.allFinite() && std::isfinite(r.objective);
+}
 
-  if (!usable) {
-    if (has_plan_ && shifted_.allFinite()) {
-      plan_ = shifted_;
-      rec.fallback = Fallback::kShiftedPlan;
-      ++counters_.fallbacks_to_shifted_plan;
-    } else {
-      plan_.setZero();
-      rec.fallback = Fallback::kZero;
-      ++counters_.fallbacks_to_zero;
-    }
-  }
+void NmpcController::KeepFeedbackGains(bool usable) noexcept {
+  // Only in the balancing regime (the whole plan within feedback_angle_rad
+  // of upright), where the linearisation along the plan describes its
+  // neighbours; a swing-up's plan, clipped and far from converged, is not
+  // worth tracking. None after a failure, whose fallback plan they would
+  // not belong to.
+  has_gains_ = usable && config_.warm_start == WarmStart::kFeedback;
+  for (int k = 0; k <= config_.horizon && has_gains_; ++k)
+    has_gains_ = std::abs(WrapAngle(sqp_.predicted()(kTheta, k))) < config_.feedback_angle_rad;
+  if (!has_gains_) return;
+  sqp_.FeedbackGains(&gains_);
+  planned_ = sqp_.predicted();
+}
+
+double NmpcController::ChooseCommand(bool usable) noexcept {
+  if (!usable) FallBack(has_plan_ && shifted_.allFinite() ? Fallback::kShiftedPlan : Fallback::kZero);
   has_plan_ = true;
+  // Finite by the checks above; zero if it were not, so that the command
+  // is finite whatever happened.
+  if (!std::isfinite(plan_[0])) FallBack(Fallback::kZero);
+  return plan_[0];
+}
 
-  double u = plan_[0];
-  if (!std::isfinite(u)) {
-    u = 0.0;
+void NmpcController::FallBack(Fallback to) noexcept {
+  record_.fallback = to;
+  if (to == Fallback::kShiftedPlan) {
+    plan_ = shifted_;
+    ++counters_.fallbacks_to_shifted_plan;
+  } else {
     plan_.setZero();
-    rec.fallback = Fallback::kZero;
     ++counters_.fallbacks_to_zero;
   }
-  rec.u = std::clamp(u, -config_.u_max, config_.u_max);
-  last_u_ = rec.u;
-  rec.solve_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  return rec;
 }
 
 }  // namespace nmpc

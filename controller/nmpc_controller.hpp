@@ -70,6 +70,15 @@ class NmpcController {
   const Sqp& sqp() const { return sqp_; }
 
  private:
+  // Step's phases, in the order it calls them.
+  State PredictOverDelay(const State& x0) const noexcept;
+  int SamplesElapsed(double dt) const noexcept;  // the warm start's shift, in [1, N]
+  void PrepareWarmStart(const State& x0, double dt) noexcept;
+  bool SolvePlan(const State& x0) noexcept;
+  void KeepFeedbackGains(bool usable) noexcept;
+  double ChooseCommand(bool usable) noexcept;
+  void FallBack(Fallback to) noexcept;  // the plan and record of a fallback, counted
+
   NmpcConfig config_;
   EulerModel model_;
   Sqp sqp_;

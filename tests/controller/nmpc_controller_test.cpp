@@ -19,6 +19,10 @@ namespace {
 std::atomic<long> g_allocations{0};
 }
 
+// The replacements pair malloc with free; GCC, inlining a delete into its
+// caller, sees free() applied to what "operator new" returned and warns.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -38,6 +42,7 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 namespace nmpc {
 namespace {
@@ -91,6 +96,45 @@ TEST(NmpcController, ControlStepAllocatesNothing) {
   const long before = g_allocations.load();
   std::vector<double> v(10);
   EXPECT_GT(g_allocations.load() - before, 0);
+}
+
+TEST(NmpcController, ControlStepAllocatesNothingOnItsOtherPaths) {
+  // The phases the test above does not reach: the prediction over a loop
+  // delay, lost frames (the warm start shifted by two samples), and the
+  // fallback to zero when there is no plan to shift.
+  NmpcConfig c;
+  c.delay_compensation_s = 0.009;
+  NmpcController ctl(Model(), c);
+  const EulerModel model(Model(), c.sample_s, c.euler_substeps);
+  long total = 0;
+  int lost = 0, zero = 0, shifted = 0;
+  auto step = [&](double p, double th, double dt) {
+    const long before = g_allocations.load();
+    const ControlRecord& r = ctl.Step(p, th, dt);
+    total += g_allocations.load() - before;
+    EXPECT_TRUE(std::isfinite(r.u));
+    zero += r.fallback == Fallback::kZero;
+    shifted += r.fallback == Fallback::kShiftedPlan;
+    return r.u;
+  };
+  ctl.Reset();
+  step(NAN, 0.0, 0.0);  // no plan yet: zero
+  ctl.Reset();
+  State x;
+  x << 0.02, 0.05, 0.0, 0.0;
+  for (int k = 0; k < 40; ++k) {
+    const double u = step(x[kP], x[kTheta], k % 5 == 4 ? 2.0 * c.sample_s : 0.0);
+    x = model.Step(x, u);
+    if (k % 5 == 3) {  // the next frame is lost: the pendulum moves on under the same command
+      x = model.Step(x, u);
+      ++lost;
+    }
+  }
+  step(0.1, NAN, 0.0);  // a plan to shift
+  EXPECT_EQ(total, 0) << "heap allocations inside Step()";
+  EXPECT_EQ(zero, 1);
+  EXPECT_EQ(shifted, 1);
+  EXPECT_GT(lost, 0);
 }
 
 TEST(NmpcController, CommandIsFiniteAndBoundedWhateverTheInput) {

@@ -53,7 +53,7 @@ class EulerModel {
   void JacobiansAlongTogether(int count, const double* const* entering, const double* u, StateMatrix* const* A,
                               State* const* B) const;
   // Step and its Jacobians chained substep by substep: the independent
-  // reference that JacobiansAlong is tested against, and what
+  // reference that JacobiansAlong is tested against, and what the tests'
   // DenseSensitivities builds on. (Linearize rolls out first, then uses
   // JacobiansAlong.)
   void StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B) const;

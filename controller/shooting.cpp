@@ -194,23 +194,6 @@ void LinearizeAlong(const EulerModel& model, const CostWeights& w,
   Condense(w, u, ws, hessian, position_sensitivity);
 }
 
-Eigen::MatrixXd DenseSensitivities(const EulerModel& model, const State& x0,
-                                   const Eigen::VectorXd& u) {
-  const int n = static_cast<int>(u.size());
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(4 * n, n);
-  State x = x0;
-  for (int k = 0; k < n; ++k) {
-    State next, b;
-    StateMatrix a;
-    model.StepWithJacobians(x, u[k], &next, &a, &b);
-    // x_{k+1}: d/du_j = A_k dx_k/du_j for j < k, and B_k for j = k.
-    for (int j = 0; j < k; ++j) S.block<4, 1>(4 * k, j) = a * S.block<4, 1>(4 * (k - 1), j);
-    S.block<4, 1>(4 * k, k) = b;
-    x = next;
-  }
-  return S;
-}
-
 bool RiccatiRecursion(const ShootingWorkspace& ws, const CostWeights& w, const double* u,
                       std::vector<Eigen::RowVector4d>* gains, double* feedforward) {
   // P_N = Q, p_N = Q e_N; for k = N-1..0, with P, p those of k+1:

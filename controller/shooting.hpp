@@ -109,10 +109,4 @@ void LqrGains(const ShootingWorkspace& ws, const CostWeights& w, std::vector<Eig
 bool RiccatiRecursion(const ShootingWorkspace& ws, const CostWeights& w, const double* u,
                       std::vector<Eigen::RowVector4d>* gains, double* feedforward);
 
-// The full sensitivity matrix S (4N x N): block (k-1, j) = d x_k / d u_j, by the
-// chain rule (14) written out densely. For tests and reference solvers; it
-// allocates and is not on the control path.
-Eigen::MatrixXd DenseSensitivities(const EulerModel& model, const State& x0,
-                                   const Eigen::VectorXd& u);
-
 }  // namespace nmpc

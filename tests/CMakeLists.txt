@@ -25,13 +25,14 @@ nmpc_add_test(angle_test SOURCES plant/angle_test.cpp LIBS plant_model LABELS un
 nmpc_add_test(bullet_plant_test SOURCES plant/bullet_plant_test.cpp LIBS plant LABELS bullet PREFIX bullet.)
 nmpc_add_test(all_finite_test SOURCES controller/all_finite_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(euler_model_test SOURCES controller/euler_model_test.cpp LIBS controller LABELS unit)
-nmpc_add_test(shooting_test SOURCES controller/shooting_test.cpp LIBS controller LABELS unit)
+nmpc_add_test(shooting_test SOURCES controller/shooting_test.cpp controller/dense_sensitivities.cpp
+  LIBS controller LABELS unit)
 nmpc_add_test(lq_step_test SOURCES controller/lq_step_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_test SOURCES controller/goldfarb_idnani_test.cpp controller/qp_test_support.cpp
   LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_warm_start_test SOURCES controller/goldfarb_idnani_warm_start_test.cpp controller/qp_test_support.cpp
   LIBS controller LABELS unit)
-nmpc_add_test(sqp_test SOURCES controller/sqp_test.cpp controller/ipopt_reference.cpp
+nmpc_add_test(sqp_test SOURCES controller/sqp_test.cpp controller/ipopt_reference.cpp controller/dense_sensitivities.cpp
               LIBS controller PkgConfig::IPOPT LABELS unit)
 nmpc_add_test(state_estimator_test SOURCES controller/state_estimator_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(nmpc_controller_test SOURCES controller/nmpc_controller_test.cpp LIBS controller LABELS unit)

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "controller/shooting.hpp"
+#include "tests/controller/dense_sensitivities.hpp"
 
 namespace nmpc {
 namespace {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "plant/physical_parameters.hpp"
+#include "tests/controller/dense_sensitivities.hpp"
 
 namespace nmpc {
 namespace {

@@ -6,21 +6,26 @@
 
 namespace nmpc {
 namespace {
+// The angle increment h = delta omega up to which AdvanceAngle's series
+// reach rounding level: to h^8 up to kShortSeries (|omega| = 10 rad/s at
+// delta = 2.5 ms; the next terms below 3e-20), to h^12 up to kLongSeries
+// (40 rad/s; below 1e-22). Beyond, the library's sin and cos.
+constexpr double kShortSeries = 0.025;
+constexpr double kLongSeries = 0.1;
+
 // (sin, cos) of theta_new from those of theta_old. The increment is the
 // difference of the two stored angles, not delta omega, so that the pair
 // follows the rounded angle the state holds, not the unrounded sum.
 inline void AdvanceAngle(double theta_old, double theta_new, double* s, double* c) {
   const double h = theta_new - theta_old;
-  if (std::abs(h) > 0.1) {  // beyond the series' range (|omega| > 40 rad/s)
+  if (std::abs(h) > kLongSeries) {
     *s = std::sin(theta_new);
     *c = std::cos(theta_new);
     return;
   }
   // Taylor series, grouped by powers h^2, h^4, h^8 (Estrin): the rollout is
   // a chain of dependent substeps, so the series' latency counts, not its
-  // flops. Up to |h| = 0.025 (|omega| = 10 rad/s) to h^7 and h^8, whose next
-  // terms are below 3e-20; beyond, to h^11 and h^12 (below 1e-22 for
-  // |h| <= 0.1).
+  // flops.
   // The coefficients are the reciprocal factorials, multiplied: a division
   // by 6 would cost three times the latency of a product, and several per
   // substep queue on the one divider (the substep's 1 / d needs it too).
@@ -28,7 +33,7 @@ inline void AdvanceAngle(double theta_old, double theta_new, double* s, double* 
   constexpr double k4 = 1.0 / 24.0, k6 = 1.0 / 720.0, k8 = 1.0 / 40320.0, k10 = 1.0 / 3628800.0, k12 = 1.0 / 479001600.0;
   const double h2 = h * h, h4 = h2 * h2;
   double sin_h, cos_h_minus_1;
-  if (std::abs(h) <= 0.025) {
+  if (std::abs(h) <= kShortSeries) {
     sin_h = h * ((1.0 - h2 * k3) + h4 * (k5 - h2 * k7));
     cos_h_minus_1 = h2 * ((-0.5 + h2 * k4) + h4 * (-k6 + h2 * k8));
   } else {

@@ -6,12 +6,24 @@
 #include <fmt/format.h>
 
 namespace nmpc {
+namespace {
+// Sanity bounds on the sizes, each far beyond any real-time use.
+constexpr int kMaxHorizon = 1000;        // the dense QP: 8 MB for its N x N Hessian alone
+constexpr int kMaxSubsteps = 10000;      // a rollout's N M substeps would take milliseconds alone
+constexpr int kMaxSqpIterations = 1000;  // "until converged": the KKT test stops it long before
+constexpr int kMaxLineSearchSteps = 60;  // each halves the step: 2^-60 is below a double's resolution
+// Armijo's constant must stay below 1/2 for a full Newton step to pass the
+// sufficient-decrease test near the solution.
+constexpr double kMaxArmijoC1 = 0.5;
+}  // namespace
 
 std::string ValidateNmpcConfig(const NmpcConfig& c) {
   auto finite_pos = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (c.horizon < 1 || c.horizon > 1000) return fmt::format("horizon {} outside [1, 1000]", c.horizon);
+  if (c.horizon < 1 || c.horizon > kMaxHorizon)
+    return fmt::format("horizon {} outside [1, {}]", c.horizon, kMaxHorizon);
   if (!finite_pos(c.sample_s)) return "sample_s must be positive";
-  if (c.euler_substeps < 1 || c.euler_substeps > 10000) return "euler_substeps outside [1, 10000]";
+  if (c.euler_substeps < 1 || c.euler_substeps > kMaxSubsteps)
+    return fmt::format("euler_substeps outside [1, {}]", kMaxSubsteps);
   for (double qi : c.q)
     if (!std::isfinite(qi) || qi < 0.0) return "Q weights must be finite and >= 0";
   if (!finite_pos(c.r)) return "R must be positive (it makes the Gauss-Newton Hessian definite)";
@@ -21,11 +33,14 @@ std::string ValidateNmpcConfig(const NmpcConfig& c) {
   if (!finite_pos(c.slack_l2)) return "slack_l2 must be positive";
   if (!(c.delay_compensation_s >= 0.0 && c.delay_compensation_s < c.sample_s)) return "delay_compensation_s outside [0, sample_s)";
   if (!(c.feedback_angle_rad > 0.0 && c.feedback_angle_rad <= std::numbers::pi)) return "feedback_angle_rad outside (0, pi]";
-  if (c.max_sqp_iterations < 1 || c.max_sqp_iterations > 1000) return "max_sqp_iterations outside [1, 1000]";
+  if (c.max_sqp_iterations < 1 || c.max_sqp_iterations > kMaxSqpIterations)
+    return fmt::format("max_sqp_iterations outside [1, {}]", kMaxSqpIterations);
   if (!(c.kkt_tolerance >= 0.0) || !std::isfinite(c.kkt_tolerance)) return "kkt_tolerance must be >= 0";
   if (c.max_qp_iterations < 1) return "max_qp_iterations must be >= 1";
-  if (c.max_line_search_steps < 1 || c.max_line_search_steps > 60) return "max_line_search_steps outside [1, 60]";
-  if (!(c.armijo_c1 > 0.0 && c.armijo_c1 < 0.5)) return "armijo_c1 must lie in (0, 0.5)";
+  if (c.max_line_search_steps < 1 || c.max_line_search_steps > kMaxLineSearchSteps)
+    return fmt::format("max_line_search_steps outside [1, {}]", kMaxLineSearchSteps);
+  if (!(c.armijo_c1 > 0.0 && c.armijo_c1 < kMaxArmijoC1))
+    return fmt::format("armijo_c1 must lie in (0, {})", kMaxArmijoC1);
   return {};
 }
 

@@ -189,8 +189,8 @@ namespace {
 // one per lane of the Eigen array T: the update of SubstepChain, entry by
 // entry and lane by lane, with the substep's partial derivatives computed
 // for all lanes by the same vector operations. (SubstepChain vectorises
-// across the columns and leaves the partials scalar: for one sample it is
-// the faster, for the 60 four at a time it took 6.5 us, the lanes 4.5.)
+// across the columns and leaves the partials scalar: the faster for one
+// sample, the slower for several, docs/controller.md.)
 template <class T>
 struct LaneChain {
   T e[4][4];  // [row p, theta, v, omega][column theta, v, omega, u]

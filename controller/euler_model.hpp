@@ -6,8 +6,9 @@
 // sin(theta) and cos(theta) are advanced through the substeps by angle
 // addition, the increment's sine and cosine by their Taylor series
 // (|omega delta| is a few hundredths of a radian; truncated at rounding
-// level): the library's sincos at every substep was a third of a rollout's
-// time. A step evaluates them once, or takes them from the caller (SinCos),
+// level), a few multiply-adds where the library's sin and cos would be a
+// large share of each substep (docs/controller.md). A step evaluates them
+// once, or takes them from the caller (SinCos),
 // which a rollout carries from sample to sample. The result differs from the
 // plain substeps in the last bits only (tests/controller/euler_model_test.cpp).
 

@@ -10,9 +10,9 @@
 // the forward recursion, with the gains and feedforward of the Riccati
 // recursion (RiccatiRecursion in shooting.hpp, shared with the warm start's
 // LqrGains).
-// O(N n^3) flops (~4 us at N = 60) against the Cholesky factorisation's
-// N^3 / 3 (~16 us). The SQP uses it when the QP's warm start predicts that
-// nothing but the slack's bound is active, and keeps the result only if it
+// O(N n^3) flops against the Cholesky factorisation's N^3 / 3 (timings in
+// docs/controller.md). The SQP uses it when the QP's warm start predicts
+// that nothing but the slack's bound is active, and keeps the result only if it
 // satisfies every bound and row; otherwise Goldfarb-Idnani solves the QP.
 // Sized at construction; Solve allocates nothing.
 

@@ -37,8 +37,8 @@ NmpcController::NmpcController(const LumpedConstants& model_constants, const Nmp
       planned_(Trajectory::Zero(4, config.horizon + 1)) {
   // Warm-up: two control steps of a swing from hanging at rest, then Reset.
   // They touch every page of the workspace and bind every library call, so
-  // that the first real step is not a cold one (1.9 ms instead of ~0.6 on
-  // this machine); Reset leaves nothing of them behind.
+  // that the first real step does not pay for first-touch page faults and
+  // symbol binding (docs/controller.md); Reset leaves nothing of them behind.
   Step(0.0, std::numbers::pi);
   Step(0.005, std::numbers::pi - 0.02);
   Reset();

@@ -82,7 +82,7 @@ void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
                Eigen::Ref<Eigen::MatrixXd> hessian, Eigen::Ref<Eigen::MatrixXd> position_sensitivity) {
   // The rollout first, then the Jacobians along its records: the same
   // operations as chaining them substep by substep (the same values to the
-  // bit), but the Jacobians no longer wait on the rollout's dependent chain.
+  // bit), but the Jacobians do not wait on the rollout's dependent chain.
   Rollout(model, w, x0, u, &ws->x, &ws->substeps);
   LinearizeAlong(model, w, u, ws, hessian, position_sensitivity);
 }
@@ -115,13 +115,13 @@ void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, 
   //
   // G is kept by state component (four contiguous arrays over j), so that a
   // step is vector arithmetic across the columns j (Eigen's 4 x 4 product
-  // per column was vectorised within the column only). A's column for p is
+  // of one column vectorises within the column only). A's column for p is
   // e_p (Write): its products are left out, 8 N^2 multiply-adds in all
-  // instead of 10 N^2. The sums keep the order of the product and dot
-  // product this replaced, ((a0 g0 + a1 g1) + a2 g2) + a3 g3 and
-  // (g_p b_p + g_v b_v) + (g_theta b_theta + g_omega b_omega), and
-  // 0 g_p + x = x, so the results are the same to the bit (up to the sign
-  // of a zero). LinearizeAlong 12.2 -> 11.3 us.
+  // instead of 10 N^2. The sums run in a fixed order,
+  // ((a0 g0 + a1 g1) + a2 g2) + a3 g3 and
+  // (g_p b_p + g_v b_v) + (g_theta b_theta + g_omega b_omega), where
+  // 1 g_p = g_p and 0 g_p + x = x: leaving the column out changes no bit
+  // (up to the sign of a zero).
   auto& G = ws->forward_sensitivity;  // N x 4, rows 0..i used at step i
   double* __restrict gp = G.col(kP).data();
   double* __restrict gt = G.col(kTheta).data();
@@ -174,8 +174,8 @@ void LinearizeAlong(const EulerModel& model, const CostWeights& w,
   const int n = ws->horizon;
   const int m = model.substeps();
   double cost = 0.0;
-  // The samples' Jacobians four at a time, in vector lanes (7.1 -> 4.5 us
-  // for the 60).
+  // The samples' Jacobians four at a time, in vector lanes: their chains
+  // through the substeps are independent, so each operation serves four.
   constexpr int kTogether = EulerModel::kMaxTogether;
   for (int k = 0; k < n; k += kTogether) {
     const int count = std::min(kTogether, n - k);

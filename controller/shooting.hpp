@@ -84,8 +84,8 @@ void LinearizeAlong(const EulerModel& model, const CostWeights& w,
 // and the position sensitivities' lower triangle with the diagonal; the
 // strictly upper triangle is not (p_k does not depend on u_j, j >= k) and
 // must hold zeros already, as InitNmpcQp leaves a QP's block and as
-// ws->position_sensitivity holds them from construction (zeroing them on
-// every linearisation was 1-2 % of a swing step).
+// ws->position_sensitivity holds them from construction, so that no
+// linearisation spends time zeroing them.
 void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws,
                Eigen::Ref<Eigen::MatrixXd> hessian, Eigen::Ref<Eigen::MatrixXd> position_sensitivity);

@@ -6,8 +6,9 @@
 // sin(theta) and cos(theta) are advanced through the substeps by angle
 // addition, the increment's sine and cosine by their Taylor series
 // (|omega delta| is a few hundredths of a radian; truncated at rounding
-// level): the library's sincos at every substep was a third of a rollout's
-// time. A step evaluates them once, or takes them from the caller (SinCos),
+// level), a few multiply-adds where the library's sin and cos would be a
+// large share of each substep (docs/controller.md). A step evaluates them
+// once, or takes them from the caller (SinCos),
 // which a rollout carries from sample to sample. The result differs from the
 // plain substeps in the last bits only (tests/controller/euler_model_test.cpp).
 
@@ -53,10 +54,17 @@ class EulerModel {
   void JacobiansAlongTogether(int count, const double* const* entering, const double* u, StateMatrix* const* A,
                               State* const* B) const;
   // Step and its Jacobians chained substep by substep: the independent
-  // reference that JacobiansAlong is tested against, and what
+  // reference that JacobiansAlong is tested against, and what the tests'
   // DenseSensitivities builds on. (Linearize rolls out first, then uses
   // JacobiansAlong.)
   void StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B) const;
+  // x advanced by duration_s >= 0 under u held, by explicit Euler on eq.
+  // (17) as written (CartPoleRhs, sin and cos at every step) in
+  // ceil(duration_s / delta) equal steps, none longer than delta: for a
+  // duration that is not a whole sample, such as the loop delay the
+  // controller predicts over. Over one whole sample it is Step but for the
+  // last bits. A duration of zero returns x.
+  State Advance(const State& x, double u, double duration_s) const;
 
   const LumpedConstants& constants() const { return constants_; }
   double sample_s() const { return sample_s_; }

@@ -42,9 +42,9 @@ struct RhsPartials {
 // Eigen array that holds several states lane by lane: element-wise the same
 // operations in the same order, so that each lane is the double result to
 // the bit. CartPoleRhsJacobians takes its entries from here, and the
-// controller's Jacobian chains use them directly (no 4 x 4 matrix). Always
-// inlined (GCC had called it and returned the eight arrays through memory:
-// the linearisation's 60 Jacobians took 4.9 us instead of 4.5).
+// controller's Jacobian chains use them directly (no 4 x 4 matrix). Must
+// inline: it is the inner loop of those chains, and as a call it returns the
+// eight results through memory (figures in docs/model.md).
 template <class T>
 RhsPartials<T> CartPoleRhsPartials(const LumpedConstants& c, const T& v, const T& w, const T& s, const T& co,
                                    const T& u);

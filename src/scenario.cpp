@@ -202,7 +202,7 @@ Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& s
     k.delay_compensation_s = r.Number("delay_compensation_s", k.delay_compensation_s, Range{0.0, 1.0, false, true});
     k.warm_start = r.Choice("warm_start", "feedback", {"feedback", "shift"}) == "shift" ? WarmStart::kShift
                                                                                       : WarmStart::kFeedback;
-    k.feedback_angle_rad = r.Number("feedback_angle_rad", k.feedback_angle_rad, Range{0.0, M_PI, true, false});
+    k.feedback_angle_rad = r.Number("feedback_angle_rad", k.feedback_angle_rad, Range{0.0, std::numbers::pi, true, false});
     k.max_sqp_iterations = r.Integer("max_sqp_iterations", k.max_sqp_iterations, 1, 1000);
     k.kkt_tolerance = r.Number("kkt_tolerance", k.kkt_tolerance, Range::NonNegative());
     k.max_qp_iterations = r.Integer("max_qp_iterations", k.max_qp_iterations, 1, 100000);

@@ -1,7 +1,13 @@
 #include "src/run_scenario.hpp"
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
-#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -22,7 +28,15 @@
 namespace nmpc {
 namespace fs = std::filesystem;
 
+std::string PlotScript() { return std::string(NMPC_SOURCE_DIR) + "/scripts/plot_run.py"; }
+
 namespace {
+
+// Debian's interpreter, which python3-matplotlib belongs to, even when
+// another python3 comes first on PATH.
+std::string Python() {
+  return fs::exists("/usr/bin/python3") ? std::string("/usr/bin/python3") : std::string("python3");
+}
 
 std::unique_ptr<Plant> MakePlant(const Scenario& sc) {
   if (sc.plant_model == "bullet") {
@@ -45,6 +59,45 @@ std::unique_ptr<Plant> MakePlant(const Scenario& sc) {
   return std::make_unique<ReferencePlant>(DeriveLumpedConstants(sc.plant_parameters));
 }
 
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// Draws response.png and timing.png into `dir`: the interpreter runs
+// scripts/plot_run.py with the folder as its argument (no shell between, so
+// any path is passed as it is), its output into dir/plot.log, which is
+// removed when it succeeds. Throws std::runtime_error with that output when
+// the interpreter cannot be started or does not exit with status 0.
+void DrawFigures(const fs::path& dir) {
+  const std::string python = Python(), script = PlotScript(), folder = dir.string();
+  const fs::path log = dir / "plot.log";
+  posix_spawn_file_actions_t actions;
+  if (posix_spawn_file_actions_init(&actions) != 0) throw std::runtime_error("figures: posix_spawn_file_actions_init failed");
+  int err = posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (err == 0) err = posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  std::string arg0 = python, arg1 = script, arg2 = folder;
+  char* argv[] = {arg0.data(), arg1.data(), arg2.data(), nullptr};
+  pid_t pid = 0;
+  if (err == 0) err = posix_spawnp(&pid, python.c_str(), &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (err != 0) {
+    throw std::runtime_error(fmt::format("figures failed: cannot run {} {} ({})", python, script, std::strerror(err)));
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) throw std::runtime_error(fmt::format("figures: waitpid failed ({})", std::strerror(errno)));
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+    fs::remove(log);
+    return;
+  }
+  const std::string how = WIFEXITED(status)     ? fmt::format("exit status {}", WEXITSTATUS(status))
+                          : WIFSIGNALED(status) ? fmt::format("killed by signal {}", WTERMSIG(status))
+                                                : std::string("stopped");
+  throw std::runtime_error(fmt::format("figures failed (scripts/plot_run.py, {}):\n{}", how, Slurp(log)));
+}
+
 fs::path TemporaryBeside(const fs::path& target) {
   std::random_device rd;
   const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
@@ -52,14 +105,6 @@ fs::path TemporaryBeside(const fs::path& target) {
 }
 
 }  // namespace
-
-// Debian's interpreter, which python3-matplotlib belongs to, even when
-// another python3 comes first on PATH.
-std::string Python() {
-  return fs::exists("/usr/bin/python3") ? std::string("/usr/bin/python3") : std::string("python3");
-}
-
-std::string PlotScript() { return std::string(NMPC_SOURCE_DIR) + "/scripts/plot_run.py"; }
 
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
                        const RunExtras& extras) {
@@ -104,16 +149,7 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
     std::ofstream(tmp / "scenario.yaml") << ResolvedScenarioYaml(sc);
     fs::copy_file(sc.parameters_file, tmp / "parameters.yaml");
     std::ofstream(tmp / "summary.json") << outcome.summary.dump(2) << "\n";
-    if (extras.figures) {
-      const std::string cmd = fmt::format("{} '{}' '{}' > '{}' 2>&1", Python(), PlotScript(), tmp.string(),
-                                          (tmp / "plot.log").string());
-      if (std::system(cmd.c_str()) != 0) {
-        std::ifstream in(tmp / "plot.log");
-        const std::string output((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-        throw std::runtime_error("figures failed (scripts/plot_run.py):\n" + output);
-      }
-      fs::remove(tmp / "plot.log");
-    }
+    if (extras.figures) DrawFigures(tmp);
     if (extras.after_write) extras.after_write(tmp.string(), outcome);
     if (fs::exists(target)) fs::remove_all(target);
     fs::rename(tmp, target);

@@ -148,4 +148,19 @@ TEST(TestbenchCli, RunFolderHasEverythingItPromises) {
   EXPECT_EQ(png.substr(1, 3), "PNG");
 }
 
+// The plotting script gets the run folder as an argument of its own, not
+// through a shell: quotes, spaces and $(...) in the path reach it as they are.
+TEST(TestbenchCli, FiguresAreDrawnWhateverTheFolderIsCalled) {
+  const fs::path dir = Scratch("odd_name") / "it's a $(run) `x`";
+  fs::create_directories(dir);
+  std::string quoted = "'";
+  for (char c : (dir / "run").string()) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  quoted += "'";
+  const Result r = RunTestbench("run scenarios/tip_disturbance.yaml --set duration_s=1 --out " + quoted);
+  ASSERT_LE(r.code, 1) << r.output;
+  EXPECT_EQ(Slurp(dir / "run" / "response.png").substr(1, 3), "PNG") << r.output;
+  EXPECT_EQ(Slurp(dir / "run" / "timing.png").substr(1, 3), "PNG") << r.output;
+  EXPECT_FALSE(fs::exists(dir / "run" / "plot.log"));
+}
+
 }  // namespace

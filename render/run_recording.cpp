@@ -9,9 +9,10 @@
 #include <map>
 #include <numbers>
 #include <sstream>
-#include <stdexcept>
 
 #include <fmt/format.h>
+
+#include "render/gl_context.hpp"
 
 namespace nmpc {
 namespace {
@@ -32,7 +33,7 @@ double ParseNumber(const std::string& s, const std::string& file, int line) {
   double v = 0.0;
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   if (r.ec != std::errc() || r.ptr != s.data() + s.size()) {
-    throw std::runtime_error(fmt::format("{}:{}: '{}' is not a number", file, line, s));
+    throw RenderError(fmt::format("{}:{}: '{}' is not a number", file, line, s));
   }
   return v;
 }
@@ -45,10 +46,10 @@ struct Csv {
 
 Csv ReadCsv(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
+  if (!in) throw RenderError(path + ": cannot open");
   Csv csv;
   std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(path + ":1: empty file");
+  if (!std::getline(in, line)) throw RenderError(path + ":1: empty file");
   const std::vector<std::string> head = SplitCsv(line);
   for (size_t i = 0; i < head.size(); ++i) csv.columns[head[i]] = i;
   int n = 1;
@@ -57,7 +58,7 @@ Csv ReadCsv(const std::string& path) {
     if (line.empty()) continue;
     std::vector<std::string> cells = SplitCsv(line);
     if (cells.size() != head.size()) {
-      throw std::runtime_error(fmt::format("{}:{}: {} fields, the header has {}", path, n, cells.size(), head.size()));
+      throw RenderError(fmt::format("{}:{}: {} fields, the header has {}", path, n, cells.size(), head.size()));
     }
     csv.rows.push_back(std::move(cells));
     csv.lines.push_back(n);
@@ -67,7 +68,7 @@ Csv ReadCsv(const std::string& path) {
 
 size_t Column(const Csv& c, const std::string& name, const std::string& path) {
   const auto it = c.columns.find(name);
-  if (it == c.columns.end()) throw std::runtime_error(fmt::format("{}:1: no column '{}'", path, name));
+  if (it == c.columns.end()) throw RenderError(fmt::format("{}:1: no column '{}'", path, name));
   return it->second;
 }
 
@@ -103,11 +104,11 @@ RunRecording LoadRunRecording(const std::string& dir) {
     s.u = ParseNumber(row[cu], log_path, log.lines[i]);
     s.sqp_iterations = static_cast<int>(ParseNumber(row[cit], log_path, log.lines[i]));
     if (!r.samples.empty() && !(s.t > r.samples.back().t)) {
-      throw std::runtime_error(fmt::format("{}:{}: time does not increase", log_path, log.lines[i]));
+      throw RenderError(fmt::format("{}:{}: time does not increase", log_path, log.lines[i]));
     }
     r.samples.push_back(std::move(s));
   }
-  if (r.samples.size() < 2) throw std::runtime_error(log_path + ": fewer than two samples");
+  if (r.samples.size() < 2) throw RenderError(log_path + ": fewer than two samples");
   r.sample_s = r.samples[1].t - r.samples[0].t;
 
   // Solve times (wall clock) and horizons are optional extras.

@@ -37,7 +37,7 @@ struct RunRecording {
 };
 
 // Reads RUN_DIR/{log.csv, horizon.csv (optional), scenario.yaml, parameters.yaml}.
-// Throws std::runtime_error naming the file and line on malformed input.
+// Throws RenderError naming the file and line on malformed input.
 RunRecording LoadRunRecording(const std::string& run_dir);
 
 // The state at time t, linearly interpolated between samples (theta is not

@@ -24,5 +24,9 @@ target_link_libraries(testbench_core
   PUBLIC controller plant nlohmann_json::nlohmann_json
   PRIVATE nmpc_warnings)
 
+# The program's side: exit statuses for what ends a command (core and render).
+add_library(testbench_cli exit_status.cpp)
+target_link_libraries(testbench_cli PUBLIC testbench_core render PRIVATE nmpc_warnings)
+
 add_executable(testbench testbench_main.cpp)
-target_link_libraries(testbench PRIVATE testbench_core render CLI11::CLI11 nmpc_warnings)
+target_link_libraries(testbench PRIVATE testbench_cli CLI11::CLI11 nmpc_warnings)

@@ -1,13 +1,15 @@
 #include "src/run_report.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <stdexcept>
+#include <cstring>
 
 #include <fmt/format.h>
 
 #include "controller/state_estimator.hpp"
+#include "plant/input_error.hpp"
 #include "src/build_commit.hpp"
 
 namespace nmpc {
@@ -20,6 +22,12 @@ double Percentile(std::vector<double> v, double q) {
   const size_t i = static_cast<size_t>(std::floor(pos));
   const size_t j = std::min(i + 1, v.size() - 1);
   return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
+}
+
+// The run folder's files are where --out puts them: failing to write one is
+// the user's to put right (a full disk, a folder without permission).
+[[noreturn]] void CannotWrite(const std::string& path) {
+  throw InputError({path, 0, 0}, fmt::format("cannot write ({})", std::strerror(errno)));
 }
 
 }  // namespace
@@ -129,7 +137,7 @@ nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass) 
 
 void WriteLogCsv(const std::string& path, const std::vector<LoopSample>& log) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) throw std::runtime_error("cannot write " + path);
+  if (!f) CannotWrite(path);
   fmt::print(f,
              "t,p,theta,v,omega,p_meas,theta_meas,p_est,theta_est,v_est,omega_est,u,u_applied,"
              "set_point,compute_delay_s,loop_delay_s,frame_lost,command_lost,watchdog,"
@@ -147,24 +155,24 @@ void WriteLogCsv(const std::string& path, const std::vector<LoopSample>& log) {
                c.sqp_iterations, c.qp_iterations, s.controlled ? ToString(c.status) : "no_frame",
                ToString(c.fallback), c.cost, c.max_violation);
   }
-  if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path);
+  if (std::fclose(f) != 0) CannotWrite(path);
 }
 
 void WriteTimingCsv(const std::string& path, const std::vector<LoopSample>& log) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) throw std::runtime_error("cannot write " + path);
+  if (!f) CannotWrite(path);
   fmt::print(f, "t,solve_time_s,cost_eval_time_s,sqp_iterations,deadline_miss\n");
   for (const LoopSample& s : log) {
     if (!s.controlled) continue;
     fmt::print(f, "{:.17g},{:.9g},{:.9g},{},{}\n", s.t, s.control.solve_time_s, s.cost_eval_time_s,
                s.control.sqp_iterations, s.deadline_miss ? 1 : 0);
   }
-  if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path);
+  if (std::fclose(f) != 0) CannotWrite(path);
 }
 
 void WriteHorizonCsv(const std::string& path, const std::vector<LoopSample>& log) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) throw std::runtime_error("cannot write " + path);
+  if (!f) CannotWrite(path);
   size_t n = 0;
   for (const LoopSample& s : log) n = std::max(n, s.predicted_p.size());
   fmt::print(f, "t");
@@ -178,7 +186,7 @@ void WriteHorizonCsv(const std::string& path, const std::vector<LoopSample>& log
     for (double v : s.predicted_theta) fmt::print(f, ",{:.9g}", v);
     fmt::print(f, "\n");
   }
-  if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path);
+  if (std::fclose(f) != 0) CannotWrite(path);
 }
 
 }  // namespace nmpc

@@ -67,8 +67,8 @@ std::string Slurp(const fs::path& path) {
 // Draws response.png and timing.png into `dir`: the interpreter runs
 // scripts/plot_run.py with the folder as its argument (no shell between, so
 // any path is passed as it is), its output into dir/plot.log, which is
-// removed when it succeeds. Throws std::runtime_error with that output when
-// the interpreter cannot be started or does not exit with status 0.
+// removed when it succeeds. Throws ToolError with that output when the
+// interpreter cannot be started or does not exit with status 0.
 void DrawFigures(const fs::path& dir) {
   const std::string python = Python(), script = PlotScript(), folder = dir.string();
   const fs::path log = dir / "plot.log";
@@ -82,7 +82,7 @@ void DrawFigures(const fs::path& dir) {
   if (err == 0) err = posix_spawnp(&pid, python.c_str(), &actions, nullptr, argv, environ);
   posix_spawn_file_actions_destroy(&actions);
   if (err != 0) {
-    throw std::runtime_error(fmt::format("figures failed: cannot run {} {} ({})", python, script, std::strerror(err)));
+    throw ToolError(fmt::format("figures failed: cannot run {} {} ({})", python, script, std::strerror(err)));
   }
   int status = 0;
   while (waitpid(pid, &status, 0) < 0) {
@@ -95,7 +95,7 @@ void DrawFigures(const fs::path& dir) {
   const std::string how = WIFEXITED(status)     ? fmt::format("exit status {}", WEXITSTATUS(status))
                           : WIFSIGNALED(status) ? fmt::format("killed by signal {}", WTERMSIG(status))
                                                 : std::string("stopped");
-  throw std::runtime_error(fmt::format("figures failed (scripts/plot_run.py, {}):\n{}", how, Slurp(log)));
+  throw ToolError(fmt::format("figures failed (scripts/plot_run.py, {}):\n{}", how, Slurp(log)));
 }
 
 fs::path TemporaryBeside(const fs::path& target) {
@@ -138,10 +138,16 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
       {"qp_failures", controller.counters().qp_failures},
       {"non_finite", controller.counters().non_finite}};
 
+  // A folder that cannot be made or written is the user's to put right
+  // (--out names it): InputError, located at the folder.
   const fs::path target(out_dir);
-  if (target.has_parent_path()) fs::create_directories(target.parent_path());
   const fs::path tmp = TemporaryBeside(target);
-  fs::create_directories(tmp);
+  try {
+    if (target.has_parent_path()) fs::create_directories(target.parent_path());
+    fs::create_directories(tmp);
+  } catch (const fs::filesystem_error& e) {
+    throw InputError({out_dir, 0, 0}, "cannot create the run folder: " + e.code().message());
+  }
   try {
     WriteLogCsv((tmp / "log.csv").string(), log);
     WriteTimingCsv((tmp / "timing.csv").string(), log);
@@ -153,6 +159,10 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
     if (extras.after_write) extras.after_write(tmp.string(), outcome);
     if (fs::exists(target)) fs::remove_all(target);
     fs::rename(tmp, target);
+  } catch (const fs::filesystem_error& e) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw InputError({out_dir, 0, 0}, "cannot write the run folder: " + e.code().message());
   } catch (...) {
     std::error_code ec;
     fs::remove_all(tmp, ec);

@@ -4,6 +4,7 @@
 // interrupted or failed run never leaves a half-written folder behind.
 
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,12 @@
 #include "src/scenario.hpp"
 
 namespace nmpc {
+
+// A program the run calls cannot be started or fails: the figures'
+// interpreter (python3 with matplotlib). The message has its output.
+struct ToolError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 struct RunOutcome {
   bool pass = false;
@@ -27,6 +34,9 @@ struct RunExtras {
   std::function<void(const std::string& dir, const RunOutcome&)> after_write;
 };
 
+// Throws InputError when the run folder cannot be made or written, ToolError
+// when the figures cannot be drawn, and whatever `extras.after_write` throws;
+// no folder is left behind then.
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
                        const RunExtras& extras = {});
 

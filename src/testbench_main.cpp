@@ -1,6 +1,6 @@
 // testbench: runs NMPC scenarios against simulated plants.
 //   testbench run FILE [--out DIR] [--set key.path=value ...] [--no-figures]
-// Exit status: 0 every expectation holds, 1 one fails, 2 bad input.
+// Exit status: src/exit_status.hpp.
 
 #include <unistd.h>
 
@@ -14,13 +14,14 @@
 
 #include "plant/input_error.hpp"
 #include "render/render_video.hpp"
+#include "src/exit_status.hpp"
 #include "src/run_scenario.hpp"
 #include "src/scenario.hpp"
 
 namespace {
 
-constexpr int kExitFail = 1;
-constexpr int kExitBadInput = 2;
+using nmpc::kExitBadInput;
+using nmpc::kExitFail;
 
 void DrawProgress(double fraction) {
   constexpr int kWidth = 40;
@@ -63,13 +64,7 @@ int Run(const RunArgs& a, const VideoArgs& v) {
     }
     sets.push_back({s.substr(0, eq), s.substr(eq + 1)});
   }
-  nmpc::Scenario sc;
-  try {
-    sc = nmpc::LoadScenario(a.file, sets);
-  } catch (const nmpc::InputError& e) {
-    fmt::print(stderr, "{}\n", e.what());
-    return kExitBadInput;
-  }
+  const nmpc::Scenario sc = nmpc::LoadScenario(a.file, sets);
   const std::string out = a.out.empty() ? (std::filesystem::path("runs") / sc.name).string() : a.out;
   const bool tty = isatty(fileno(stderr)) != 0;
   fmt::print(stderr, "testbench: {} on the {} plant, {} s\n", sc.name, sc.plant_model, sc.duration_s);
@@ -89,7 +84,7 @@ int Run(const RunArgs& a, const VideoArgs& v) {
                e["limit"].get<double>(), e["pass"].get<bool>() ? "ok" : "FAIL");
   }
   fmt::print("{}: {} -> {}\n", r.pass ? "PASS" : "FAIL", sc.name, r.out_dir);
-  return r.pass ? 0 : kExitFail;
+  return r.pass ? nmpc::kExitPass : kExitFail;
 }
 
 int Render(const std::string& dir, std::string out, const VideoArgs& v) {
@@ -100,14 +95,16 @@ int Render(const std::string& dir, std::string out, const VideoArgs& v) {
              nmpc::VideoFrameCount(rec, v.fps), v.width, v.height);
   nmpc::RenderVideo(rec, out, VideoOptionsFrom(v, tty));
   fmt::print("{}\n", out);
-  return 0;
+  return nmpc::kExitPass;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"testbench: NMPC of a cart-pole pendulum against simulated plants.\n"
-               "Exit status: 0 every expectation holds, 1 one fails, 2 bad input."};
+               "Exit status: 0 every expectation holds, 1 one fails, 2 bad input (a scenario,\n"
+               "parameter file, option or run folder that is wrong, an output folder that cannot\n"
+               "be written, python3/matplotlib or OSMesa missing), 3 internal error (a bug)."};
   app.require_subcommand(1);
   RunArgs args;
   CLI::App* run = app.add_subcommand("run", "Run one scenario file and write a run folder");
@@ -137,15 +134,10 @@ int main(int argc, char** argv) {
   try {
     if (*run) return Run(args, video);
     if (*render) return Render(render_dir, render_out, video);
-  } catch (const nmpc::RenderError& e) {
-    fmt::print(stderr, "testbench: {}\n", e.what());
-    return kExitBadInput;
-  } catch (const nmpc::InputError& e) {
-    fmt::print(stderr, "{}\n", e.what());
-    return kExitBadInput;
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "testbench: error: {}\n", e.what());
-    return kExitBadInput;
+  } catch (...) {
+    const nmpc::ErrorReport report = nmpc::ReportError(std::current_exception());
+    fmt::print(stderr, "{}\n", report.message);
+    return report.status;
   }
-  return 0;
+  return nmpc::kExitPass;
 }

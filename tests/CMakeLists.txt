@@ -39,7 +39,7 @@ nmpc_add_test(closed_loop_bullet_test SOURCES src/closed_loop_bullet_test.cpp LI
               LABELS "closed_loop;bullet" PREFIX bullet.)
 nmpc_add_test(scenario_test SOURCES src/scenario_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(sim_link_test SOURCES src/sim_link_test.cpp LIBS testbench_core LABELS unit)
-nmpc_add_test(testbench_cli_test SOURCES src/testbench_cli_test.cpp LIBS testbench_core LABELS cli)
+nmpc_add_test(testbench_cli_test SOURCES src/testbench_cli_test.cpp LIBS testbench_cli LABELS cli)
 target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(testbench_cli_test testbench)
 

@@ -1,4 +1,4 @@
-// The testbench program as a user meets it: exit status 0/1/2, precise
+// The testbench program as a user meets it: exit status 0/1/2/3, precise
 // messages for bad files (each file in tests/scenarios/bad/ states the
 // message it must produce on its first line), no run folder on bad input,
 // and byte-identical logs for the same scenario and seed.
@@ -11,7 +11,14 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <new>
+#include <stdexcept>
 #include <string>
+
+#include "plant/input_error.hpp"
+#include "render/gl_context.hpp"
+#include "src/exit_status.hpp"
+#include "src/run_scenario.hpp"
 
 namespace {
 
@@ -53,6 +60,51 @@ TEST(TestbenchCli, HelpExitsZero) {
   const Result r = RunTestbench("run --help");
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.output.find("--set"), std::string::npos);
+}
+
+TEST(TestbenchCli, HelpStatesTheExitStatuses) {
+  const Result r = RunTestbench("--help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.output.find("2 bad input"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("3 internal error"), std::string::npos) << r.output;
+}
+
+// Bad input is what the user can put right; any other exception is the
+// program's fault. No command-line input honestly provokes the latter, so
+// the mapping is checked directly.
+TEST(TestbenchCli, ExceptionsMapToBadInputOrInternalError) {
+  struct Case {
+    std::exception_ptr error;
+    int status;
+    const char* message;
+  } cases[] = {
+      {std::make_exception_ptr(nmpc::InputError({"s.yaml", 3, 7}, "unknown key 'x'")), 2, "s.yaml:3:7: unknown key 'x'"},
+      {std::make_exception_ptr(nmpc::RenderError("render: no OpenGL 4.5 core context")), 2,
+       "testbench: render: no OpenGL 4.5 core context"},
+      {std::make_exception_ptr(nmpc::ToolError("figures failed (scripts/plot_run.py, exit status 1):\nNo module")), 2,
+       "testbench: error: figures failed (scripts/plot_run.py, exit status 1):\nNo module"},
+      {std::make_exception_ptr(std::logic_error("vector::_M_range_check")), 3,
+       "testbench: internal error: vector::_M_range_check"},
+      {std::make_exception_ptr(std::bad_alloc()), 3, "testbench: internal error: std::bad_alloc"},
+      {std::make_exception_ptr(42), 3, "testbench: internal error: an exception of unknown type"},
+  };
+  for (const Case& c : cases) {
+    const nmpc::ErrorReport r = nmpc::ReportError(c.error);
+    EXPECT_EQ(r.status, c.status) << c.message;
+    EXPECT_EQ(r.message, c.message);
+  }
+}
+
+// --out under a regular file: no folder can be made there. That is the
+// user's input, exit 2, with the folder named.
+TEST(TestbenchCli, RunFolderThatCannotBeMadeIsBadInput) {
+  const fs::path dir = Scratch("unwritable");
+  std::ofstream(dir / "file") << "not a folder\n";
+  const std::string out = (dir / "file" / "run").string();
+  const Result r = RunTestbench("run scenarios/reference_swing_up.yaml --no-figures --set duration_s=0.1 --out " + out);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find(out + ": cannot create the run folder: Not a directory"), std::string::npos) << r.output;
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
 }
 
 TEST(TestbenchCli, BadFilesGiveFileLineColumnExitTwoAndNoRunFolder) {

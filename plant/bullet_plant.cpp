@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "plant/lumped_constants.hpp"
 
@@ -97,6 +98,15 @@ double BulletPlant::MechanicalEnergy() const {
   return kinetic + potential + drive;
 }
 
+void BulletPlant::AddDisturbance(const Disturbance& d) {
+  const bool finite = std::isfinite(d.start_s) && std::isfinite(d.duration_s) && std::isfinite(d.force_N) &&
+                      std::isfinite(d.angle_rad);
+  if (!finite || d.duration_s < 0.0 || d.force_N < 0.0 || (d.sign != 1 && d.sign != -1)) {
+    throw std::invalid_argument("BulletPlant::AddDisturbance: not finite, negative, or a sign other than +1, -1");
+  }
+  disturbances_.push_back(d);
+}
+
 void BulletPlant::Advance(double dt, double u) {
   if (!(dt > 0.0)) return;
   // Whole physics steps, the last one shortened to land exactly on t + dt.
@@ -154,12 +164,12 @@ void BulletPlant::Step(double h, double u) {
   for (const Disturbance& dist : disturbances_) {
     if (t_ < dist.start_s || t_ >= dist.start_s + dist.duration_s) continue;
     if (dist.where == Disturbance::Where::kCart) {
-      body_->addJointTorque(kCart, dist.force_N * (dist.direction_rad >= 0.0 ? 1.0 : -1.0));
+      body_->addJointTorque(kCart, dist.force_N * dist.sign);
     } else {
       // A force at the tip is the same force at the COM plus the torque of
       // its offset: on the joint coordinate, tau = (tip - com) x F along -y.
-      const double fx = dist.force_N * std::cos(dist.direction_rad);
-      const double fz = dist.force_N * std::sin(dist.direction_rad);
+      const double fx = dist.force_N * std::cos(dist.angle_rad);
+      const double fz = dist.force_N * std::sin(dist.angle_rad);
       const double arm = p_.pendulum.rod_length_m - com_;
       const double th = x[kTheta];
       // tip - com = arm * (-sin th, 0, cos th); moment about -y of that offset.

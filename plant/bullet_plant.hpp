@@ -40,8 +40,9 @@ struct Disturbance {
   enum class Where { kTip, kCart } where = Where::kTip;
   double start_s = 0.0;
   double duration_s = 0.0;
-  double force_N = 0.0;       // magnitude
-  double direction_rad = 0.0;  // in the x-z plane from +x towards +z (tip); sign along x (cart)
+  double force_N = 0.0;    // magnitude, >= 0
+  double angle_rad = 0.0;  // kTip: direction in the x-z plane, from +x towards +z
+  int sign = 1;            // kCart: along the rail, +1 towards +x, -1 towards -x
 };
 
 class BulletPlant final : public Plant {
@@ -58,7 +59,9 @@ class BulletPlant final : public Plant {
   double time() const override { return t_; }
   double cart_encoder_position() const override;  // r * motor shaft angle
 
-  void AddDisturbance(const Disturbance& d) { disturbances_.push_back(d); }
+  // Throws std::invalid_argument unless the times and force are finite, the
+  // force and duration >= 0 and the sign is +1 or -1.
+  void AddDisturbance(const Disturbance& d);
 
   // Drive-train state, for tests and logs.
   double motor_current_A() const { return current_; }

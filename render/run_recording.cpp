@@ -72,6 +72,22 @@ size_t Column(const Csv& c, const std::string& name, const std::string& path) {
   return it->second;
 }
 
+// An event's key, or `fallback` when it is absent; a value of the wrong type
+// is a malformed run folder.
+double Number(const YAML::Node& map, const char* key, double fallback, const std::string& file) {
+  if (!map.IsMap() || !map[key]) return fallback;
+  try {
+    return map[key].as<double>();
+  } catch (const YAML::Exception&) {
+    throw RenderError(fmt::format("{}:{}: '{}' is not a number", file, map[key].Mark().line + 1, key));
+  }
+}
+std::string Text(const YAML::Node& map, const char* key, const std::string& fallback, const std::string& file) {
+  if (!map.IsMap() || !map[key]) return fallback;
+  if (!map[key].IsScalar()) throw RenderError(fmt::format("{}:{}: '{}' is not a string", file, map[key].Mark().line + 1, key));
+  return map[key].Scalar();
+}
+
 double Lookup(const YAML::Node& root, const char* section, const char* key, double fallback) {
   if (root && root.IsMap() && root[section] && root[section][key]) {
     try {
@@ -154,14 +170,22 @@ RunRecording LoadRunRecording(const std::string& dir) {
   r.end_stop_m = Lookup(params, "rail", "end_stop_m", r.end_stop_m);
   r.pulley_radius_m = Lookup(params, "drive", "pulley_radius_m", r.pulley_radius_m);
   if (scenario && scenario["events"] && scenario["events"].IsSequence()) {
+    const std::string where = dir + "/scenario.yaml";
     for (const YAML::Node& e : scenario["events"]) {
-      const std::string type = e["type"] ? e["type"].as<std::string>() : "";
+      const std::string type = Text(e, "type", "", where);
       if (type != "tip_impulse" && type != "cart_push") continue;
       DisturbanceWindow w;
-      w.start_s = e["t_s"].as<double>();
-      w.end_s = w.start_s + e["duration_s"].as<double>();
+      w.start_s = Number(e, "t_s", 0.0, where);
+      w.end_s = w.start_s + Number(e, "duration_s", 0.0, where);
       w.at_tip = type == "tip_impulse";
-      w.direction_rad = (e["direction_deg"] ? e["direction_deg"].as<double>() : 0.0) * std::numbers::pi / 180.0;
+      const double deg = Number(e, "direction_deg", 0.0, where);
+      if (w.at_tip) {
+        w.angle_rad = deg * std::numbers::pi / 180.0;
+      } else if (e["towards"]) {
+        w.sign = Text(e, "towards", "+x", where) == "-x" ? -1 : 1;
+      } else {
+        w.sign = std::cos(deg * std::numbers::pi / 180.0) >= 0.0 ? 1 : -1;  // direction_deg, as the scenario accepts
+      }
       r.disturbances.push_back(w);
     }
   }

@@ -21,7 +21,8 @@ struct RecordedSample {
 struct DisturbanceWindow {
   double start_s = 0.0, end_s = 0.0;
   bool at_tip = true;
-  double direction_rad = 0.0;  // tip: in the x-z plane; cart: 0 (+x) or pi (-x)
+  double angle_rad = 0.0;  // at the tip: direction in the x-z plane, from +x towards +z
+  int sign = 1;            // on the cart: +1 towards +x, -1 towards -x
 };
 
 struct RunRecording {

@@ -382,7 +382,9 @@ void SceneRenderer::Draw(double t) {
   for (const DisturbanceWindow& d : r.disturbances) {
     if (t < d.start_s || t >= d.end_s + 0.15) continue;  // held a little so that it is seen
     const Vector3f at = d.at_tip ? tip : Vector3f(p, 0.0f, -0.02f);
-    const Vector3f dir(std::cos(static_cast<float>(d.direction_rad)), 0.0f, std::sin(static_cast<float>(d.direction_rad)));
+    const Vector3f dir = d.at_tip ? Vector3f(std::cos(static_cast<float>(d.angle_rad)), 0.0f,
+                                             std::sin(static_cast<float>(d.angle_rad)))
+                                  : Vector3f(static_cast<float>(d.sign), 0.0f, 0.0f);
     const float len = 0.16f;
     const Vector3f centre = at - dir * (0.5f * len + 0.04f) + Vector3f(0, -0.06f, 0);
     const float ang = std::atan2(dir.x(), dir.z());

@@ -11,6 +11,7 @@ add_custom_target(nmpc_build_commit
   VERBATIM)
 add_library(testbench_core
   scenario.cpp
+  scenario_events.cpp
   sim_link.cpp
   closed_loop.cpp
   run_report.cpp

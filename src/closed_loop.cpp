@@ -5,6 +5,8 @@
 #include <limits>
 #include <random>
 
+#include "src/scenario_events.hpp"
+
 namespace nmpc {
 namespace {
 
@@ -83,27 +85,29 @@ std::vector<LoopSample> RunClosedLoop(Plant& plant, EncoderPair& encoders,
                    [](const ScenarioEvent& a, const ScenarioEvent& b) { return a.t_s < b.t_s; });
   size_t next_event = 0;
   double set_point = 0.0;
+  // The device's and the controller's events; disturbances are the plant's,
+  // handed to it before the run.
+  struct LoopEffects final : EventEffects {
+    Device& device;
+    NmpcController& controller;
+    double& set_point;
+    LoopEffects(Device& d, NmpcController& c, double& s) : device(d), controller(c), set_point(s) {}
+    void SetSensorNoise(bool on, double p_counts, double theta_counts) override {
+      device.SetNoise(on, p_counts, theta_counts);
+    }
+    void GlitchEncoder(bool cart_axis, int counts) override { device.Glitch(cart_axis, counts); }
+    void MoveSetPoint(double p_m) override {
+      set_point = p_m;
+      controller.set_set_point(p_m);
+    }
+  } effects(device, controller, set_point);
   double last_frame_t = -1.0;
 
   for (long k = 0; k < steps; ++k) {
     const double t_k = static_cast<double>(k) * dt;
     // Events due at this sample act before the device samples.
     while (next_event < events.size() && events[next_event].t_s <= t_k + 1e-12) {
-      const ScenarioEvent& e = events[next_event++];
-      switch (e.kind) {
-        case ScenarioEvent::Kind::kSensorNoise:
-          device.SetNoise(e.enabled, e.p_noise_counts, e.theta_noise_counts);
-          break;
-        case ScenarioEvent::Kind::kEncoderGlitch:
-          device.Glitch(e.axis_cart, e.counts);
-          break;
-        case ScenarioEvent::Kind::kSetPoint:
-          set_point = e.p_m;
-          controller.set_set_point(set_point);
-          break;
-        default:
-          break;  // disturbances are scheduled in the plant
-      }
+      Dispatch(events[next_event++], effects);
     }
 
     LoopSample s;

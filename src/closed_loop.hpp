@@ -47,7 +47,9 @@ struct LoopOptions {
   LinkConfig link;
   double watchdog_timeout_s = 0.1;
   std::uint64_t seed = 1;
-  std::vector<ScenarioEvent> events;  // sensor, glitch and set-point events (disturbances act in the plant)
+  // Dispatched at the first sample at or after their t_s; disturbances are
+  // the plant's (handed to it before the run) and do nothing here.
+  std::vector<ScenarioEvent> events;
   double sensor_noise_p_counts = 0.0;  // initial noise, standard deviation in counts
   double sensor_noise_theta_counts = 0.0;
 };

@@ -6,12 +6,10 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <numbers>
 #include <random>
 
 #include <fmt/format.h>
@@ -20,6 +18,7 @@
 #include "plant/lumped_constants.hpp"
 #include "plant/reference_plant.hpp"
 #include "src/run_report.hpp"
+#include "src/scenario_events.hpp"
 
 #ifndef NMPC_SOURCE_DIR
 #define NMPC_SOURCE_DIR "."
@@ -43,17 +42,13 @@ std::unique_ptr<Plant> MakePlant(const Scenario& sc) {
     BulletPlantOptions o;
     o.physics_rate_hz = sc.physics_rate_hz;
     auto plant = std::make_unique<BulletPlant>(sc.plant_parameters, o);
-    for (const ScenarioEvent& e : sc.events) {
-      if (e.kind != ScenarioEvent::Kind::kTipImpulse && e.kind != ScenarioEvent::Kind::kCartPush) continue;
-      Disturbance d;
-      d.where = e.kind == ScenarioEvent::Kind::kTipImpulse ? Disturbance::Where::kTip : Disturbance::Where::kCart;
-      d.start_s = e.t_s;
-      d.duration_s = e.duration_s;
-      d.force_N = e.force_N;
-      d.direction_rad = e.direction_deg * std::numbers::pi / 180.0;
-      if (d.where == Disturbance::Where::kCart) d.direction_rad = std::cos(d.direction_rad) >= 0.0 ? 0.0 : -1.0;
-      plant->AddDisturbance(d);
-    }
+    // The plant holds the disturbance windows from the start.
+    struct Disturbances final : EventEffects {
+      BulletPlant* plant;
+      explicit Disturbances(BulletPlant* p) : plant(p) {}
+      void Disturb(const Disturbance& d) override { plant->AddDisturbance(d); }
+    } effects(plant.get());
+    for (const ScenarioEvent& e : sc.events) Dispatch(e, effects);
     return plant;
   }
   return std::make_unique<ReferencePlant>(DeriveLumpedConstants(sc.plant_parameters));

@@ -73,7 +73,16 @@ ScenarioEvent ReadEvent(MapReader& r, double duration) {
     e.kind = type == "tip_impulse" ? ScenarioEvent::Kind::kTipImpulse : ScenarioEvent::Kind::kCartPush;
     e.force_N = r.Number("force_N", Range{0.0, 1e4, false, false});
     e.duration_s = r.Number("duration_s", Range{0.0, 10.0, true, false});
-    e.direction_deg = r.Number("direction_deg", 0.0, Range{-360.0, 360.0, false, false});
+    if (e.kind == ScenarioEvent::Kind::kTipImpulse) {
+      e.direction_deg = r.Number("direction_deg", 0.0, Range{-360.0, 360.0, false, false});
+    } else if (r.Has("direction_deg")) {
+      // Also accepted for a push: the sign of the angle's cosine.
+      if (r.Has("towards")) throw InputError(r.LocationOfKey("towards"), "give 'towards' or 'direction_deg', not both");
+      const double deg = r.Number("direction_deg", Range{-360.0, 360.0, false, false});
+      e.sign = std::cos(deg * std::numbers::pi / 180.0) >= 0.0 ? 1 : -1;
+    } else {
+      e.sign = r.Choice("towards", "+x", {"+x", "-x"}) == "+x" ? 1 : -1;
+    }
   } else if (type == "sensor_noise") {
     e.kind = ScenarioEvent::Kind::kSensorNoise;
     e.enabled = r.Flag("enabled", true);
@@ -358,9 +367,12 @@ std::string ResolvedScenarioYaml(const Scenario& sc) {
     y << YAML::BeginMap << YAML::Key << "type" << YAML::Value << ToString(e.kind) << YAML::Key << "t_s" << YAML::Value << e.t_s;
     switch (e.kind) {
       case ScenarioEvent::Kind::kTipImpulse:
-      case ScenarioEvent::Kind::kCartPush:
         y << YAML::Key << "force_N" << YAML::Value << e.force_N << YAML::Key << "duration_s" << YAML::Value << e.duration_s
           << YAML::Key << "direction_deg" << YAML::Value << e.direction_deg;
+        break;
+      case ScenarioEvent::Kind::kCartPush:
+        y << YAML::Key << "force_N" << YAML::Value << e.force_N << YAML::Key << "duration_s" << YAML::Value << e.duration_s
+          << YAML::Key << "towards" << YAML::Value << (e.sign > 0 ? "+x" : "-x");
         break;
       case ScenarioEvent::Kind::kSensorNoise:
         y << YAML::Key << "enabled" << YAML::Value << e.enabled << YAML::Key << "p_noise_counts" << YAML::Value << e.p_noise_counts

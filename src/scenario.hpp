@@ -27,7 +27,8 @@ struct ScenarioEvent {
   // tip_impulse, cart_push
   double force_N = 0.0;
   double duration_s = 0.0;
-  double direction_deg = 0.0;  // tip: in the x-z plane from +x towards +z; cart: sign of the push
+  double direction_deg = 0.0;  // tip_impulse: in the x-z plane, from +x towards +z
+  int sign = 1;                // cart_push: +1 towards +x, -1 towards -x
   // sensor_noise
   bool enabled = true;
   double p_noise_counts = 0.0;

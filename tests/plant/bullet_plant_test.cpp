@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 #include "plant/encoder.hpp"
 #include "plant/lumped_constants.hpp"
@@ -191,13 +192,44 @@ TEST(BulletDisturbance, TipImpulseChangesAngularMomentumByItsMoment) {
   d.start_s = 0.0;
   d.duration_s = 0.002;
   d.force_N = 5.0;
-  d.direction_rad = 0.0;  // +x
+  d.angle_rad = 0.0;  // +x
   plant.AddDisturbance(d);
   plant.Advance(0.002, 0.0);
   const RigidDriveModel m = DeriveRigidDriveModel(p);
   // Tip at (p - L sin th, L cos th): a +x force gives d(omega) = -F L cos(th) dt / J_p.
   const double expected = -5.0 * 0.002 * p.pendulum.rod_length_m * std::cos(std::numbers::pi) / m.pivot_inertia_kgm2;
   EXPECT_NEAR(plant.state()[kOmega], expected, 0.02 * std::abs(expected));
+}
+
+TEST(BulletDisturbance, CartPushActsAlongTheRailBySign) {
+  // From rest, hanging: a push towards +x and one towards -x are mirror
+  // images, and the first moves the cart towards +x.
+  const PhysicalParameters p = IdealRig();
+  State x0;
+  x0 << 0.0, std::numbers::pi, 0.0, 0.0;
+  double v[2] = {};
+  for (int i = 0; i < 2; ++i) {
+    BulletPlant plant(p);
+    plant.Reset(x0);
+    Disturbance d;
+    d.where = Disturbance::Where::kCart;
+    d.duration_s = 0.01;
+    d.force_N = 2.0;
+    d.sign = i == 0 ? 1 : -1;
+    plant.AddDisturbance(d);
+    plant.Advance(0.02, 0.0);
+    v[i] = plant.state()[kV];
+  }
+  EXPECT_GT(v[0], 1e-3);
+  EXPECT_NEAR(v[1], -v[0], 1e-9 * v[0]);
+}
+
+TEST(BulletDisturbance, RejectsASignOtherThanPlusOrMinusOne) {
+  BulletPlant plant(IdealRig());
+  Disturbance d;
+  d.where = Disturbance::Where::kCart;
+  d.sign = 0;
+  EXPECT_THROW(plant.AddDisturbance(d), std::invalid_argument);
 }
 
 }  // namespace

@@ -233,5 +233,30 @@ TEST(RunRecording, MalformedLogNamesFileAndLine) {
   }
 }
 
+// The renderer's disturbance windows from a run folder's scenario.yaml: a
+// tip push's angle from direction_deg, a cart push's sign from 'towards'
+// (or, as the scenario accepts it, from direction_deg's cosine).
+TEST(RunRecording, DisturbancesTakeTheirDirectionFromTheScenario) {
+  const std::string dir = ::testing::TempDir() + "/render_disturbances";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/log.csv") << "t,p,theta,u_applied,sqp_iterations\n0,0,0,0,1\n0.025,0,0,0,1\n";
+  std::ofstream(dir + "/scenario.yaml")
+      << "events:\n"
+         "  - {type: tip_impulse, t_s: 1, force_N: 1, duration_s: 0.05, direction_deg: 90}\n"
+         "  - {type: cart_push, t_s: 2, force_N: 1, duration_s: 0.1, towards: -x}\n"
+         "  - {type: cart_push, t_s: 3, force_N: 1, duration_s: 0.1, towards: +x}\n"
+         "  - {type: cart_push, t_s: 4, force_N: 1, duration_s: 0.1, direction_deg: 180}\n"
+         "  - {type: set_point, t_s: 5, p_m: 0.1}\n";
+  const RunRecording rec = LoadRunRecording(dir);
+  ASSERT_EQ(rec.disturbances.size(), 4u);
+  EXPECT_TRUE(rec.disturbances[0].at_tip);
+  EXPECT_DOUBLE_EQ(rec.disturbances[0].angle_rad, 0.5 * std::numbers::pi);
+  EXPECT_DOUBLE_EQ(rec.disturbances[0].end_s, 1.05);
+  EXPECT_FALSE(rec.disturbances[1].at_tip);
+  EXPECT_EQ(rec.disturbances[1].sign, -1);
+  EXPECT_EQ(rec.disturbances[2].sign, 1);
+  EXPECT_EQ(rec.disturbances[3].sign, -1);
+}
+
 }  // namespace
 }  // namespace nmpc

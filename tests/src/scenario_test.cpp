@@ -66,6 +66,36 @@ TEST(Scenario, BadInputNamesFileLineAndColumn) {
   }
 }
 
+// A cart push goes along the rail: 'towards', or the sign of direction_deg's
+// cosine; the resolved file names it by 'towards' and reads back the same.
+TEST(Scenario, CartPushTakesTowardsOrTheSignOfDirectionDeg) {
+  TempDir d;
+  d.Write("p.yaml", kParams);
+  struct Case {
+    const char* keys;
+    int sign;
+  } cases[] = {{"", 1}, {", towards: +x", 1}, {", towards: -x", -1}, {", direction_deg: 180", -1},
+               {", direction_deg: 0", 1}, {", direction_deg: -100", -1}, {", direction_deg: 89", 1}};
+  for (const Case& c : cases) {
+    const std::string file = d.Write(
+        "s.yaml", std::string("plant: {model: bullet, parameters: p.yaml}\nevents:\n  - {type: cart_push, t_s: 1, "
+                              "force_N: 2, duration_s: 0.1") + c.keys + "}\n");
+    const Scenario sc = LoadScenario(file);
+    ASSERT_EQ(sc.events.size(), 1u);
+    EXPECT_EQ(sc.events[0].sign, c.sign) << c.keys;
+    const std::string resolved = ResolvedScenarioYaml(sc);
+    EXPECT_NE(resolved.find(c.sign > 0 ? "towards: +x" : "towards: -x"), std::string::npos) << resolved;
+    EXPECT_EQ(LoadScenario(d.Write("r.yaml", resolved)).events[0].sign, c.sign) << c.keys;
+  }
+  const std::string both = d.Write("s.yaml", "plant: {model: bullet, parameters: p.yaml}\nevents:\n"
+                                             "  - {type: cart_push, t_s: 1, force_N: 2, duration_s: 0.1, towards: +x, direction_deg: 0}\n");
+  EXPECT_NE(ErrorOf(both).find("s.yaml:3:69: "), std::string::npos) << ErrorOf(both);
+  EXPECT_NE(ErrorOf(both).find("give 'towards' or 'direction_deg', not both"), std::string::npos);
+  const std::string bad = d.Write("s.yaml", "plant: {model: bullet, parameters: p.yaml}\nevents:\n"
+                                            "  - {type: cart_push, t_s: 1, force_N: 2, duration_s: 0.1, towards: up}\n");
+  EXPECT_NE(ErrorOf(bad).find("'events[0].towards' = 'up' is not one of: +x, -x"), std::string::npos) << ErrorOf(bad);
+}
+
 TEST(Scenario, BadParameterFileIsReportedInThatFile) {
   TempDir d;
   d.Write("p.yaml", "cart:\n  mass_kg: 1.0\npendulum:\n  rod_length_m: 0\n");

@@ -113,7 +113,7 @@ nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass) 
   summary["parameters_file"] = sc.parameters_file;
   summary["seed"] = sc.seed;
   summary["duration_s"] = m.duration_s;
-  summary["compute_delay"] = sc.delay_mode == DelayMode::kFixed ? "fixed" : "measured";
+  summary["compute_delay"] = ToString(sc.delay_mode);
   summary["expectations"] = expectations;
   summary["metrics"] = {
       {"upright_hold_s", m.upright_hold_s},

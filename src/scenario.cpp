@@ -8,20 +8,10 @@
 #include <fmt/format.h>
 
 #include "plant/yaml_reader.hpp"
+#include "src/scenario_fields.hpp"
 
 namespace nmpc {
 namespace fs = std::filesystem;
-
-const char* ToString(ScenarioEvent::Kind k) {
-  switch (k) {
-    case ScenarioEvent::Kind::kTipImpulse: return "tip_impulse";
-    case ScenarioEvent::Kind::kCartPush: return "cart_push";
-    case ScenarioEvent::Kind::kSensorNoise: return "sensor_noise";
-    case ScenarioEvent::Kind::kEncoderGlitch: return "encoder_glitch";
-    case ScenarioEvent::Kind::kSetPoint: return "set_point";
-  }
-  return "unknown";
-}
 
 namespace {
 
@@ -65,55 +55,434 @@ void Inject(YAML::Node root, const std::vector<std::string>& parts, const YAML::
   node[parts.back()] = value;
 }
 
-ScenarioEvent ReadEvent(MapReader& r, double duration) {
-  ScenarioEvent e;
-  const std::string type = r.Choice("type", "", {"tip_impulse", "cart_push", "sensor_noise", "encoder_glitch", "set_point"});
-  e.t_s = r.Number("t_s", Range{0.0, duration, false, false});
-  if (type == "tip_impulse" || type == "cart_push") {
-    e.kind = type == "tip_impulse" ? ScenarioEvent::Kind::kTipImpulse : ScenarioEvent::Kind::kCartPush;
-    e.force_N = r.Number("force_N", Range{0.0, 1e4, false, false});
-    e.duration_s = r.Number("duration_s", Range{0.0, 10.0, true, false});
-    if (e.kind == ScenarioEvent::Kind::kTipImpulse) {
-      e.direction_deg = r.Number("direction_deg", 0.0, Range{-360.0, 360.0, false, false});
-    } else if (r.Has("direction_deg")) {
-      // Also accepted for a push: the sign of the angle's cosine.
-      if (r.Has("towards")) throw InputError(r.LocationOfKey("towards"), "give 'towards' or 'direction_deg', not both");
-      const double deg = r.Number("direction_deg", Range{-360.0, 360.0, false, false});
-      e.sign = std::cos(deg * std::numbers::pi / 180.0) >= 0.0 ? 1 : -1;
-    } else {
-      e.sign = r.Choice("towards", "+x", {"+x", "-x"}) == "+x" ? 1 : -1;
+// ---- The names of the enumerations: the only place each is spelled. ----
+
+const std::vector<Named<std::string>>& PlantModels() {
+  static const std::vector<Named<std::string>> names = {
+      {"bullet", "bullet", "high-fidelity, docs/plant.md"},
+      {"reference", "reference", "CVODE, eq. (17)"}};
+  return names;
+}
+
+const std::vector<Named<WarmStart>>& WarmStarts() {
+  static const std::vector<Named<WarmStart>> names = {
+      {WarmStart::kFeedback, "feedback", "the shifted plan rolled out with the last plan's LQR gains"},
+      {WarmStart::kShift, "shift", "the paper's open-loop shift"}};
+  return names;
+}
+
+const std::vector<Named<DelayMode>>& DelayModes() {
+  static const std::vector<Named<DelayMode>> names = {
+      {DelayMode::kFixed, "fixed", "bit-reproducible"},
+      {DelayMode::kMeasured, "measured", "the real solve time"}};
+  return names;
+}
+
+const std::vector<Named<LinkDirection::Jitter>>& Jitters() {
+  static const std::vector<Named<LinkDirection::Jitter>> names = {
+      {LinkDirection::Jitter::kNone, "none", ""},
+      {LinkDirection::Jitter::kUniform, "uniform", "on [0, jitter_s]"},
+      {LinkDirection::Jitter::kExponential, "exponential", "mean jitter_s"}};
+  return names;
+}
+
+const std::vector<Named<bool>>& Axes() {  // ScenarioEvent::axis_cart
+  static const std::vector<Named<bool>> names = {{true, "cart", ""}, {false, "pendulum", ""}};
+  return names;
+}
+
+const std::vector<Named<int>>& PushDirections() {  // ScenarioEvent::sign
+  static const std::vector<Named<int>> names = {{1, "+x", ""}, {-1, "-x", ""}};
+  return names;
+}
+
+using Kind = ScenarioEvent::Kind;
+
+struct EventKind {
+  Kind kind;
+  const char* name;
+  const char* doc;
+  bool bullet_only;
+};
+
+const std::vector<EventKind>& EventKinds() {
+  static const std::vector<EventKind> kinds = {
+      {Kind::kTipImpulse, "tip_impulse", "A force at the pendulum's tip", true},
+      {Kind::kCartPush, "cart_push", "A force on the cart along the rail", true},
+      {Kind::kSensorNoise, "sensor_noise", "Gaussian noise on both encoders from then on", false},
+      {Kind::kEncoderGlitch, "encoder_glitch", "Counts gained or missed on one encoder", false},
+      {Kind::kSetPoint, "set_point", "A new target for the cart", false}};
+  return kinds;
+}
+
+const std::vector<Named<Kind>>& EventKindNames() {
+  static const std::vector<Named<Kind>> names = [] {
+    std::vector<Named<Kind>> n;
+    for (const EventKind& k : EventKinds()) n.push_back({k.kind, k.name, ""});
+    return n;
+  }();
+  return names;
+}
+
+// ---- The keys, section by section. ----
+
+Range Closed(double lo, double hi) { return Range::Closed(lo, hi); }
+auto InitialState(int i) {
+  return [i](auto& sc) -> auto& { return sc.initial_state[i]; };
+}
+
+const Fields<Scenario>& TopFields() {
+  static const Fields<Scenario> f = [] {
+    Fields<Scenario> v;
+    Field<Scenario> name;
+    name.key = "name";
+    name.type = "string";
+    name.default_text = "file name";
+    name.values = "names the default run folder `runs/<name>`";
+    name.load = [](MapReader& r, Scenario& sc, const Scenario&) {
+      sc.name = r.Text("name", fs::path(sc.source_file).stem().string());
+    };
+    name.emit = [](YAML::Emitter& y, const Scenario& sc) { y << YAML::Key << "name" << YAML::Value << sc.name; };
+    v.push_back(name);
+    Field<Scenario> description;
+    description.key = "description";
+    description.type = "string";
+    description.default_text = "\"\"";
+    description.load = [](MapReader& r, Scenario& sc, const Scenario&) { sc.description = r.Text("description", ""); };
+    description.emit = [](YAML::Emitter& y, const Scenario& sc) {
+      if (!sc.description.empty()) y << YAML::Key << "description" << YAML::Value << sc.description;
+    };
+    v.push_back(description);
+    v.push_back(IntegerField("seed", &Scenario::seed, 0, 2147483647, "", "seeds the link and the sensor noise"));
+    v.push_back(NumberField<Scenario>("duration_s", &Scenario::duration_s, Range{0.0, 3600.0, true, false}, "s", ""));
+    return v;
+  }();
+  return f;
+}
+
+// The parameter file, and the single parameters that differ in the plant
+// only: merged into the file's tree and validated as part of it, located
+// in the scenario.
+void LoadOverrides(MapReader& plant, Scenario& sc) {
+  if (!plant.Has("overrides")) return;
+  YAML::Node merged = YAML::Clone(LoadYamlFile(sc.parameters_file));
+  if (!merged.IsMap()) merged = YAML::Node(YAML::NodeType::Map);
+  MapReader ov = plant.Child("overrides");
+  const YAML::Node raw = plant.Raw("overrides");
+  for (auto it = raw.begin(); it != raw.end(); ++it) {
+    const std::string key = it->first.Scalar();
+    const double v = ov.Number(key, Range{});
+    sc.overrides.emplace_back(key, v);
+    const std::vector<std::string> parts = Split(key);
+    if (parts.size() > 2 || parts.back().empty()) {
+      throw InputError(ov.LocationOfKey(key), fmt::format("'{}' is not a parameter", key));
     }
-  } else if (type == "sensor_noise") {
-    e.kind = ScenarioEvent::Kind::kSensorNoise;
-    e.enabled = r.Flag("enabled", true);
-    e.p_noise_counts = r.Number("p_noise_counts", 0.0, Range{0.0, 1e4, false, false});
-    e.theta_noise_counts = r.Number("theta_noise_counts", 0.0, Range{0.0, 1e4, false, false});
-  } else if (type == "encoder_glitch") {
-    e.kind = ScenarioEvent::Kind::kEncoderGlitch;
-    e.axis_cart = r.Choice("axis", "", {"cart", "pendulum"}) == "cart";
-    e.counts = r.Integer("counts", 0, -1000000, 1000000);
-  } else {
-    e.kind = ScenarioEvent::Kind::kSetPoint;
-    e.p_m = r.Number("p_m", Range{-2.0, 2.0, false, false});
+    Inject(merged, parts, it->second, ov.LocationOfKey(key));
   }
+  ov.Finish();
+  try {
+    sc.plant_parameters = ParsePhysicalParameters(YAML::Dump(merged), sc.parameters_file);
+  } catch (const InputError& e) {
+    // Only an override can be wrong here; point at the first one the
+    // message names, or at the section.
+    SourceLocation where = plant.LocationOfKey("overrides");
+    for (const auto& [key, v] : sc.overrides) {
+      if (e.detail().find("'" + key + "'") != std::string::npos) where = ov.LocationOfKey(key);
+    }
+    throw InputError(where, "in plant.overrides: " + e.detail());
+  }
+}
+
+const Fields<Scenario>& PlantFields() {
+  static const Fields<Scenario> f = [] {
+    Fields<Scenario> v;
+    v.push_back(ChoiceField<Scenario>("model", &Scenario::plant_model, PlantModels(), ""));
+    Field<Scenario> params;
+    params.key = "parameters";
+    params.type = "path";
+    params.default_text = "required";
+    params.values = "relative to the scenario file; format docs/parameters.md";
+    params.load = [](MapReader& plant, Scenario& sc, const Scenario&) {
+      const std::string text = plant.Text("parameters", "");
+      if (text.empty()) throw InputError(plant.location(), "missing required key 'plant.parameters'");
+      fs::path p(text);
+      if (p.is_relative()) p = fs::path(sc.source_file).parent_path() / p;
+      sc.parameters_file = p.lexically_normal().string();
+      if (!fs::is_regular_file(sc.parameters_file)) {
+        throw InputError(plant.LocationOfKey("parameters"),
+                         fmt::format("parameter file '{}' not found", sc.parameters_file));
+      }
+      sc.parameters = LoadPhysicalParameters(sc.parameters_file);
+      sc.plant_parameters = sc.parameters;
+    };
+    params.emit = [](YAML::Emitter& y, const Scenario& sc) {
+      y << YAML::Key << "parameters" << YAML::Value << fs::absolute(sc.parameters_file).string();
+    };
+    v.push_back(params);
+    Field<Scenario> overrides;
+    overrides.key = "overrides";
+    overrides.type = "mapping";
+    overrides.default_text = "none";
+    overrides.values =
+        "`section.key: number` pairs that apply to the **plant only**; the controller keeps the file's values. "
+        "Each is validated as the parameter file's key would be";
+    overrides.load = [](MapReader& plant, Scenario& sc, const Scenario&) { LoadOverrides(plant, sc); };
+    overrides.emit = [](YAML::Emitter& y, const Scenario& sc) {
+      if (sc.overrides.empty()) return;
+      y << YAML::Key << "overrides" << YAML::Value << YAML::BeginMap;
+      for (const auto& [k, value] : sc.overrides) y << YAML::Key << k << YAML::Value << value;
+      y << YAML::EndMap;
+    };
+    v.push_back(overrides);
+    return v;
+  }();
+  return f;
+}
+
+const Fields<NmpcConfig>& ControllerFields() {
+  using C = NmpcConfig;
+  static const Fields<C> f = [] {
+    Fields<C> v;
+    v.push_back(IntegerField("horizon", &C::horizon, 1, 1000, "samples", "N"));
+    v.push_back(NumberField<C>("sample_s", &C::sample_s, Closed(1e-4, 1.0), "s", "Δ"));
+    v.push_back(IntegerField("euler_substeps", &C::euler_substeps, 1, 10000, "", "M, Euler substeps a sample"));
+    Field<C> q;
+    q.key = "q";
+    q.type = "list of 4";
+    const C defaults{};
+    q.default_text = fmt::format("[{}, {}, {}, {}]", Pretty(defaults.q[0]), Pretty(defaults.q[1]), Pretty(defaults.q[2]),
+                                 Pretty(defaults.q[3]));
+    q.values = "each ≥ 0; weights on p, θ, v, ω";
+    q.load = [](MapReader& r, C& k, const Scenario&) {
+      if (!r.Has("q")) return;
+      const YAML::Node node = r.Raw("q");
+      if (!node.IsSequence() || node.size() != 4) {
+        throw InputError(r.LocationOfKey("q"), "'controller.q' must be a list of 4 weights [p, theta, v, omega]");
+      }
+      for (size_t i = 0; i < 4; ++i) {
+        double w = 0.0;
+        if (!node[i].IsScalar() || !YAML::convert<double>::decode(node[i], w) || !std::isfinite(w) || w < 0.0) {
+          throw InputError(r.Locate(node[i]), "'controller.q' entries must be finite numbers >= 0");
+        }
+        k.q[i] = w;
+      }
+    };
+    q.emit = [](YAML::Emitter& y, const C& k) {
+      y << YAML::Key << "q" << YAML::Value << YAML::Flow << YAML::BeginSeq << k.q[0] << k.q[1] << k.q[2] << k.q[3]
+        << YAML::EndSeq;
+    };
+    v.push_back(q);
+    v.push_back(NumberField<C>("r", &C::r, Range::Positive(), "", "R, the weight on u"));
+    v.push_back(NumberField<C>("u_max", &C::u_max, Range{0.0, 1.0, true, false}, "PWM", "\\|u\\| ≤ u_max"));
+    v.push_back(NumberField<C>("p_max", &C::p_max, Range::Positive(), "m", "soft limit (slack)"));
+    v.push_back(NumberField<C>("slack_l1", &C::slack_l1, Range::Positive(), "", "exact-penalty weight on the slack"));
+    v.push_back(NumberField<C>("slack_l2", &C::slack_l2, Range::Positive(), "", "quadratic weight on the slack"));
+    v.push_back(NumberField<C>(
+        "delay_compensation_s", &C::delay_compensation_s,
+        NumberSpec{Range{}, [](const Scenario& sc) { return Range{0.0, sc.controller.sample_s, false, true}; },
+                      "[0, sample_s)"},
+        "s", "plan from the state predicted this far ahead"));
+    v.push_back(ChoiceField<C>("warm_start", &C::warm_start, WarmStarts(), "see docs/controller.md"));
+    v.push_back(NumberField<C>("feedback_angle_rad", &C::feedback_angle_rad,
+                               Range{0.0, std::numbers::pi, true, false}, "rad",
+                               "the feedback is used while the last plan stays this close to upright"));
+    v.push_back(IntegerField("max_sqp_iterations", &C::max_sqp_iterations, 1, 1000, "", "1 is a real-time iteration"));
+    v.push_back(NumberField<C>("kkt_tolerance", &C::kkt_tolerance, Range::NonNegative(), "", "early exit"));
+    v.push_back(IntegerField("max_qp_iterations", &C::max_qp_iterations, 1, 100000, "", "active-set changes per QP"));
+    return v;
+  }();
+  return f;
+}
+
+const Fields<Scenario>& TimingFields() {
+  static const Fields<Scenario> f = [] {
+    Fields<Scenario> v;
+    v.push_back(ChoiceField<Scenario>("compute_delay", &Scenario::delay_mode, DelayModes(), ""));
+    v.push_back(NumberField<Scenario>(
+        "compute_delay_s", &Scenario::compute_delay_s,
+        NumberSpec{Range{}, [](const Scenario& sc) { return Range::Closed(0.0, sc.controller.sample_s); },
+                             "[0, sample_s]"},
+        "s", "used when `fixed`"));
+    v.push_back(NumberField<Scenario>("physics_rate_hz", &Scenario::physics_rate_hz, Closed(100.0, 1e6), "Hz",
+                                      "Bullet plant only"));
+    return v;
+  }();
+  return f;
+}
+
+const Fields<LinkDirection>& LinkDirectionFields() {
+  using D = LinkDirection;
+  static const Fields<D> f = [] {
+    Fields<D> v;
+    v.push_back(NumberField<D>("latency_s", &D::latency_s, Closed(0.0, 1.0), "s", "fixed part"));
+    v.push_back(ChoiceField<D>("jitter", &D::jitter, Jitters(), ""));
+    v.push_back(NumberField<D>("jitter_s", &D::jitter_s, Closed(0.0, 1.0), "s", ""));
+    v.push_back(NumberField<D>("loss_probability", &D::loss_probability, Range{0.0, 1.0, false, true}, "", ""));
+    return v;
+  }();
+  return f;
+}
+
+const Fields<Scenario>& LinkFields() {
+  static const Fields<Scenario> f = [] {
+    Fields<Scenario> v;
+    v.push_back(NumberField<Scenario>("watchdog_timeout_s", &Scenario::watchdog_timeout_s, Closed(0.001, 10.0), "s",
+                                      "the board zeroes the PWM when no command has arrived for this long"));
+    return v;
+  }();
+  return f;
+}
+
+const Fields<Scenario>& SensorFields() {
+  static const Fields<Scenario> f = [] {
+    Fields<Scenario> v;
+    v.push_back(FlagField("noise", &Scenario::sensor_noise, "Gaussian noise on both encoders from the start"));
+    v.push_back(NumberField<Scenario>("p_noise_counts", &Scenario::p_noise_counts, Closed(0.0, 1e4), "counts",
+                                      "standard deviation on the cart encoder"));
+    v.push_back(NumberField<Scenario>("theta_noise_counts", &Scenario::theta_noise_counts, Closed(0.0, 1e4), "counts",
+                                      "on the pendulum encoder"));
+    return v;
+  }();
+  return f;
+}
+
+const Fields<Scenario>& InitialStateFields() {
+  static const Fields<Scenario> f = [] {
+    Fields<Scenario> v;
+    v.push_back(NumberField<Scenario>("p_m", InitialState(kP), Closed(-10.0, 10.0), "m", "inside the end stops"));
+    v.push_back(
+        NumberField<Scenario>("theta_rad", InitialState(kTheta), Closed(-100.0, 100.0), "rad", "0 upright, π hanging"));
+    v.push_back(NumberField<Scenario>("v_m_per_s", InitialState(kV), Closed(-100.0, 100.0), "m/s", ""));
+    v.push_back(NumberField<Scenario>("omega_rad_per_s", InitialState(kOmega), Closed(-1000.0, 1000.0), "rad/s", ""));
+    return v;
+  }();
+  return f;
+}
+
+using E = ScenarioEvent;
+
+// type and t_s, which every event has.
+const Fields<E>& EventCommonFields() {
+  static const Fields<E> f = [] {
+    Fields<E> v;
+    v.push_back(ChoiceField<E>("type", &E::kind, EventKindNames(), "below", true));
+    v.push_back(NumberField<E>(
+        "t_s", &E::t_s,
+        NumberSpec{Range{}, [](const Scenario& sc) { return Range::Closed(0.0, sc.duration_s); }, "[0, duration_s]",
+                      true},
+        "s", "acts at the first sample at or after it"));
+    return v;
+  }();
+  return f;
+}
+
+Field<E> ForceField() {
+  return NumberField<E>("force_N", &E::force_N, NumberSpec{Closed(0.0, 1e4), {}, {}, true}, "N", "magnitude");
+}
+Field<E> ForceDurationField() {
+  return NumberField<E>("duration_s", &E::duration_s, NumberSpec{Range{0.0, 10.0, true, false}, {}, {}, true}, "s",
+                        "held this long");
+}
+
+const Fields<E>& EventFields(Kind kind) {
+  static const Fields<E> tip = {
+      ForceField(), ForceDurationField(),
+      NumberField<E>("direction_deg", &E::direction_deg, Closed(-360.0, 360.0), "deg",
+                     "in the x–z plane from +x towards +z; 180 pushes towards −x")};
+  static const Fields<E> cart = [] {
+    Fields<E> v = {ForceField(), ForceDurationField()};
+    // direction_deg is accepted instead: the sign of its cosine.
+    Field<E> towards = ChoiceField<E>("towards", &E::sign, PushDirections(),
+                                      "along the rail. Or `direction_deg` instead: +x when its cosine is ≥ 0, else −x");
+    auto choose = towards.load;
+    towards.load = [choose](MapReader& r, E& e, const Scenario& sc) {
+      if (!r.Has("direction_deg")) return choose(r, e, sc);
+      if (r.Has("towards")) throw InputError(r.LocationOfKey("towards"), "give 'towards' or 'direction_deg', not both");
+      const double deg = r.Number("direction_deg", Range::Closed(-360.0, 360.0));
+      e.sign = std::cos(deg * std::numbers::pi / 180.0) >= 0.0 ? 1 : -1;
+    };
+    v.push_back(towards);
+    return v;
+  }();
+  static const Fields<E> noise = {
+      FlagField("enabled", &E::enabled, ""),
+      NumberField<E>("p_noise_counts", &E::p_noise_counts, Closed(0.0, 1e4), "counts", "standard deviation"),
+      NumberField<E>("theta_noise_counts", &E::theta_noise_counts, Closed(0.0, 1e4), "counts", "standard deviation")};
+  static const Fields<E> glitch = {
+      ChoiceField<E>("axis", &E::axis_cart, Axes(), "", true),
+      IntegerField("counts", &E::counts, -1000000, 1000000, "counts", "gained (or, negative, missed) from then on")};
+  static const Fields<E> set_point = {
+      NumberField<E>("p_m", &E::p_m, NumberSpec{Closed(-2.0, 2.0), {}, {}, true}, "m",
+                     "the cart's new target; the cost then penalises p − p_m")};
+  switch (kind) {
+    case Kind::kTipImpulse: return tip;
+    case Kind::kCartPush: return cart;
+    case Kind::kSensorNoise: return noise;
+    case Kind::kEncoderGlitch: return glitch;
+    case Kind::kSetPoint: return set_point;
+  }
+  return tip;
+}
+
+const EventKind& EventKindOf(Kind kind) {
+  for (const EventKind& k : EventKinds())
+    if (k.kind == kind) return k;
+  return EventKinds().front();
+}
+
+const Fields<Expectations>& ExpectFields() {
+  using X = Expectations;
+  static const Fields<X> f = [] {
+    Fields<X> v;
+    const Range nn = Range::NonNegative();
+    v.push_back(OptionalNumberField<X>("upright_within_s", &X::upright_within_s, nn, "s",
+                                       "the final upright stretch (\\|θ\\| < tolerance, true angle) starts by then"));
+    v.push_back(OptionalNumberField<X>("hold_upright_s", &X::hold_upright_s, nn, "s",
+                                       "that stretch lasts at least this long"));
+    v.push_back(NumberField<X>("upright_tolerance_rad", &X::upright_tolerance_rad, Range::Positive(), "rad",
+                               "the tolerance for both"));
+    v.push_back(OptionalNumberField<X>("max_abs_u", &X::max_abs_u, nn, "PWM",
+                                       "\\|u\\| never exceeds it (commanded and applied)"));
+    v.push_back(OptionalNumberField<X>("max_abs_p", &X::max_abs_p, nn, "m", "the true \\|p\\| never exceeds it"));
+    v.push_back(OptionalNumberField<X>("max_position_violation", &X::max_position_violation, nn, "m",
+                                       "max(\\|p\\| − p_max, 0) never exceeds it"));
+    v.push_back(OptionalNumberField<X>("max_deadline_misses", &X::max_deadline_misses, nn, "samples",
+                                       "commands arriving later than one sample after their measurement"));
+    v.push_back(OptionalNumberField<X>("max_solve_time_ms", &X::max_solve_time_ms, nn, "ms",
+                                       "the largest measured solve time (wall clock: not reproducible)"));
+    return v;
+  }();
+  return f;
+}
+
+ScenarioEvent ReadEvent(MapReader& r, const Scenario& sc) {
+  ScenarioEvent e;
+  ReadFields(EventCommonFields(), r, e, sc);
+  ReadFields(EventFields(e.kind), r, e, sc);
   r.Finish();
   return e;
 }
 
-LinkDirection ReadDirection(MapReader& r) {
-  LinkDirection d;
-  d.latency_s = r.Number("latency_s", 0.0, Range{0.0, 1.0, false, false});
-  const std::string j = r.Choice("jitter", "none", {"none", "uniform", "exponential"});
-  d.jitter = j == "none" ? LinkDirection::Jitter::kNone
-             : j == "uniform" ? LinkDirection::Jitter::kUniform
-                              : LinkDirection::Jitter::kExponential;
-  d.jitter_s = r.Number("jitter_s", 0.0, Range{0.0, 1.0, false, false});
-  d.loss_probability = r.Number("loss_probability", 0.0, Range{0.0, 1.0, false, true});
+// A section that may be left out: read when present, unknown keys refused.
+template <class T>
+void ReadSection(MapReader& parent, const char* key, const Fields<T>& fields, T& t, const Scenario& sc) {
+  if (!parent.Has(key)) return;
+  MapReader r = parent.Child(key);
+  ReadFields(fields, r, t, sc);
   r.Finish();
-  return d;
+}
+
+template <class T>
+void EmitSection(YAML::Emitter& y, const char* key, const Fields<T>& fields, const T& t) {
+  y << YAML::Key << key << YAML::Value << YAML::BeginMap;
+  EmitFields(fields, y, t);
+  y << YAML::EndMap;
 }
 
 }  // namespace
+
+const char* ToString(ScenarioEvent::Kind k) { return EventKindOf(k).name; }
+const char* ToString(DelayMode m) { return NameOf(DelayModes(), m); }
 
 Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& sets) {
   Scenario sc;
@@ -131,166 +500,39 @@ Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& s
   }
 
   MapReader top(root, path, "", &injected);
-  sc.name = top.Text("name", fs::path(path).stem().string());
-  sc.description = top.Text("description", "");
-  sc.seed = static_cast<std::uint64_t>(top.Integer("seed", 1, 0, 2147483647));
-  sc.duration_s = top.Number("duration_s", sc.duration_s, Range{0.0, 3600.0, true, false});
-
+  ReadFields(TopFields(), top, sc, sc);
   {
     MapReader plant = top.Child("plant");
-    sc.plant_model = plant.Choice("model", sc.plant_model, {"bullet", "reference"});
-    const std::string params = plant.Text("parameters", "");
-    if (params.empty()) throw InputError(plant.location(), "missing required key 'plant.parameters'");
-    fs::path p(params);
-    if (p.is_relative()) p = fs::path(path).parent_path() / p;
-    sc.parameters_file = p.lexically_normal().string();
-    if (!fs::is_regular_file(sc.parameters_file)) {
-      throw InputError(plant.LocationOfKey("parameters"),
-                       fmt::format("parameter file '{}' not found", sc.parameters_file));
-    }
-    sc.parameters = LoadPhysicalParameters(sc.parameters_file);
-    sc.plant_parameters = sc.parameters;
-    if (plant.Has("overrides")) {
-      // Single parameters that differ in the plant only: merged into the
-      // file's tree and validated as part of it, located in the scenario.
-      YAML::Node merged = YAML::Clone(LoadYamlFile(sc.parameters_file));
-      if (!merged.IsMap()) merged = YAML::Node(YAML::NodeType::Map);
-      MapReader ov = plant.Child("overrides");
-      const YAML::Node raw = plant.Raw("overrides");
-      InjectedValues marks;
-      for (auto it = raw.begin(); it != raw.end(); ++it) {
-        const std::string key = it->first.Scalar();
-        const double v = ov.Number(key, Range{});
-        sc.overrides.emplace_back(key, v);
-        const std::vector<std::string> parts = Split(key);
-        if (parts.size() > 2 || parts.back().empty()) {
-          throw InputError(ov.LocationOfKey(key), fmt::format("'{}' is not a parameter", key));
-        }
-        Inject(merged, parts, it->second, ov.LocationOfKey(key));
-      }
-      ov.Finish();
-      try {
-        sc.plant_parameters = ParsePhysicalParameters(YAML::Dump(merged), sc.parameters_file);
-      } catch (const InputError& e) {
-        // Only an override can be wrong here; point at the first one the
-        // message names, or at the section.
-        SourceLocation where = plant.LocationOfKey("overrides");
-        for (const auto& [key, v] : sc.overrides) {
-          if (e.detail().find("'" + key + "'") != std::string::npos) where = ov.LocationOfKey(key);
-        }
-        throw InputError(where, "in plant.overrides: " + e.detail());
-      }
-    }
+    ReadFields(PlantFields(), plant, sc, sc);
     plant.Finish();
   }
-
-  if (top.Has("controller")) {
-    MapReader r = top.Child("controller");
-    NmpcConfig& k = sc.controller;
-    k.horizon = r.Integer("horizon", k.horizon, 1, 1000);
-    k.sample_s = r.Number("sample_s", k.sample_s, Range{1e-4, 1.0, false, false});
-    k.euler_substeps = r.Integer("euler_substeps", k.euler_substeps, 1, 10000);
-    if (r.Has("q")) {
-      const YAML::Node q = r.Raw("q");
-      if (!q.IsSequence() || q.size() != 4) {
-        throw InputError(r.LocationOfKey("q"), "'controller.q' must be a list of 4 weights [p, theta, v, omega]");
-      }
-      for (size_t i = 0; i < 4; ++i) {
-        double v = 0.0;
-        if (!q[i].IsScalar() || !YAML::convert<double>::decode(q[i], v) || !std::isfinite(v) || v < 0.0) {
-          throw InputError(r.Locate(q[i]), "'controller.q' entries must be finite numbers >= 0");
-        }
-        k.q[i] = v;
-      }
-    }
-    k.r = r.Number("r", k.r, Range::Positive());
-    k.u_max = r.Number("u_max", k.u_max, Range{0.0, 1.0, true, false});
-    k.p_max = r.Number("p_max", k.p_max, Range::Positive());
-    k.slack_l1 = r.Number("slack_l1", k.slack_l1, Range::Positive());
-    k.slack_l2 = r.Number("slack_l2", k.slack_l2, Range::Positive());
-    k.delay_compensation_s = r.Number("delay_compensation_s", k.delay_compensation_s, Range{0.0, 1.0, false, true});
-    k.warm_start = r.Choice("warm_start", "feedback", {"feedback", "shift"}) == "shift" ? WarmStart::kShift
-                                                                                      : WarmStart::kFeedback;
-    k.feedback_angle_rad = r.Number("feedback_angle_rad", k.feedback_angle_rad, Range{0.0, std::numbers::pi, true, false});
-    k.max_sqp_iterations = r.Integer("max_sqp_iterations", k.max_sqp_iterations, 1, 1000);
-    k.kkt_tolerance = r.Number("kkt_tolerance", k.kkt_tolerance, Range::NonNegative());
-    k.max_qp_iterations = r.Integer("max_qp_iterations", k.max_qp_iterations, 1, 100000);
-    r.Finish();
-  }
-
-  if (top.Has("timing")) {
-    MapReader r = top.Child("timing");
-    const std::string mode = r.Choice("compute_delay", "fixed", {"fixed", "measured"});
-    sc.delay_mode = mode == "fixed" ? DelayMode::kFixed : DelayMode::kMeasured;
-    sc.compute_delay_s = r.Number("compute_delay_s", 0.0, Range{0.0, sc.controller.sample_s, false, false});
-    sc.physics_rate_hz = r.Number("physics_rate_hz", sc.physics_rate_hz, Range{100.0, 1e6, false, false});
-    r.Finish();
-  }
-
+  ReadSection(top, "controller", ControllerFields(), sc.controller, sc);
+  ReadSection(top, "timing", TimingFields(), sc, sc);
   if (top.Has("link")) {
     MapReader r = top.Child("link");
-    if (r.Has("uplink")) {
-      MapReader u = r.Child("uplink");
-      sc.link.uplink = ReadDirection(u);
-    }
-    if (r.Has("downlink")) {
-      MapReader d = r.Child("downlink");
-      sc.link.downlink = ReadDirection(d);
-    }
-    sc.watchdog_timeout_s = r.Number("watchdog_timeout_s", sc.watchdog_timeout_s, Range{0.001, 10.0, false, false});
+    ReadSection(r, "uplink", LinkDirectionFields(), sc.link.uplink, sc);
+    ReadSection(r, "downlink", LinkDirectionFields(), sc.link.downlink, sc);
+    ReadFields(LinkFields(), r, sc, sc);
     r.Finish();
   }
-
-  if (top.Has("sensors")) {
-    MapReader r = top.Child("sensors");
-    sc.sensor_noise = r.Flag("noise", false);
-    sc.p_noise_counts = r.Number("p_noise_counts", 0.0, Range{0.0, 1e4, false, false});
-    sc.theta_noise_counts = r.Number("theta_noise_counts", 0.0, Range{0.0, 1e4, false, false});
-    r.Finish();
-  }
-
-  if (top.Has("initial_state")) {
-    MapReader r = top.Child("initial_state");
-    sc.initial_state[kP] = r.Number("p_m", 0.0, Range{-10.0, 10.0, false, false});
-    sc.initial_state[kTheta] = r.Number("theta_rad", 0.0, Range{-100.0, 100.0, false, false});
-    sc.initial_state[kV] = r.Number("v_m_per_s", 0.0, Range{-100.0, 100.0, false, false});
-    sc.initial_state[kOmega] = r.Number("omega_rad_per_s", 0.0, Range{-1000.0, 1000.0, false, false});
-    r.Finish();
-  }
+  ReadSection(top, "sensors", SensorFields(), sc, sc);
+  ReadSection(top, "initial_state", InitialStateFields(), sc, sc);
   if (std::abs(sc.initial_state[kP]) >= sc.plant_parameters.rail.end_stop_m) {
     throw InputError(top.LocationOfKey("initial_state"), "initial cart position is at or beyond the end stops");
   }
-
   if (top.Has("events")) {
     const YAML::Node list = top.Raw("events");
     if (!list.IsSequence()) throw InputError(top.LocationOfKey("events"), "'events' must be a list");
     for (size_t i = 0; i < list.size(); ++i) {
       MapReader r(list[i], path, fmt::format("events[{}]", i), &injected);
-      ScenarioEvent e = ReadEvent(r, sc.duration_s);
-      if ((e.kind == ScenarioEvent::Kind::kTipImpulse || e.kind == ScenarioEvent::Kind::kCartPush) &&
-          sc.plant_model != "bullet") {
+      ScenarioEvent e = ReadEvent(r, sc);
+      if (EventKindOf(e.kind).bullet_only && sc.plant_model != "bullet") {
         throw InputError(r.location(), fmt::format("events[{}]: a {} needs plant.model: bullet", i, ToString(e.kind)));
       }
       sc.events.push_back(e);
     }
   }
-
-  if (top.Has("expect")) {
-    MapReader r = top.Child("expect");
-    Expectations& e = sc.expect;
-    auto opt = [&](const char* key, std::optional<double>* out) {
-      if (r.Has(key)) *out = r.Number(key, Range::NonNegative());
-    };
-    opt("upright_within_s", &e.upright_within_s);
-    opt("hold_upright_s", &e.hold_upright_s);
-    e.upright_tolerance_rad = r.Number("upright_tolerance_rad", e.upright_tolerance_rad, Range::Positive());
-    opt("max_abs_u", &e.max_abs_u);
-    opt("max_abs_p", &e.max_abs_p);
-    opt("max_position_violation", &e.max_position_violation);
-    opt("max_deadline_misses", &e.max_deadline_misses);
-    opt("max_solve_time_ms", &e.max_solve_time_ms);
-    r.Finish();
-  }
+  ReadSection(top, "expect", ExpectFields(), sc.expect, sc);
   top.Finish();
   const std::string why = ValidateNmpcConfig(sc.controller);
   if (!why.empty()) throw InputError(top.LocationOfKey("controller"), why);
@@ -301,109 +543,66 @@ std::string ResolvedScenarioYaml(const Scenario& sc) {
   YAML::Emitter y;
   y.SetDoublePrecision(17);
   y << YAML::BeginMap;
-  y << YAML::Key << "name" << YAML::Value << sc.name;
-  if (!sc.description.empty()) y << YAML::Key << "description" << YAML::Value << sc.description;
-  y << YAML::Key << "seed" << YAML::Value << sc.seed;
-  y << YAML::Key << "duration_s" << YAML::Value << sc.duration_s;
-  y << YAML::Key << "plant" << YAML::Value << YAML::BeginMap;
-  y << YAML::Key << "model" << YAML::Value << sc.plant_model;
-  y << YAML::Key << "parameters" << YAML::Value << fs::absolute(sc.parameters_file).string();
-  if (!sc.overrides.empty()) {
-    y << YAML::Key << "overrides" << YAML::Value << YAML::BeginMap;
-    for (const auto& [k, v] : sc.overrides) y << YAML::Key << k << YAML::Value << v;
-    y << YAML::EndMap;
-  }
-  y << YAML::EndMap;
-  const NmpcConfig& c = sc.controller;
-  y << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
-  y << YAML::Key << "horizon" << YAML::Value << c.horizon;
-  y << YAML::Key << "sample_s" << YAML::Value << c.sample_s;
-  y << YAML::Key << "euler_substeps" << YAML::Value << c.euler_substeps;
-  y << YAML::Key << "q" << YAML::Value << YAML::Flow << YAML::BeginSeq << c.q[0] << c.q[1] << c.q[2] << c.q[3] << YAML::EndSeq;
-  y << YAML::Key << "r" << YAML::Value << c.r;
-  y << YAML::Key << "u_max" << YAML::Value << c.u_max;
-  y << YAML::Key << "p_max" << YAML::Value << c.p_max;
-  y << YAML::Key << "slack_l1" << YAML::Value << c.slack_l1;
-  y << YAML::Key << "slack_l2" << YAML::Value << c.slack_l2;
-  y << YAML::Key << "delay_compensation_s" << YAML::Value << c.delay_compensation_s;
-  y << YAML::Key << "warm_start" << YAML::Value << (c.warm_start == WarmStart::kShift ? "shift" : "feedback");
-  y << YAML::Key << "feedback_angle_rad" << YAML::Value << c.feedback_angle_rad;
-  y << YAML::Key << "max_sqp_iterations" << YAML::Value << c.max_sqp_iterations;
-  y << YAML::Key << "kkt_tolerance" << YAML::Value << c.kkt_tolerance;
-  y << YAML::Key << "max_qp_iterations" << YAML::Value << c.max_qp_iterations;
-  y << YAML::EndMap;
-  y << YAML::Key << "timing" << YAML::Value << YAML::BeginMap;
-  y << YAML::Key << "compute_delay" << YAML::Value << (sc.delay_mode == DelayMode::kFixed ? "fixed" : "measured");
-  y << YAML::Key << "compute_delay_s" << YAML::Value << sc.compute_delay_s;
-  y << YAML::Key << "physics_rate_hz" << YAML::Value << sc.physics_rate_hz;
-  y << YAML::EndMap;
-  auto dir = [&](const char* name, const LinkDirection& d) {
-    y << YAML::Key << name << YAML::Value << YAML::BeginMap;
-    y << YAML::Key << "latency_s" << YAML::Value << d.latency_s;
-    y << YAML::Key << "jitter" << YAML::Value
-      << (d.jitter == LinkDirection::Jitter::kNone ? "none" : d.jitter == LinkDirection::Jitter::kUniform ? "uniform" : "exponential");
-    y << YAML::Key << "jitter_s" << YAML::Value << d.jitter_s;
-    y << YAML::Key << "loss_probability" << YAML::Value << d.loss_probability;
-    y << YAML::EndMap;
-  };
+  EmitFields(TopFields(), y, sc);
+  EmitSection(y, "plant", PlantFields(), sc);
+  EmitSection(y, "controller", ControllerFields(), sc.controller);
+  EmitSection(y, "timing", TimingFields(), sc);
   y << YAML::Key << "link" << YAML::Value << YAML::BeginMap;
-  dir("uplink", sc.link.uplink);
-  dir("downlink", sc.link.downlink);
-  y << YAML::Key << "watchdog_timeout_s" << YAML::Value << sc.watchdog_timeout_s;
+  EmitSection(y, "uplink", LinkDirectionFields(), sc.link.uplink);
+  EmitSection(y, "downlink", LinkDirectionFields(), sc.link.downlink);
+  EmitFields(LinkFields(), y, sc);
   y << YAML::EndMap;
-  y << YAML::Key << "sensors" << YAML::Value << YAML::BeginMap;
-  y << YAML::Key << "noise" << YAML::Value << sc.sensor_noise;
-  y << YAML::Key << "p_noise_counts" << YAML::Value << sc.p_noise_counts;
-  y << YAML::Key << "theta_noise_counts" << YAML::Value << sc.theta_noise_counts;
-  y << YAML::EndMap;
-  y << YAML::Key << "initial_state" << YAML::Value << YAML::BeginMap;
-  y << YAML::Key << "p_m" << YAML::Value << sc.initial_state[kP];
-  y << YAML::Key << "theta_rad" << YAML::Value << sc.initial_state[kTheta];
-  y << YAML::Key << "v_m_per_s" << YAML::Value << sc.initial_state[kV];
-  y << YAML::Key << "omega_rad_per_s" << YAML::Value << sc.initial_state[kOmega];
-  y << YAML::EndMap;
+  EmitSection(y, "sensors", SensorFields(), sc);
+  EmitSection(y, "initial_state", InitialStateFields(), sc);
   y << YAML::Key << "events" << YAML::Value << YAML::BeginSeq;
   for (const ScenarioEvent& e : sc.events) {
-    y << YAML::BeginMap << YAML::Key << "type" << YAML::Value << ToString(e.kind) << YAML::Key << "t_s" << YAML::Value << e.t_s;
-    switch (e.kind) {
-      case ScenarioEvent::Kind::kTipImpulse:
-        y << YAML::Key << "force_N" << YAML::Value << e.force_N << YAML::Key << "duration_s" << YAML::Value << e.duration_s
-          << YAML::Key << "direction_deg" << YAML::Value << e.direction_deg;
-        break;
-      case ScenarioEvent::Kind::kCartPush:
-        y << YAML::Key << "force_N" << YAML::Value << e.force_N << YAML::Key << "duration_s" << YAML::Value << e.duration_s
-          << YAML::Key << "towards" << YAML::Value << (e.sign > 0 ? "+x" : "-x");
-        break;
-      case ScenarioEvent::Kind::kSensorNoise:
-        y << YAML::Key << "enabled" << YAML::Value << e.enabled << YAML::Key << "p_noise_counts" << YAML::Value << e.p_noise_counts
-          << YAML::Key << "theta_noise_counts" << YAML::Value << e.theta_noise_counts;
-        break;
-      case ScenarioEvent::Kind::kEncoderGlitch:
-        y << YAML::Key << "axis" << YAML::Value << (e.axis_cart ? "cart" : "pendulum") << YAML::Key << "counts" << YAML::Value << e.counts;
-        break;
-      case ScenarioEvent::Kind::kSetPoint:
-        y << YAML::Key << "p_m" << YAML::Value << e.p_m;
-        break;
-    }
+    y << YAML::BeginMap;
+    EmitFields(EventCommonFields(), y, e);
+    EmitFields(EventFields(e.kind), y, e);
     y << YAML::EndMap;
   }
   y << YAML::EndSeq;
-  const Expectations& x = sc.expect;
-  y << YAML::Key << "expect" << YAML::Value << YAML::BeginMap;
-  auto opt = [&](const char* key, const std::optional<double>& v) {
-    if (v) y << YAML::Key << key << YAML::Value << *v;
-  };
-  opt("upright_within_s", x.upright_within_s);
-  opt("hold_upright_s", x.hold_upright_s);
-  y << YAML::Key << "upright_tolerance_rad" << YAML::Value << x.upright_tolerance_rad;
-  opt("max_abs_u", x.max_abs_u);
-  opt("max_abs_p", x.max_abs_p);
-  opt("max_position_violation", x.max_position_violation);
-  opt("max_deadline_misses", x.max_deadline_misses);
-  opt("max_solve_time_ms", x.max_solve_time_ms);
-  y << YAML::EndMap;
+  EmitSection(y, "expect", ExpectFields(), sc.expect);
   y << YAML::EndMap;
   return std::string(y.c_str()) + "\n";
+}
+
+std::string ScenarioKeyReference() {
+  std::string s;
+  auto section = [&](const std::string& heading, const std::string& doc) {
+    s += "\n## " + heading + "\n\n";
+    if (!doc.empty()) s += doc + "\n\n";
+  };
+  section("Top level", "");
+  s += FieldTable(TopFields());
+  section("`plant`", "Required.");
+  s += FieldTable(PlantFields());
+  section("`controller`", "");
+  s += FieldTable(ControllerFields());
+  section("`timing`", "");
+  s += FieldTable(TimingFields());
+  section("`link`",
+          "`uplink` (board → controller, sensor frames) and `downlink` (controller → board, commands) each take:");
+  s += FieldTable(LinkDirectionFields());
+  s += "\nand `link` itself (a late command is applied when it arrives; an older one arriving after a newer one "
+       "is dropped):\n\n";
+  s += FieldTable(LinkFields());
+  section("`sensors`", "");
+  s += FieldTable(SensorFields());
+  section("`initial_state`", "");
+  s += FieldTable(InitialStateFields());
+  section("`events`", "A list; each entry has:");
+  s += FieldTable(EventCommonFields());
+  for (const EventKind& k : EventKinds()) {
+    s += fmt::format("\n### `{}`\n\n{}{}.", k.name, k.doc, k.bullet_only ? ". Bullet plant only" : "");
+    const Fields<E>& fields = EventFields(k.kind);
+    s += fields.empty() ? std::string(" No other keys.\n") : "\n\n" + FieldTable(fields);
+  }
+  section("`expect`",
+          "Each is checked and reported in `summary.json` with its value, limit and verdict; the run passes when "
+          "all hold.");
+  s += FieldTable(ExpectFields());
+  return s;
 }
 
 }  // namespace nmpc

@@ -19,6 +19,7 @@
 namespace nmpc {
 
 enum class DelayMode { kFixed, kMeasured };
+const char* ToString(DelayMode m);
 
 struct ScenarioEvent {
   enum class Kind { kTipImpulse, kCartPush, kSensorNoise, kEncoderGlitch, kSetPoint };
@@ -97,5 +98,10 @@ Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& s
 // The scenario with every default filled in, as YAML: running it again gives
 // the same run.
 std::string ResolvedScenarioYaml(const Scenario& sc);
+
+// Every key as a markdown reference (the part of scenarios/README.md between
+// <!-- keys:begin --> and <!-- keys:end -->): type, unit, default, range or
+// values, what it does. From the same tables the loader reads by.
+std::string ScenarioKeyReference();
 
 }  // namespace nmpc

@@ -1,5 +1,7 @@
 // testbench: runs NMPC scenarios against simulated plants.
 //   testbench run FILE [--out DIR] [--set key.path=value ...] [--no-figures]
+//   testbench render RUN_DIR [--out FILE]
+//   testbench keys   (the scenario keys, as scenarios/README.md lists them)
 // Exit status: src/exit_status.hpp.
 
 #include <unistd.h>
@@ -120,6 +122,7 @@ int main(int argc, char** argv) {
   render->add_option("RUN_DIR", render_dir, "Run folder with log.csv (horizon.csv, scenario.yaml optional)")
       ->required()->check(CLI::ExistingDirectory);
   render->add_option("--out", render_out, "Video file to write (default RUN_DIR/video.mp4)");
+  CLI::App* keys = app.add_subcommand("keys", "Print every scenario key as markdown (scenarios/README.md)");
   for (CLI::App* sub : {run, render}) {
     sub->add_option("--width", video.width, "Video width in pixels (even)")->check(CLI::Range(64, 7680));
     sub->add_option("--height", video.height, "Video height in pixels (even)")->check(CLI::Range(64, 4320));
@@ -134,6 +137,10 @@ int main(int argc, char** argv) {
   try {
     if (*run) return Run(args, video);
     if (*render) return Render(render_dir, render_out, video);
+    if (*keys) {
+      fmt::print("{}", nmpc::ScenarioKeyReference());
+      return nmpc::kExitPass;
+    }
   } catch (...) {
     const nmpc::ErrorReport report = nmpc::ReportError(std::current_exception());
     fmt::print(stderr, "{}\n", report.message);

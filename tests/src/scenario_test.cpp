@@ -6,6 +6,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include <fmt/format.h>
 
 namespace nmpc {
 namespace {
@@ -94,6 +98,81 @@ TEST(Scenario, CartPushTakesTowardsOrTheSignOfDirectionDeg) {
   const std::string bad = d.Write("s.yaml", "plant: {model: bullet, parameters: p.yaml}\nevents:\n"
                                             "  - {type: cart_push, t_s: 1, force_N: 2, duration_s: 0.1, towards: up}\n");
   EXPECT_NE(ErrorOf(bad).find("'events[0].towards' = 'up' is not one of: +x, -x"), std::string::npos) << ErrorOf(bad);
+}
+
+// scenarios/README.md's key reference is the loader's own: the text between
+// the markers is what ScenarioKeyReference prints (`testbench keys`).
+TEST(Scenario, ReadmeKeyReferenceIsTheLoadersTables) {
+  std::ifstream in("scenarios/README.md");
+  ASSERT_TRUE(in) << "run from the source folder";
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string begin = "<!-- keys:begin -->", end = "<!-- keys:end -->";
+  const size_t a = text.find(begin), b = text.find(end);
+  ASSERT_NE(a, std::string::npos);
+  ASSERT_NE(b, std::string::npos);
+  EXPECT_EQ(text.substr(a + begin.size(), b - a - begin.size()), ScenarioKeyReference() + "\n")
+      << "scenarios/README.md is out of date: put `./build/src/testbench keys` between the markers";
+}
+
+// Every controller range the reference gives agrees with the controller's
+// own validation (ValidateNmpcConfig): a closed bound loads, an open bound
+// is refused at the key itself.
+TEST(Scenario, ControllerRangesAgreeWithTheController) {
+  const std::string ref = ScenarioKeyReference();
+  const size_t from = ref.find("## `controller`"), to = ref.find("## `timing`");
+  std::istringstream rows(ref.substr(from, to - from));
+  std::string row;
+  int bounds = 0;
+  TempDir d;
+  const std::string base = d.Write(
+      "s.yaml", "plant: {model: reference, parameters: " + fs::absolute("scenarios/params/rig.yaml").string() + "}\n");
+  auto load = [&base](const std::string& key, const std::string& value) -> std::string {
+    try {
+      LoadScenario(base, {{"controller." + key, value}});
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  while (std::getline(rows, row)) {
+    if (row.rfind("| `", 0) != 0) continue;
+    std::vector<std::string> cells;
+    for (size_t at = 1; at < row.size();) {
+      const size_t next = row.find(" | ", at);
+      cells.push_back(row.substr(at + (row[at] == ' ' ? 1 : 0), next == std::string::npos ? std::string::npos : next - at - 1));
+      if (next == std::string::npos) break;
+      at = next + 2;
+    }
+    ASSERT_GE(cells.size(), 5u) << row;
+    const std::string key = cells[0].substr(1, cells[0].size() - 2);
+    if (cells[1] != "number" && cells[1] != "integer") continue;
+    std::string range = cells[4].substr(0, cells[4].find(';'));
+    auto number = [](std::string t) {
+      if (t == "π") return fmt::format("{:.17g}", std::numbers::pi);
+      if (t == "sample_s") return std::string("0.025");
+      return t;
+    };
+    auto check = [&](const std::string& value, bool open) {
+      const std::string msg = load(key, value);
+      if (open) {
+        EXPECT_NE(msg.find("'controller." + key + "' = " + value + " is out of range"), std::string::npos)
+            << key << " = " << value << ": " << msg;
+      } else {
+        EXPECT_EQ(msg, "") << key << " = " << value;
+      }
+      ++bounds;
+    };
+    if (range.rfind("> ", 0) == 0 || range.rfind("≥ ", 0) == 0) {
+      check(number(range.substr(range.find(' ') + 1)), range[0] == '>');
+    } else if (range.front() == '[' || range.front() == '(') {
+      const size_t comma = range.find(", ");
+      check(number(range.substr(1, comma - 1)), range.front() == '(');
+      check(number(range.substr(comma + 2, range.size() - comma - 3)), range.back() == ')');
+    } else {
+      ADD_FAILURE() << key << ": no range in " << row;
+    }
+  }
+  EXPECT_GE(bounds, 20);
 }
 
 TEST(Scenario, BadParameterFileIsReportedInThatFile) {

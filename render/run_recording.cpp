@@ -9,9 +9,10 @@
 #include <map>
 #include <numbers>
 #include <sstream>
-#include <stdexcept>
 
 #include <fmt/format.h>
+
+#include "render/gl_context.hpp"
 
 namespace nmpc {
 namespace {
@@ -32,7 +33,7 @@ double ParseNumber(const std::string& s, const std::string& file, int line) {
   double v = 0.0;
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   if (r.ec != std::errc() || r.ptr != s.data() + s.size()) {
-    throw std::runtime_error(fmt::format("{}:{}: '{}' is not a number", file, line, s));
+    throw RenderError(fmt::format("{}:{}: '{}' is not a number", file, line, s));
   }
   return v;
 }
@@ -45,10 +46,10 @@ struct Csv {
 
 Csv ReadCsv(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
+  if (!in) throw RenderError(path + ": cannot open");
   Csv csv;
   std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(path + ":1: empty file");
+  if (!std::getline(in, line)) throw RenderError(path + ":1: empty file");
   const std::vector<std::string> head = SplitCsv(line);
   for (size_t i = 0; i < head.size(); ++i) csv.columns[head[i]] = i;
   int n = 1;
@@ -57,7 +58,7 @@ Csv ReadCsv(const std::string& path) {
     if (line.empty()) continue;
     std::vector<std::string> cells = SplitCsv(line);
     if (cells.size() != head.size()) {
-      throw std::runtime_error(fmt::format("{}:{}: {} fields, the header has {}", path, n, cells.size(), head.size()));
+      throw RenderError(fmt::format("{}:{}: {} fields, the header has {}", path, n, cells.size(), head.size()));
     }
     csv.rows.push_back(std::move(cells));
     csv.lines.push_back(n);
@@ -67,8 +68,24 @@ Csv ReadCsv(const std::string& path) {
 
 size_t Column(const Csv& c, const std::string& name, const std::string& path) {
   const auto it = c.columns.find(name);
-  if (it == c.columns.end()) throw std::runtime_error(fmt::format("{}:1: no column '{}'", path, name));
+  if (it == c.columns.end()) throw RenderError(fmt::format("{}:1: no column '{}'", path, name));
   return it->second;
+}
+
+// An event's key, or `fallback` when it is absent; a value of the wrong type
+// is a malformed run folder.
+double Number(const YAML::Node& map, const char* key, double fallback, const std::string& file) {
+  if (!map.IsMap() || !map[key]) return fallback;
+  try {
+    return map[key].as<double>();
+  } catch (const YAML::Exception&) {
+    throw RenderError(fmt::format("{}:{}: '{}' is not a number", file, map[key].Mark().line + 1, key));
+  }
+}
+std::string Text(const YAML::Node& map, const char* key, const std::string& fallback, const std::string& file) {
+  if (!map.IsMap() || !map[key]) return fallback;
+  if (!map[key].IsScalar()) throw RenderError(fmt::format("{}:{}: '{}' is not a string", file, map[key].Mark().line + 1, key));
+  return map[key].Scalar();
 }
 
 double Lookup(const YAML::Node& root, const char* section, const char* key, double fallback) {
@@ -103,11 +120,11 @@ RunRecording LoadRunRecording(const std::string& dir) {
     s.u = ParseNumber(row[cu], log_path, log.lines[i]);
     s.sqp_iterations = static_cast<int>(ParseNumber(row[cit], log_path, log.lines[i]));
     if (!r.samples.empty() && !(s.t > r.samples.back().t)) {
-      throw std::runtime_error(fmt::format("{}:{}: time does not increase", log_path, log.lines[i]));
+      throw RenderError(fmt::format("{}:{}: time does not increase", log_path, log.lines[i]));
     }
     r.samples.push_back(std::move(s));
   }
-  if (r.samples.size() < 2) throw std::runtime_error(log_path + ": fewer than two samples");
+  if (r.samples.size() < 2) throw RenderError(log_path + ": fewer than two samples");
   r.sample_s = r.samples[1].t - r.samples[0].t;
 
   // Solve times (wall clock) and horizons are optional extras.
@@ -153,14 +170,22 @@ RunRecording LoadRunRecording(const std::string& dir) {
   r.end_stop_m = Lookup(params, "rail", "end_stop_m", r.end_stop_m);
   r.pulley_radius_m = Lookup(params, "drive", "pulley_radius_m", r.pulley_radius_m);
   if (scenario && scenario["events"] && scenario["events"].IsSequence()) {
+    const std::string where = dir + "/scenario.yaml";
     for (const YAML::Node& e : scenario["events"]) {
-      const std::string type = e["type"] ? e["type"].as<std::string>() : "";
+      const std::string type = Text(e, "type", "", where);
       if (type != "tip_impulse" && type != "cart_push") continue;
       DisturbanceWindow w;
-      w.start_s = e["t_s"].as<double>();
-      w.end_s = w.start_s + e["duration_s"].as<double>();
+      w.start_s = Number(e, "t_s", 0.0, where);
+      w.end_s = w.start_s + Number(e, "duration_s", 0.0, where);
       w.at_tip = type == "tip_impulse";
-      w.direction_rad = (e["direction_deg"] ? e["direction_deg"].as<double>() : 0.0) * std::numbers::pi / 180.0;
+      const double deg = Number(e, "direction_deg", 0.0, where);
+      if (w.at_tip) {
+        w.angle_rad = deg * std::numbers::pi / 180.0;
+      } else if (e["towards"]) {
+        w.sign = Text(e, "towards", "+x", where) == "-x" ? -1 : 1;
+      } else {
+        w.sign = std::cos(deg * std::numbers::pi / 180.0) >= 0.0 ? 1 : -1;  // direction_deg, as the scenario accepts
+      }
       r.disturbances.push_back(w);
     }
   }

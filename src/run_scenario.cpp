@@ -1,11 +1,15 @@
 #include "src/run_scenario.hpp"
 
-#include <cmath>
-#include <cstdlib>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <numbers>
 #include <random>
 
 #include <fmt/format.h>
@@ -14,6 +18,7 @@
 #include "plant/lumped_constants.hpp"
 #include "plant/reference_plant.hpp"
 #include "src/run_report.hpp"
+#include "src/scenario_events.hpp"
 
 #ifndef NMPC_SOURCE_DIR
 #define NMPC_SOURCE_DIR "."
@@ -22,27 +27,70 @@
 namespace nmpc {
 namespace fs = std::filesystem;
 
+std::string PlotScript() { return std::string(NMPC_SOURCE_DIR) + "/scripts/plot_run.py"; }
+
 namespace {
+
+// Debian's interpreter, which python3-matplotlib belongs to, even when
+// another python3 comes first on PATH.
+std::string Python() {
+  return fs::exists("/usr/bin/python3") ? std::string("/usr/bin/python3") : std::string("python3");
+}
 
 std::unique_ptr<Plant> MakePlant(const Scenario& sc) {
   if (sc.plant_model == "bullet") {
     BulletPlantOptions o;
     o.physics_rate_hz = sc.physics_rate_hz;
     auto plant = std::make_unique<BulletPlant>(sc.plant_parameters, o);
-    for (const ScenarioEvent& e : sc.events) {
-      if (e.kind != ScenarioEvent::Kind::kTipImpulse && e.kind != ScenarioEvent::Kind::kCartPush) continue;
-      Disturbance d;
-      d.where = e.kind == ScenarioEvent::Kind::kTipImpulse ? Disturbance::Where::kTip : Disturbance::Where::kCart;
-      d.start_s = e.t_s;
-      d.duration_s = e.duration_s;
-      d.force_N = e.force_N;
-      d.direction_rad = e.direction_deg * std::numbers::pi / 180.0;
-      if (d.where == Disturbance::Where::kCart) d.direction_rad = std::cos(d.direction_rad) >= 0.0 ? 0.0 : -1.0;
-      plant->AddDisturbance(d);
-    }
+    // The plant holds the disturbance windows from the start.
+    struct Disturbances final : EventEffects {
+      BulletPlant* plant;
+      explicit Disturbances(BulletPlant* p) : plant(p) {}
+      void Disturb(const Disturbance& d) override { plant->AddDisturbance(d); }
+    } effects(plant.get());
+    for (const ScenarioEvent& e : sc.events) Dispatch(e, effects);
     return plant;
   }
   return std::make_unique<ReferencePlant>(DeriveLumpedConstants(sc.plant_parameters));
+}
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// Draws response.png and timing.png into `dir`: the interpreter runs
+// scripts/plot_run.py with the folder as its argument (no shell between, so
+// any path is passed as it is), its output into dir/plot.log, which is
+// removed when it succeeds. Throws ToolError with that output when the
+// interpreter cannot be started or does not exit with status 0.
+void DrawFigures(const fs::path& dir) {
+  const std::string python = Python(), script = PlotScript(), folder = dir.string();
+  const fs::path log = dir / "plot.log";
+  posix_spawn_file_actions_t actions;
+  if (posix_spawn_file_actions_init(&actions) != 0) throw std::runtime_error("figures: posix_spawn_file_actions_init failed");
+  int err = posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (err == 0) err = posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  std::string arg0 = python, arg1 = script, arg2 = folder;
+  char* argv[] = {arg0.data(), arg1.data(), arg2.data(), nullptr};
+  pid_t pid = 0;
+  if (err == 0) err = posix_spawnp(&pid, python.c_str(), &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (err != 0) {
+    throw ToolError(fmt::format("figures failed: cannot run {} {} ({})", python, script, std::strerror(err)));
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) throw std::runtime_error(fmt::format("figures: waitpid failed ({})", std::strerror(errno)));
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+    fs::remove(log);
+    return;
+  }
+  const std::string how = WIFEXITED(status)     ? fmt::format("exit status {}", WEXITSTATUS(status))
+                          : WIFSIGNALED(status) ? fmt::format("killed by signal {}", WTERMSIG(status))
+                                                : std::string("stopped");
+  throw ToolError(fmt::format("figures failed (scripts/plot_run.py, {}):\n{}", how, Slurp(log)));
 }
 
 fs::path TemporaryBeside(const fs::path& target) {
@@ -52,14 +100,6 @@ fs::path TemporaryBeside(const fs::path& target) {
 }
 
 }  // namespace
-
-// Debian's interpreter, which python3-matplotlib belongs to, even when
-// another python3 comes first on PATH.
-std::string Python() {
-  return fs::exists("/usr/bin/python3") ? std::string("/usr/bin/python3") : std::string("python3");
-}
-
-std::string PlotScript() { return std::string(NMPC_SOURCE_DIR) + "/scripts/plot_run.py"; }
 
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
                        const RunExtras& extras) {
@@ -93,10 +133,16 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
       {"qp_failures", controller.counters().qp_failures},
       {"non_finite", controller.counters().non_finite}};
 
+  // A folder that cannot be made or written is the user's to put right
+  // (--out names it): InputError, located at the folder.
   const fs::path target(out_dir);
-  if (target.has_parent_path()) fs::create_directories(target.parent_path());
   const fs::path tmp = TemporaryBeside(target);
-  fs::create_directories(tmp);
+  try {
+    if (target.has_parent_path()) fs::create_directories(target.parent_path());
+    fs::create_directories(tmp);
+  } catch (const fs::filesystem_error& e) {
+    throw InputError({out_dir, 0, 0}, "cannot create the run folder: " + e.code().message());
+  }
   try {
     WriteLogCsv((tmp / "log.csv").string(), log);
     WriteTimingCsv((tmp / "timing.csv").string(), log);
@@ -104,19 +150,14 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
     std::ofstream(tmp / "scenario.yaml") << ResolvedScenarioYaml(sc);
     fs::copy_file(sc.parameters_file, tmp / "parameters.yaml");
     std::ofstream(tmp / "summary.json") << outcome.summary.dump(2) << "\n";
-    if (extras.figures) {
-      const std::string cmd = fmt::format("{} '{}' '{}' > '{}' 2>&1", Python(), PlotScript(), tmp.string(),
-                                          (tmp / "plot.log").string());
-      if (std::system(cmd.c_str()) != 0) {
-        std::ifstream in(tmp / "plot.log");
-        const std::string output((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-        throw std::runtime_error("figures failed (scripts/plot_run.py):\n" + output);
-      }
-      fs::remove(tmp / "plot.log");
-    }
+    if (extras.figures) DrawFigures(tmp);
     if (extras.after_write) extras.after_write(tmp.string(), outcome);
     if (fs::exists(target)) fs::remove_all(target);
     fs::rename(tmp, target);
+  } catch (const fs::filesystem_error& e) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw InputError({out_dir, 0, 0}, "cannot write the run folder: " + e.code().message());
   } catch (...) {
     std::error_code ec;
     fs::remove_all(tmp, ec);

@@ -19,6 +19,7 @@
 namespace nmpc {
 
 enum class DelayMode { kFixed, kMeasured };
+const char* ToString(DelayMode m);
 
 struct ScenarioEvent {
   enum class Kind { kTipImpulse, kCartPush, kSensorNoise, kEncoderGlitch, kSetPoint };
@@ -27,7 +28,8 @@ struct ScenarioEvent {
   // tip_impulse, cart_push
   double force_N = 0.0;
   double duration_s = 0.0;
-  double direction_deg = 0.0;  // tip: in the x-z plane from +x towards +z; cart: sign of the push
+  double direction_deg = 0.0;  // tip_impulse: in the x-z plane, from +x towards +z
+  int sign = 1;                // cart_push: +1 towards +x, -1 towards -x
   // sensor_noise
   bool enabled = true;
   double p_noise_counts = 0.0;
@@ -96,5 +98,10 @@ Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& s
 // The scenario with every default filled in, as YAML: running it again gives
 // the same run.
 std::string ResolvedScenarioYaml(const Scenario& sc);
+
+// Every key as a markdown reference (the part of scenarios/README.md between
+// <!-- keys:begin --> and <!-- keys:end -->): type, unit, default, range or
+// values, what it does. From the same tables the loader reads by.
+std::string ScenarioKeyReference();
 
 }  // namespace nmpc

@@ -26,3 +26,12 @@ target_link_libraries(testbench_core
 
 add_executable(testbench testbench_main.cpp)
 target_link_libraries(testbench PRIVATE testbench_core render CLI11::CLI11 nmpc_warnings)
+
+# The wire protocol (docs/protocol.md) and the board's state machine: the
+# standard library only, for the controller program, the board emulator and
+# the fuzzer alike.
+add_library(wire wire_protocol.cpp)
+target_include_directories(wire PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(wire PRIVATE nmpc_warnings)
+add_library(board_state board_state.cpp)
+target_link_libraries(board_state PUBLIC wire PRIVATE nmpc_warnings)

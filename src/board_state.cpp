@@ -1,0 +1,221 @@
+#include "src/board_state.hpp"
+
+#include <limits>
+#include <stdexcept>
+#include <type_traits>
+
+namespace nmpc {
+namespace {
+
+std::uint32_t Saturate32(std::uint64_t v) {
+  constexpr std::uint64_t kMax = std::numeric_limits<std::uint32_t>::max();
+  return static_cast<std::uint32_t>(v < kMax ? v : kMax);
+}
+
+}  // namespace
+
+const char* BoardModeName(BoardMode mode) {
+  switch (mode) {
+    case BoardMode::kDisarmed: return "DISARMED";
+    case BoardMode::kArmed: return "ARMED";
+    case BoardMode::kTripped: return "TRIPPED";
+  }
+  return "unknown";
+}
+
+const char* DispositionName(Disposition disposition) {
+  switch (disposition) {
+    case Disposition::kRejected: return "rejected";
+    case Disposition::kWrongDirection: return "wrong_direction";
+    case Disposition::kInfoRequested: return "info_requested";
+    case Disposition::kArmed: return "armed";
+    case Disposition::kDisarmed: return "disarmed";
+    case Disposition::kApplied: return "applied";
+    case Disposition::kIgnoredNotArmed: return "ignored_not_armed";
+    case Disposition::kIgnoredWrongSource: return "ignored_wrong_source";
+    case Disposition::kIgnoredStale: return "ignored_stale";
+    case Disposition::kIgnoredOutOfRange: return "ignored_out_of_range";
+    case Disposition::kIgnoredFault: return "ignored_fault";
+  }
+  return "unknown";
+}
+
+std::uint64_t BoardCounters::rejected_total() const {
+  std::uint64_t n = wrong_direction;
+  for (const std::uint64_t r : rejected) n += r;
+  return n;
+}
+
+BoardState::BoardState(const wire::BoardInfo& info) : info_(info) {
+  if (!wire::FieldsValid(info)) {
+    throw std::invalid_argument(
+        "board info: sample period, watchdog time, counts per revolution and PWM full scale must be "
+        "positive, and the PWM limit within 1 .. full scale");
+  }
+}
+
+Disposition BoardState::OnDatagram(std::span<const std::uint8_t> datagram, Endpoint source,
+                                   std::uint64_t now_us) {
+  wire::Message message;
+  const wire::DecodeStatus status = wire::Decode(datagram, message);
+  if (status != wire::DecodeStatus::kOk) {
+    // The watchdog runs at every arrival, whatever the datagram holds.
+    RunWatchdog(now_us);
+    ++counters_.rejected[static_cast<std::size_t>(status)];
+    return Disposition::kRejected;
+  }
+  return OnMessage(message, source, now_us);
+}
+
+Disposition BoardState::OnMessage(const wire::Message& message, Endpoint source, std::uint64_t now_us) {
+  // An expired watchdog trips before the message acts: a COMMAND arriving
+  // after the watchdog time finds the board TRIPPED.
+  RunWatchdog(now_us);
+  return std::visit(
+      [&](const auto& m) {
+        using T = std::decay_t<decltype(m)>;
+        if constexpr (std::is_same_v<T, wire::Hello>) {
+          return OnHello(message.seq, source);
+        } else if constexpr (std::is_same_v<T, wire::Arm>) {
+          return OnArm(message.seq, source, now_us);
+        } else if constexpr (std::is_same_v<T, wire::Disarm>) {
+          return OnDisarm(message.seq, source);
+        } else if constexpr (std::is_same_v<T, wire::Command>) {
+          return OnCommand(message.seq, m, source, now_us);
+        } else {
+          ++counters_.wrong_direction;
+          return Disposition::kWrongDirection;
+        }
+      },
+      message.payload);
+}
+
+wire::Message BoardState::Tick(std::uint64_t now_us, const BoardInputs& inputs) {
+  inputs_ = inputs;
+  RunWatchdog(now_us);
+  if (inputs_.fault && mode_ == BoardMode::kArmed) {
+    Trip();
+    ++counters_.fault_trips;
+  }
+  wire::SensorFrame f;
+  f.applied_command_seq = applied_command_seq_;
+  f.board_time_us = now_us;
+  f.cart_count = inputs_.cart_count;
+  f.pendulum_count = inputs_.pendulum_count;
+  f.pwm_applied = pwm_applied();
+  f.applied_sensor_seq = applied_sensor_seq_;
+  f.status = status();
+  f.commands_ignored = Saturate32(counters_.ignored());
+  f.packets_rejected = Saturate32(counters_.rejected_total());
+  return wire::Message{next_frame_seq_++, f};
+}
+
+wire::Message BoardState::BoardInfoReply(std::uint32_t hello_seq) const {
+  return wire::Message{hello_seq, info_};
+}
+
+std::int32_t BoardState::pwm_applied() const {
+  if (inputs_.left_end_switch && pwm_ < 0) return 0;
+  if (inputs_.right_end_switch && pwm_ > 0) return 0;
+  return pwm_;
+}
+
+std::uint32_t BoardState::status() const {
+  std::uint32_t s = 0;
+  if (mode_ == BoardMode::kArmed) s |= wire::kStatusArmed;
+  if (mode_ == BoardMode::kTripped) s |= wire::kStatusTripped;
+  if (inputs_.left_end_switch) s |= wire::kStatusLeftEndSwitch;
+  if (inputs_.right_end_switch) s |= wire::kStatusRightEndSwitch;
+  if (inputs_.fault) s |= wire::kStatusFault;
+  return s;
+}
+
+void BoardState::RunWatchdog(std::uint64_t now_us) {
+  if (mode_ != BoardMode::kArmed) return;
+  const std::uint64_t elapsed = now_us > last_valid_us_ ? now_us - last_valid_us_ : 0;
+  if (elapsed >= info_.watchdog_us) {
+    Trip();
+    ++counters_.watchdog_trips;
+  }
+}
+
+void BoardState::Trip() {
+  mode_ = BoardMode::kTripped;
+  pwm_ = 0;
+  applied_command_seq_ = 0;
+  applied_sensor_seq_ = 0;
+}
+
+Disposition BoardState::OnHello(std::uint32_t seq, Endpoint source) {
+  // While DISARMED a HELLO opens a session: frames go to its source, and
+  // that source's seq restarts from the HELLO's (a restarted controller).
+  if (mode_ == BoardMode::kDisarmed) {
+    peer_ = source;
+    last_seq_ = seq;
+  }
+  return Disposition::kInfoRequested;
+}
+
+Disposition BoardState::OnArm(std::uint32_t seq, Endpoint source, std::uint64_t now_us) {
+  const bool from_peer = peer_.has_value() && *peer_ == source;
+  if (mode_ != BoardMode::kDisarmed && !from_peer) {
+    ++counters_.wrong_source;
+    return Disposition::kIgnoredWrongSource;
+  }
+  if (from_peer && seq <= last_seq_) {
+    ++counters_.stale;
+    return Disposition::kIgnoredStale;
+  }
+  if (inputs_.fault) {
+    ++counters_.fault_refused;
+    return Disposition::kIgnoredFault;
+  }
+  mode_ = BoardMode::kArmed;
+  peer_ = source;
+  last_seq_ = seq;
+  pwm_ = 0;
+  applied_command_seq_ = 0;
+  applied_sensor_seq_ = 0;
+  last_valid_us_ = now_us;
+  return Disposition::kArmed;
+}
+
+Disposition BoardState::OnDisarm(std::uint32_t seq, Endpoint source) {
+  // Obeyed from any source in any state: stopping never needs ownership.
+  mode_ = BoardMode::kDisarmed;
+  pwm_ = 0;
+  applied_command_seq_ = 0;
+  applied_sensor_seq_ = 0;
+  if (peer_.has_value() && *peer_ == source && seq > last_seq_) last_seq_ = seq;
+  return Disposition::kDisarmed;
+}
+
+Disposition BoardState::OnCommand(std::uint32_t seq, const wire::Command& command, Endpoint source,
+                                  std::uint64_t now_us) {
+  if (mode_ != BoardMode::kArmed) {
+    ++counters_.not_armed;
+    return Disposition::kIgnoredNotArmed;
+  }
+  if (!peer_.has_value() || !(*peer_ == source)) {
+    ++counters_.wrong_source;
+    return Disposition::kIgnoredWrongSource;
+  }
+  if (seq <= last_seq_) {
+    ++counters_.stale;
+    return Disposition::kIgnoredStale;
+  }
+  const std::int64_t magnitude = command.pwm < 0 ? -static_cast<std::int64_t>(command.pwm) : command.pwm;
+  if (magnitude > static_cast<std::int64_t>(info_.pwm_limit)) {
+    ++counters_.out_of_range;
+    return Disposition::kIgnoredOutOfRange;
+  }
+  last_seq_ = seq;
+  pwm_ = command.pwm;
+  applied_command_seq_ = seq;
+  applied_sensor_seq_ = command.answers_sensor_seq;
+  last_valid_us_ = now_us;
+  ++counters_.applied;
+  return Disposition::kApplied;
+}
+
+}  // namespace nmpc

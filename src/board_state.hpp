@@ -1,0 +1,129 @@
+#pragma once
+// The board's rules (docs/protocol.md, "The board's state machine") as a
+// pure state machine with no clock of its own: the caller passes the board
+// time with every input. The simulated board, the rig emulator and the spec
+// share it.
+//
+//   DISARMED --ARM--> ARMED --no applied COMMAND for watchdog_us--> TRIPPED (PWM 0)
+//   TRIPPED --ARM (from the peer, newer seq)--> ARMED;  DISARM from any state -> DISARMED
+//
+// A COMMAND is applied only while ARMED, only from the address that armed
+// the board, only with a seq newer than the last accepted one, and only
+// within the PWM limit; every other one is ignored and counted. Datagrams
+// that do not decode, or that only a board sends, are rejected and counted.
+// Nothing here allocates after construction.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+
+#include "src/wire_protocol.hpp"
+
+namespace nmpc {
+
+// A UDP source or destination: IPv4 address (host order) and port.
+struct Endpoint {
+  std::uint32_t ipv4 = 0;
+  std::uint16_t port = 0;
+  bool operator==(const Endpoint&) const = default;
+};
+
+enum class BoardMode : std::uint8_t { kDisarmed, kArmed, kTripped };
+const char* BoardModeName(BoardMode mode);
+
+// What the board's hardware reports at a tick.
+struct BoardInputs {
+  std::int32_t cart_count = 0;
+  std::int32_t pendulum_count = 0;
+  bool left_end_switch = false;   // closed: the cart is at the negative end
+  bool right_end_switch = false;  // closed: the cart is at the positive end
+  bool fault = false;             // the board's own fault input (driver, encoder, supply)
+};
+
+// What the board did with one datagram.
+enum class Disposition : std::uint8_t {
+  kRejected,            // did not decode (see BoardCounters::rejected)
+  kWrongDirection,      // a message only a board sends
+  kInfoRequested,       // HELLO: reply with BoardInfoReply(seq) to the source
+  kArmed,               // ARM accepted
+  kDisarmed,            // DISARM (always obeyed)
+  kApplied,             // COMMAND applied
+  kIgnoredNotArmed,     // COMMAND while DISARMED or TRIPPED
+  kIgnoredWrongSource,  // COMMAND, or ARM while armed or tripped, from another address
+  kIgnoredStale,        // seq not newer than the last accepted one from this address
+  kIgnoredOutOfRange,   // |PWM| above the board's limit
+  kIgnoredFault,        // ARM while the fault input is active
+};
+const char* DispositionName(Disposition disposition);
+
+struct BoardCounters {
+  std::array<std::uint64_t, wire::kDecodeStatusCount> rejected{};  // indexed by DecodeStatus
+  std::uint64_t wrong_direction = 0;
+  std::uint64_t not_armed = 0;
+  std::uint64_t wrong_source = 0;
+  std::uint64_t stale = 0;
+  std::uint64_t out_of_range = 0;
+  std::uint64_t fault_refused = 0;
+  std::uint64_t applied = 0;
+  std::uint64_t watchdog_trips = 0;
+  std::uint64_t fault_trips = 0;
+  // What SENSOR_FRAME reports as commands_ignored and packets_rejected.
+  std::uint64_t ignored() const { return not_armed + wrong_source + stale + out_of_range + fault_refused; }
+  std::uint64_t rejected_total() const;
+};
+
+class BoardState {
+ public:
+  // `info` is what the board announces in BOARD_INFO; the state machine
+  // uses its watchdog_us and pwm_limit. Throws std::invalid_argument when
+  // `info` breaks a BOARD_INFO field rule.
+  explicit BoardState(const wire::BoardInfo& info);
+
+  // One datagram from `source` at board time `now_us`: decodes it and acts.
+  Disposition OnDatagram(std::span<const std::uint8_t> datagram, Endpoint source, std::uint64_t now_us);
+  // One decoded message. Board times never decrease from call to call.
+  Disposition OnMessage(const wire::Message& message, Endpoint source, std::uint64_t now_us);
+  // Tick k at `now_us`: takes the hardware inputs, runs the watchdog and the
+  // fault check, and returns SENSOR_FRAME k (seq k, k = 0, 1, ...) to send to
+  // peer().
+  wire::Message Tick(std::uint64_t now_us, const BoardInputs& inputs);
+
+  // The reply to the HELLO with this seq.
+  wire::Message BoardInfoReply(std::uint32_t hello_seq) const;
+
+  BoardMode mode() const { return mode_; }
+  // The PWM the motor gets now: the command in force, held at 0 into a
+  // closed end switch.
+  std::int32_t pwm_applied() const;
+  std::uint32_t status() const;
+  // Where frames go: the last HELLO's source while DISARMED, the address
+  // that armed the board after an ARM; none before the first HELLO or ARM.
+  const std::optional<Endpoint>& peer() const { return peer_; }
+  const BoardCounters& counters() const { return counters_; }
+  const wire::BoardInfo& info() const { return info_; }
+
+ private:
+  // Trips the board if the watchdog time has passed since the last applied
+  // COMMAND (or the ARM).
+  void RunWatchdog(std::uint64_t now_us);
+  void Trip();
+  Disposition OnHello(std::uint32_t seq, Endpoint source);
+  Disposition OnArm(std::uint32_t seq, Endpoint source, std::uint64_t now_us);
+  Disposition OnDisarm(std::uint32_t seq, Endpoint source);
+  Disposition OnCommand(std::uint32_t seq, const wire::Command& command, Endpoint source, std::uint64_t now_us);
+
+  wire::BoardInfo info_;
+  BoardMode mode_ = BoardMode::kDisarmed;
+  std::optional<Endpoint> peer_;
+  std::uint32_t last_seq_ = 0;  // the newest seq accepted from peer_ (valid with peer_)
+  std::int32_t pwm_ = 0;        // the command in force, before the end-switch interlock
+  std::uint32_t applied_command_seq_ = 0;
+  std::uint32_t applied_sensor_seq_ = 0;
+  std::uint64_t last_valid_us_ = 0;  // time of the ARM or the last applied COMMAND
+  BoardInputs inputs_;
+  std::uint32_t next_frame_seq_ = 0;
+  BoardCounters counters_;
+};
+
+}  // namespace nmpc

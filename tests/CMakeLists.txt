@@ -39,6 +39,10 @@ nmpc_add_test(closed_loop_bullet_test SOURCES src/closed_loop_bullet_test.cpp LI
               LABELS "closed_loop;bullet" PREFIX bullet.)
 nmpc_add_test(scenario_test SOURCES src/scenario_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(sim_link_test SOURCES src/sim_link_test.cpp LIBS testbench_core LABELS unit)
+nmpc_add_test(wire_protocol_test SOURCES src/wire_protocol_test.cpp src/allocation_counter.cpp LIBS wire LABELS unit)
+# Writes tests/fuzz/corpus/wire_decode (the decoder fuzzer's seeds; scripts/fuzz.sh).
+add_executable(write_wire_corpus fuzz/write_wire_corpus.cpp)
+target_link_libraries(write_wire_corpus PRIVATE wire nmpc_warnings)
 nmpc_add_test(testbench_cli_test SOURCES src/testbench_cli_test.cpp LIBS testbench_core LABELS cli)
 target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(testbench_cli_test testbench)

@@ -1,0 +1,48 @@
+// Writes the wire decoder's seed corpus: one valid datagram of each message
+// type, plus frames and commands at the edges of their fields.
+//
+//   write_wire_corpus DIR
+
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "src/wire_protocol.hpp"
+
+int main(int argc, char** argv) {
+  using namespace nmpc::wire;
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: write_wire_corpus DIR\n");
+    return 2;
+  }
+  const std::int32_t lo = std::numeric_limits<std::int32_t>::min() + 1;
+  const std::int32_t hi = std::numeric_limits<std::int32_t>::max();
+  const std::vector<std::pair<std::string, Message>> seeds = {
+      {"hello", {1, Hello{kVersion, 25000}}},
+      {"board_info", {1, BoardInfo{0x00010000u, 25000, 100000, 4096, 4096, 10000, 10000, 60000}}},
+      {"arm", {2, Arm{}}},
+      {"disarm", {3, Disarm{}}},
+      {"sensor_frame", {40, SensorFrame{4, 1000000, -1200, 2048, 500, 39, kStatusArmed, 0, 0}}},
+      {"sensor_frame_edges", {0xFFFFFFFFu, SensorFrame{0xFFFFFFFFu, ~0ull, lo, hi, lo, 0xFFFFFFFFu,
+                                                       kStatusTripped | kStatusLeftEndSwitch |
+                                                           kStatusRightEndSwitch | kStatusFault,
+                                                       0xFFFFFFFFu, 0xFFFFFFFFu}}},
+      {"command", {4, Command{40, -3000}}},
+      {"command_edges", {0xFFFFFFFFu, Command{0xFFFFFFFFu, hi}}},
+  };
+  for (const auto& [name, message] : seeds) {
+    DatagramBuffer buf{};
+    const std::size_t n = Encode(message, buf);
+    const std::string path = std::string(argv[1]) + "/" + name + ".bin";
+    std::ofstream out(path, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(n));
+    if (n == 0 || !out) {
+      std::fprintf(stderr, "%s: could not write the datagram\n", path.c_str());
+      return 1;
+    }
+  }
+  return 0;
+}

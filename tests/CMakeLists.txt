@@ -40,6 +40,7 @@ nmpc_add_test(closed_loop_bullet_test SOURCES src/closed_loop_bullet_test.cpp LI
 nmpc_add_test(scenario_test SOURCES src/scenario_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(sim_link_test SOURCES src/sim_link_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(wire_protocol_test SOURCES src/wire_protocol_test.cpp src/allocation_counter.cpp LIBS wire LABELS unit)
+nmpc_add_test(board_state_test SOURCES src/board_state_test.cpp src/allocation_counter.cpp LIBS board_state LABELS unit)
 # Writes tests/fuzz/corpus/wire_decode (the decoder fuzzer's seeds; scripts/fuzz.sh).
 add_executable(write_wire_corpus fuzz/write_wire_corpus.cpp)
 target_link_libraries(write_wire_corpus PRIVATE wire nmpc_warnings)

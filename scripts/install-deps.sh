@@ -14,6 +14,7 @@ packages=(
   python3 python3-matplotlib python3-numpy
   libosmesa6-dev libavcodec-dev libavformat-dev libavutil-dev libswscale-dev
   libfreetype-dev fonts-dejavu-core
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

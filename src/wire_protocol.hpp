@@ -61,7 +61,7 @@ struct BoardInfo {
   std::uint32_t firmware_id = 0;              // opaque to the protocol
   std::uint32_t sample_period_us = 0;         // > 0
   std::uint32_t watchdog_us = 0;              // > 0
-  std::uint32_t cart_counts_per_rev = 0;      // > 0, quadrature counts per motor-pulley revolution
+  std::uint32_t cart_counts_per_rev = 0;      // > 0, quadrature counts per revolution of the encoder
   std::uint32_t pendulum_counts_per_rev = 0;  // > 0
   std::uint32_t pwm_full_scale = 0;           // the COMMAND value for 100 % duty, 1 .. 2^31-1
   std::uint32_t pwm_limit = 0;                // the largest |PWM| the board applies, 1 .. full scale

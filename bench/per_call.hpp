@@ -14,11 +14,22 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstddef>
 #include <vector>
 
 namespace nmpc::bench {
 
 inline double Max(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
+
+// The 99th percentile, nearest rank: the value that 99 % of the
+// repetitions do not exceed.
+inline double P99(const std::vector<double>& v) {
+  std::vector<double> sorted(v);
+  std::sort(sorted.begin(), sorted.end());
+  const auto rank = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(sorted.size())));
+  return sorted[std::max<std::size_t>(rank, 1) - 1];
+}
 
 // Runs call() once and makes its wall time the iteration's (manual) time.
 template <class Call>
@@ -31,8 +42,9 @@ void TimeOneCall(benchmark::State& state, Call&& call) {
 
 }  // namespace nmpc::bench
 
-// One call a repetition, timed by TimeOneCall; the median and max over
-// `repetitions` of them.
+// One call a repetition, timed by TimeOneCall; the median, 99th percentile
+// and max over `repetitions` of them.
 #define NMPC_PER_CALL_OPTIONS(unit, repetitions)                                     \
   Unit(unit)->Iterations(1)->Repetitions(repetitions)->UseManualTime()               \
+      ->ComputeStatistics("p99", ::nmpc::bench::P99)       \
       ->ComputeStatistics("max", ::nmpc::bench::Max)->ReportAggregatesOnly(true)

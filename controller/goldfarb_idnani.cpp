@@ -41,6 +41,8 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       u_fixed_(max_variables),
       row_scale_(max_rows),
       row_slack_(max_rows),
+      threshold_(2 * max_variables + max_rows),
+      g_times_z_(max_variables),
       gradient_(max_variables),
       gradient_free_(max_variables),
       equality_rhs_(max_variables),
@@ -75,13 +77,6 @@ double GoldfarbIdnani::NormalOn(const QpView& qp, int c, int v) const {
   if (c < n_) return c == v ? 1.0 : 0.0;
   if (c < 2 * n_) return c - n_ == v ? -1.0 : 0.0;
   return -qp.C(Row(c), v);
-}
-
-double GoldfarbIdnani::Threshold(const QpView& qp, int c) const {
-  const double b = c < n_ ? qp.lb[c] : c < 2 * n_ ? qp.ub[c - n_] : qp.d[Row(c)];
-  if (!std::isfinite(b)) return -kInf;  // an absent constraint is never violated
-  const double scale = IsBound(c) ? 1.0 : row_scale_[Row(c)];
-  return -options_.feasibility_tol * (1.0 + std::abs(b) * scale);
 }
 
 bool GoldfarbIdnani::Admissible(const QpView& qp, int c) const {
@@ -141,6 +136,7 @@ QpStatus GoldfarbIdnani::Resolve(const QpView& qp, QpSolution* out, const int* g
     x_.head(n_).setZero();
     return Finish(qp, out, QpStatus::kNonFinite);
   }
+  Thresholds(qp);  // the rows' bounds moved
   // The dual loop moved x, not x_base_: the fixed values anew, then the free
   // variables' minimum given them.
   for (int b = 0; b < nb_; ++b) {
@@ -222,11 +218,15 @@ void GoldfarbIdnani::RefineOnActiveSet(const QpView& qp) {
 }
 
 bool GoldfarbIdnani::KeepsPromise(const QpView& qp, const QpSolution& out) {
-  // The stationarity residual G x + a - lambda_l + lambda_u + C^T lambda_r;
-  // feasibility and the multipliers' signs hold by construction.
+  // The stationarity residual G x + a - lambda_l + lambda_u + C^T lambda_r,
+  // whose row part only the active rows carry; feasibility and the
+  // multipliers' signs hold by construction.
   auto residual = gradient_.head(n_);
   residual = out.hz.head(n_) + qp.g - out.lambda_lower.head(n_) + out.lambda_upper.head(n_);
-  if (m_ > 0) residual.noalias() += qp.C.transpose() * out.lambda_rows.head(m_);
+  for (int j = 0; j < q_; ++j) {
+    const int r = Row(active_[static_cast<size_t>(j)]);
+    residual += out.lambda_rows[r] * qp.C.row(r).transpose();
+  }
   return residual.lpNorm<Eigen::Infinity>() <= options_.kkt_tolerance * (1.0 + qp.g.lpNorm<Eigen::Infinity>());
 }
 
@@ -295,11 +295,13 @@ QpStatus GoldfarbIdnani::Start(const QpView& qp, QpSolution* out, const int* gue
   FreeMinimum(qp);
   x_.head(n_) = x_base_.head(n_);
 
-  // Rows are compared by their slack per unit normal.
-  for (int r = 0; r < m_; ++r) {
-    const double norm = qp.C.row(r).norm();
-    row_scale_[r] = norm > 0.0 ? 1.0 / norm : 1.0;
-  }
+  // Rows are compared by their slack per unit normal (|C_r|^2 summed by
+  // columns: C is stored by columns).
+  auto squared_norm = row_scale_.head(m_);
+  squared_norm.setZero();
+  for (int j = 0; j < n_; ++j) squared_norm += qp.C.col(j).cwiseAbs2();
+  for (int r = 0; r < m_; ++r) row_scale_[r] = squared_norm[r] > 0.0 ? 1.0 / std::sqrt(squared_norm[r]) : 1.0;
+  Thresholds(qp);
 
   if (nb_ > 0 || guess_count > 0) {
     std::fill(moved_before_.begin(), moved_before_.begin() + n_, 0);
@@ -430,12 +432,12 @@ void GoldfarbIdnani::MinimumOnActiveSet(const QpView& qp) {
 
 void GoldfarbIdnani::FixedMultipliers(const QpView& qp) {
   // Stationarity G x + a = N u, read at a fixed variable v with normal
-  // s_v e_v: u_v = s_v ((G x + a)_v - sum over active rows of u_c (n_c)_v),
+  // s_v e_v: u_v = s_v ((G x + a)_v - sum over active rows u_c (n_c)_v),
   // with G x + a in gradient_.
   for (int b = 0; b < nb_; ++b) {
     const int v = fixed_[static_cast<size_t>(b)];
     double sum = gradient_[v];
-    for (int j = 0; j < q_; ++j) sum -= u_[j] * NormalOn(qp, active_[static_cast<size_t>(j)], v);
+    for (int j = 0; j < q_; ++j) sum += u_[j] * qp.C(Row(active_[static_cast<size_t>(j)]), v);  // n_c = -C_r
     u_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? sum : -sum;
   }
 }
@@ -444,9 +446,19 @@ void GoldfarbIdnani::FixedMultipliers(const QpView& qp) {
 // Steps 1 and 2
 
 QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
+  // The row slacks are carried along the primal steps, and computed afresh
+  // to confirm an apparent optimum, so that rounding in the carried ones
+  // cannot end the solve early.
+  ExactRowSlacks(qp);
+  bool slacks_exact = true;
   for (;;) {
     // Step 1: the most violated constraint p; none violated: x is optimal.
-    const int p = MostViolated(qp);
+    int p = MostViolated(qp);
+    if (p < 0 && !slacks_exact) {
+      ExactRowSlacks(qp);
+      slacks_exact = true;
+      p = MostViolated(qp);
+    }
     if (p < 0) return Finish(qp, out, QpStatus::kOptimal);
 
     // Step 2: with u+ = (u, 0), move until p is active.
@@ -473,6 +485,8 @@ QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
           x += t * z_[i];
           if (!std::isfinite(x)) return Finish(qp, out, QpStatus::kNonFinite);
         }
+        StepRowSlacks(qp, t);
+        slacks_exact = false;
       }
       u_.head(q_) -= t * r_.head(q_);
       u_fixed_.head(nb_) -= t * r_fixed_.head(nb_);
@@ -496,32 +510,53 @@ QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
   }
 }
 
-int GoldfarbIdnani::MostViolated(const QpView& qp) {
+int GoldfarbIdnani::MostViolated(const QpView& qp) const {
   // The least slack per unit normal among the violated constraints; the
   // first of them on a tie.
+  int p = -1;
+  double worst = 0.0;
+  auto consider = [&](int c, double s) {
+    if (!is_active_[static_cast<size_t>(c)] && s < threshold_[c] && s < worst) {
+      worst = s;
+      p = c;
+    }
+  };
+  for (int v = 0; v < n_; ++v) consider(v, x_[v] - qp.lb[v]);
+  for (int v = 0; v < n_; ++v) consider(n_ + v, qp.ub[v] - x_[v]);
+  for (int r = 0; r < m_; ++r) consider(2 * n_ + r, row_slack_[r] * row_scale_[r]);
+  return p;
+}
+
+void GoldfarbIdnani::ExactRowSlacks(const QpView& qp) {
   auto slack = row_slack_.head(m_);
   slack = qp.d;
   if (m_ > 0) slack.noalias() -= qp.C * x_.head(n_);
-  int p = -1;
-  double worst = 0.0;
-  for (int c = 0; c < 2 * n_; ++c) {
-    if (is_active_[static_cast<size_t>(c)]) continue;
-    const double s = Slack(qp, c);
-    if (s < Threshold(qp, c) && s < worst) {
-      worst = s;
-      p = c;
-    }
+}
+
+void GoldfarbIdnani::StepRowSlacks(const QpView& qp, double t) {
+  // s(x + t z) = s(x) - t C_F z: only the free variables moved. With most
+  // variables free, the whole product d - C x costs less (one pass over C
+  // instead of one over s per column) and is exact.
+  if (2 * nf_ > n_) {
+    ExactRowSlacks(qp);
+    return;
   }
-  for (int r = 0; r < m_; ++r) {
-    const int c = 2 * n_ + r;
-    if (is_active_[static_cast<size_t>(c)]) continue;
-    const double s = slack[r] * row_scale_[r];
-    if (s < Threshold(qp, c) && s < worst) {
-      worst = s;
-      p = c;
-    }
+  auto slack = row_slack_.head(m_);
+  for (int i = 0; i < nf_; ++i) slack -= (t * z_[i]) * qp.C.col(free_[static_cast<size_t>(i)]);
+}
+
+void GoldfarbIdnani::Thresholds(const QpView& qp) {
+  // The normalised slack below which a constraint counts as violated:
+  // -feasibility_tol (1 + |b| / |n|), or -inf for an absent one.
+  const double tol = options_.feasibility_tol;
+  auto threshold = [tol](double b, double scale) {
+    return std::isfinite(b) ? -tol * (1.0 + std::abs(b) * scale) : -kInf;
+  };
+  for (int v = 0; v < n_; ++v) {
+    threshold_[v] = threshold(qp.lb[v], 1.0);
+    threshold_[n_ + v] = threshold(qp.ub[v], 1.0);
   }
-  return p;
+  for (int r = 0; r < m_; ++r) threshold_[2 * n_ + r] = threshold(qp.d[r], row_scale_[r]);
 }
 
 void GoldfarbIdnani::StepDirections(const QpView& qp, int p) {
@@ -534,14 +569,32 @@ void GoldfarbIdnani::StepDirections(const QpView& qp, int p) {
     r = jt_n_.head(q_);
     R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(r);
   }
+  if (nb_ > 0) FixedDualDirection(qp, p);
+}
+
+void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
   // A fixed bound's dual direction, from N r = n+ - G z read at its
-  // variable v: r_v = s_v ((n+)_v - (G z)_v - sum over active rows r_c (n_c)_v).
+  // variable v: r_v = s_v ((n+)_v - (G z)_v - sum over active rows r_c (n_c)_v),
+  // with the rows' normals n_c = -C_r. (G z)_v = G_vF z_F costs n_B n_F
+  // products for the fixed variables alone, or n n_F as a pass of G's free
+  // columns over every variable, which vectorises: the cheaper of the two.
+  auto gz = g_times_z_.head(n_);
+  if (2 * nb_ < n_) {
+    for (int b = 0; b < nb_; ++b) {
+      const int v = fixed_[static_cast<size_t>(b)];
+      const auto g_v = qp.H.col(v);  // G's row v
+      double sum = 0.0;
+      for (int i = 0; i < nf_; ++i) sum += g_v[free_[static_cast<size_t>(i)]] * z_[i];
+      gz[v] = sum;
+    }
+  } else {
+    gz.setZero();
+    for (int i = 0; i < nf_; ++i) gz += z_[i] * qp.H.col(free_[static_cast<size_t>(i)]);
+  }
   for (int b = 0; b < nb_; ++b) {
     const int v = fixed_[static_cast<size_t>(b)];
-    double gz = 0.0;
-    for (int i = 0; i < nf_; ++i) gz += qp.H(v, free_[static_cast<size_t>(i)]) * z_[i];
-    double sum = NormalOn(qp, p, v) - gz;
-    for (int j = 0; j < q_; ++j) sum -= r_[j] * NormalOn(qp, active_[static_cast<size_t>(j)], v);
+    double sum = NormalOn(qp, p, v) - gz[v];
+    for (int j = 0; j < q_; ++j) sum += r_[j] * qp.C(Row(active_[static_cast<size_t>(j)]), v);
     r_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? sum : -sum;
   }
 }

@@ -108,7 +108,6 @@ class GoldfarbIdnani {
   int Row(int c) const { return c - 2 * n_; }
   double Slack(const QpView& qp, int c) const;             // s_c(x)
   double NormalOn(const QpView& qp, int c, int v) const;   // (n_c)_v
-  double Threshold(const QpView& qp, int c) const;         // the normalised slack below which c is violated
   bool Admissible(const QpView& qp, int c) const;          // a constraint index, inactive, with a finite bound
   int FixedBound(int b) const;                             // the constraint that fixes fixed_[b]
 
@@ -116,8 +115,12 @@ class GoldfarbIdnani {
   QpStatus Start(const QpView& qp, QpSolution* out, const int* guess, int guess_count);  // step 0
   bool WarmStart(const QpView& qp, const int* guess, int count, int* changes);  // false: G_FF not positive definite
   QpStatus DualLoop(const QpView& qp, QpSolution* out);                         // steps 1 and 2
-  int MostViolated(const QpView& qp);                                           // step 1
+  int MostViolated(const QpView& qp) const;                                     // step 1
   void StepDirections(const QpView& qp, int p);                                 // step 2(a)
+  void FixedDualDirection(const QpView& qp, int p);                             // ... its fixed bounds' part
+  void Thresholds(const QpView& qp);           // threshold_ from the bounds and row scales
+  void ExactRowSlacks(const QpView& qp);       // row_slack_ = d - C x
+  void StepRowSlacks(const QpView& qp, double t);  // row_slack_ after x_F += t z
   struct Blocking {
     double t1 = kInf;
     int row = -1;    // active position of the blocking row, or
@@ -171,7 +174,9 @@ class GoldfarbIdnani {
   Eigen::VectorXd r_fixed_;   // dual direction of the fixed bounds
   Eigen::VectorXd u_fixed_;   // multipliers of the fixed bounds
   Eigen::VectorXd row_scale_;  // 1 / |C_r|
-  Eigen::VectorXd row_slack_;  // d - C x
+  Eigen::VectorXd row_slack_;  // d - C x (carried along the primal steps)
+  Eigen::VectorXd threshold_;  // per constraint: the normalised slack below which it is violated
+  Eigen::VectorXd g_times_z_;  // G z, read at the fixed variables
   Eigen::VectorXd gradient_;   // G x + a (and the answer's stationarity residual)
   Eigen::VectorXd gradient_free_;     // G x + a on the free variables
   Eigen::VectorXd equality_rhs_;      // w of the equality solve on the active set

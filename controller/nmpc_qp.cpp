@@ -2,7 +2,6 @@
 
 #include <limits>
 
-#include "controller/all_finite.hpp"
 
 namespace nmpc {
 
@@ -53,8 +52,6 @@ void NmpcQp::Update(const EulerModel& model, const CostWeights& weights, const S
   }
   d_linearised_ = qp_.d;
 }
-
-bool NmpcQp::Finite() const { return AllFinite(qp_.H) && AllFinite(qp_.g) && AllFinite(qp_.C) && AllFinite(qp_.d); }
 
 void NmpcQp::PositionChange(const Eigen::Ref<const Eigen::VectorXd>& du, Eigen::VectorXd* dp) const {
   dp->noalias() = qp_.C.topLeftCorner(n_, n_) * du;

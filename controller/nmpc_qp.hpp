@@ -34,9 +34,6 @@ class NmpcQp {
   void Update(const EulerModel& model, const CostWeights& weights, const State& x0, const Eigen::VectorXd& z,
               bool rolled_out, ShootingWorkspace* ws);
 
-  // Whether every entry Update wrote is finite.
-  bool Finite() const;
-
   // S du, the linearised change of p_1..p_N (into dp, N entries).
   void PositionChange(const Eigen::Ref<const Eigen::VectorXd>& du, Eigen::VectorXd* dp) const;
 

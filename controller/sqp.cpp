@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 
-#include "controller/all_finite.hpp"
 #include "controller/tolerances.hpp"
 
 namespace nmpc {
@@ -59,8 +58,9 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     // Linearise: the QP at z, with the Gauss-Newton Hessian (15) and the
     // sensitivities of the chain rule (14).
     qp_.Update(model_, weights_, x0, z, rolled_out, &shooting_);
-    // Check: a non-finite linearisation ends the solve (the plan is restored).
-    if (!LinearisationFinite()) {
+    // Check: a non-finite cost ends the solve (the plan is restored); the
+    // QP solver checks its data itself.
+    if (!std::isfinite(shooting_.cost)) {
       result.status = SqpStatus::kNonFinite;
       break;
     }
@@ -108,8 +108,6 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
   }
   return Finish(x0, &z, result, objective, have_rollout);
 }
-
-bool Sqp::LinearisationFinite() const { return std::isfinite(shooting_.cost) && qp_.Finite(); }
 
 QpStatus Sqp::SolveQp(const Eigen::VectorXd& z, SqpIterate* trace) {
   // By the Riccati recursion when the warm start predicts that nothing but

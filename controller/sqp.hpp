@@ -117,7 +117,6 @@ class Sqp {
   };
 
   // The phases of an iteration.
-  bool LinearisationFinite() const;
   QpStatus SolveQp(const Eigen::VectorXd& z, SqpIterate* trace);
   Merit MeritAt(const Eigen::VectorXd& z, double objective) const;
   Step LineSearch(const State& x0, const Eigen::VectorXd& z, const Merit& merit, bool qp_by_solver);

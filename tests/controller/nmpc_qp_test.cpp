@@ -71,7 +71,6 @@ TEST(NmpcQp, EqualsTheQpAssembledFromTheLinearisation) {
         EXPECT_TRUE(qp.ub == expected.ub) << scale << rolled_out;
         EXPECT_TRUE(qp.C == expected.C) << scale << rolled_out;
         EXPECT_TRUE(qp.d == expected.d) << scale << rolled_out;
-        EXPECT_TRUE(nmpc_qp.Finite());
       }
     }
   }

@@ -1,12 +1,12 @@
 #pragma once
 // Finiteness of every entry of a matrix or vector, for the checks on the
-// control path's large blocks (the QP's H and C, the linearisation).
-// x * 0 is 0 for finite x and NaN for an infinity or a NaN, so sums decide;
-// Eigen's allFinite() compares entry by entry and took ~10 us a step on the
-// 61 x 61 and 120 x 61 blocks. Several running sums keep the adds
-// independent (a strided Eigen::Ref would get only one). Exact: nothing can
-// overflow, given IEEE arithmetic (no -ffast-math). For any direct-access
-// Eigen object with contiguous columns: Matrix, Map, Ref, Block.
+// control path's large blocks (the QP's H and C): a kernel, tested against
+// std::isfinite entry by entry. x * 0 is 0 for finite x and NaN for an
+// infinity or a NaN, so a sum decides without a comparison per entry;
+// several running sums keep the adds independent (a strided Eigen::Ref
+// would get only one). Exact: nothing can overflow, given IEEE arithmetic
+// (no -ffast-math). For any direct-access Eigen object with contiguous
+// columns: Matrix, Map, Ref, Block. docs/controller.md has its figures.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -39,16 +39,6 @@ bool ColumnsFinite(const Eigen::DenseBase<Derived>& m, FirstRow first_row) {
 template <class Derived>
 bool AllFinite(const Eigen::DenseBase<Derived>& m) {
   return detail::ColumnsFinite(m, [](Eigen::Index) { return Eigen::Index{0}; });
-}
-
-// The diagonal and what lies below it (column j from row j) of a
-// column-major matrix: all a symmetric matrix written in both triangles at
-// once, or a lower-triangular one, needs checking.
-template <class Derived>
-bool LowerTriangleFinite(const Eigen::DenseBase<Derived>& m) {
-  static_assert(!Derived::IsRowMajor);
-  const Eigen::Index rows = m.rows();
-  return detail::ColumnsFinite(m, [rows](Eigen::Index j) { return std::min(j, rows); });
 }
 
 }  // namespace nmpc

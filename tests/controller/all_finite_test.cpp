@@ -51,27 +51,5 @@ TEST(AllFinite, AgreesWithIsfiniteOnEveryKindOfEntry) {
   EXPECT_TRUE(AllFinite(Eigen::MatrixXd(0, 0)));
 }
 
-TEST(LowerTriangleFinite, SeesTheDiagonalAndBelowOnly) {
-  const double specials[] = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
-                             std::numeric_limits<double>::quiet_NaN()};
-  std::mt19937 rng(5);
-  int non_finite = 0;
-  for (int trial = 0; trial < 300; ++trial) {
-    const int rows = 1 + trial % 61, cols = 1 + (trial * 5) % 61;  // square and not
-    Eigen::MatrixXd m = Eigen::MatrixXd::Random(rows, cols);
-    std::uniform_int_distribution<int> r(0, rows - 1), c(0, cols - 1), pick(0, 2);
-    for (int k = 0; k < trial % 3; ++k) m(r(rng), c(rng)) = specials[pick(rng)];
-    Eigen::MatrixXd lower = m;  // what lies above the diagonal, replaced by finite numbers
-    for (int j = 0; j < cols; ++j)
-      for (int i = 0; i < std::min(j, rows); ++i) lower(i, j) = 1.0;
-    const bool expected = EntryByEntry(lower);
-    non_finite += !expected;
-    EXPECT_EQ(LowerTriangleFinite(m), expected) << trial;
-    const Eigen::Ref<const Eigen::MatrixXd> view = m;
-    EXPECT_EQ(LowerTriangleFinite(view), expected) << trial;
-  }
-  EXPECT_GT(non_finite, 30);
-}
-
 }  // namespace
 }  // namespace nmpc

@@ -29,6 +29,7 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       max_m_(max_rows),
       options_(options),
       L_(max_variables, max_variables),
+      L_inverse_(max_variables, max_variables),
       J_(max_variables, max_variables),
       R_(max_variables, max_variables),
       x_(max_variables),

@@ -160,6 +160,7 @@ class GoldfarbIdnani {
 
   // Factors, in the leading n_F x n_F (q x q) blocks.
   Eigen::MatrixXd L_;  // Cholesky factor of G_FF (lower triangle), until J is formed
+  Eigen::MatrixXd L_inverse_;  // L^{-1}, whose transpose J starts as
   Eigen::MatrixXd J_;  // J = L^{-T} Q; row i belongs to free variable free_[i]
   Eigen::MatrixXd R_;  // upper triangular
   bool j_formed_ = false;

@@ -52,11 +52,22 @@ bool GoldfarbIdnani::FactorFreeHessian(const QpView& qp) {
 }
 
 void GoldfarbIdnani::FormJ() {
-  // J = L^{-T}, with Q = I while no constraint is in the factors.
+  // J = L^{-T}, with Q = I while no constraint is in the factors. L^{-1} is
+  // lower triangular: its column j solves L y = e_j from row j down, a
+  // triangle of n - j rows (n^3/6 multiply-adds in all, not the n^3/2 of a
+  // solve against the identity's every column).
   if (j_formed_) return;
-  auto J = J_.topLeftCorner(nf_, nf_);
-  J.setIdentity();
-  L_.topLeftCorner(nf_, nf_).triangularView<Eigen::Lower>().transpose().solveInPlace(J);
+  const int n = nf_;
+  auto L = L_.topLeftCorner(n, n);
+  auto inverse = L_inverse_.topLeftCorner(n, n);
+  for (int j = 0; j < n; ++j) {
+    auto y = inverse.col(j);
+    y.head(j).setZero();
+    y.tail(n - j).setZero();
+    y[j] = 1.0;
+    L.bottomRightCorner(n - j, n - j).triangularView<Eigen::Lower>().solveInPlace(y.tail(n - j));
+  }
+  J_.topLeftCorner(n, n) = inverse.transpose();
   j_formed_ = true;
 }
 

@@ -261,6 +261,12 @@ QpStatus GoldfarbIdnani::Start(const QpView& qp, QpSolution* out, const int* gue
     x_.head(n_).setZero();
     return Finish(qp, out, QpStatus::kNonFinite);
   }
+  // Crossed bounds admit no point. (With lb <= ub, a fixed variable, on one
+  // of its bounds, satisfies the other: step 1 looks at the free ones only.)
+  if ((qp.lb.array() > qp.ub.array()).any()) {
+    x_.head(n_).setZero();
+    return Finish(qp, out, QpStatus::kInfeasible);
+  }
 
   // The guess's finite bounds fix their variables.
   std::fill(side_.begin(), side_.begin() + n_, 0);
@@ -513,7 +519,7 @@ QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
 
 int GoldfarbIdnani::MostViolated(const QpView& qp) const {
   // The least slack per unit normal among the violated constraints; the
-  // first of them on a tie.
+  // first of them (bounds before rows, in the factors' order) on a tie.
   int p = -1;
   double worst = 0.0;
   auto consider = [&](int c, double s) {
@@ -522,8 +528,11 @@ int GoldfarbIdnani::MostViolated(const QpView& qp) const {
       p = c;
     }
   };
-  for (int v = 0; v < n_; ++v) consider(v, x_[v] - qp.lb[v]);
-  for (int v = 0; v < n_; ++v) consider(n_ + v, qp.ub[v] - x_[v]);
+  for (int i = 0; i < nf_; ++i) {  // a fixed variable is within both its bounds
+    const int v = free_[static_cast<size_t>(i)];
+    consider(v, x_[v] - qp.lb[v]);
+    consider(n_ + v, qp.ub[v] - x_[v]);
+  }
   for (int r = 0; r < m_; ++r) consider(2 * n_ + r, row_slack_[r] * row_scale_[r]);
   return p;
 }

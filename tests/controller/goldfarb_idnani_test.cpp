@@ -73,6 +73,20 @@ TEST(GoldfarbIdnani, ReportsInfeasibleBounds) {
   EXPECT_EQ(solver.Solve(qp, &sol), QpStatus::kInfeasible);
 }
 
+TEST(GoldfarbIdnani, ReportsCrossedBoundsAsInfeasible) {
+  QpProblem qp(2, 0);
+  qp.H = Eigen::Matrix2d::Identity();
+  qp.g << 1.0, -1.0;
+  qp.lb << 0.0, 1.0;
+  qp.ub << 1.0, 0.5;  // x1 in [1, 0.5]: empty
+  GoldfarbIdnani solver(2, 0);
+  QpSolution sol(2, 0);
+  EXPECT_EQ(solver.Solve(qp, &sol), QpStatus::kInfeasible);
+  const int guess[] = {1, 3};  // x1 fixed at either bound: still empty
+  EXPECT_EQ(solver.Solve(qp, &sol, guess, 1), QpStatus::kInfeasible);
+  EXPECT_EQ(solver.Solve(qp, &sol, guess + 1, 1), QpStatus::kInfeasible);
+}
+
 TEST(GoldfarbIdnani, ReportsInfeasibleContradictoryRows) {
   const int n = 5;
   QpProblem qp(n, 2);

@@ -7,6 +7,7 @@ add_library(controller
   lq_step.cpp
   goldfarb_idnani.cpp
   goldfarb_idnani_factors.cpp
+  paired_rows.cpp
   nmpc_qp.cpp
   sqp.cpp
   state_estimator.cpp

@@ -63,6 +63,7 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       fixed_(static_cast<size_t>(max_variables)),
       side_(static_cast<size_t>(max_variables)),
       moved_before_(static_cast<size_t>(max_variables)),
+      paired_rows_(max_rows, max_variables),
       refactor_guess_(static_cast<size_t>(max_variables)) {}
 
 // ---------------------------------------------------------------------------
@@ -309,6 +310,7 @@ QpStatus GoldfarbIdnani::Start(const QpView& qp, QpSolution* out, const int* gue
   for (int j = 0; j < n_; ++j) squared_norm += qp.C.col(j).cwiseAbs2();
   for (int r = 0; r < m_; ++r) row_scale_[r] = squared_norm[r] > 0.0 ? 1.0 / std::sqrt(squared_norm[r]) : 1.0;
   Thresholds(qp);
+  paired_rows_.Detect(qp.C);
 
   if (nb_ > 0 || guess_count > 0) {
     std::fill(moved_before_.begin(), moved_before_.begin() + n_, 0);
@@ -539,6 +541,11 @@ int GoldfarbIdnani::MostViolated(const QpView& qp) const {
 
 void GoldfarbIdnani::ExactRowSlacks(const QpView& qp) {
   auto slack = row_slack_.head(m_);
+  if (paired_rows_.paired()) {
+    paired_rows_.Product(qp.C, x_.head(n_), slack);
+    slack = qp.d - slack;
+    return;
+  }
   slack = qp.d;
   if (m_ > 0) slack.noalias() -= qp.C * x_.head(n_);
 }
@@ -546,7 +553,12 @@ void GoldfarbIdnani::ExactRowSlacks(const QpView& qp) {
 void GoldfarbIdnani::StepRowSlacks(const QpView& qp, double t) {
   // s(x + t z) = s(x) - t C_F z: only the free variables moved. With most
   // variables free, the whole product d - C x costs less (one pass over C
-  // instead of one over s per column) and is exact.
+  // instead of one over s per column) and is exact; rows in opposite pairs
+  // halve the products (PairedRows).
+  if (paired_rows_.paired()) {
+    paired_rows_.SubtractColumns(qp.C, free_.data(), z_.data(), t, nf_, row_slack_.head(m_));
+    return;
+  }
   if (2 * nf_ > n_) {
     ExactRowSlacks(qp);
     return;

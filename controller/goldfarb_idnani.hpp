@@ -51,6 +51,7 @@
 #include <limits>
 #include <vector>
 
+#include "controller/paired_rows.hpp"
 #include "controller/qp_problem.hpp"
 
 namespace nmpc {
@@ -200,6 +201,7 @@ class GoldfarbIdnani {
   std::vector<int> fixed_;       // fixed variables
   std::vector<signed char> side_;  // per variable: -1 at its lower bound, +1 at its upper, 0 free
   std::vector<char> moved_before_;  // per variable: already moved to its other bound by the warm start
+  PairedRows paired_rows_;  // the row products' kernel when C's rows pair
   int q_ = 0;   // active rows
   int nf_ = 0;  // free variables
   int nb_ = 0;  // fixed variables

@@ -33,6 +33,7 @@ nmpc_add_test(goldfarb_idnani_test SOURCES controller/goldfarb_idnani_test.cpp c
 nmpc_add_test(goldfarb_idnani_warm_start_test SOURCES controller/goldfarb_idnani_warm_start_test.cpp
   controller/qp_test_support.cpp controller/nmpc_qp_support.cpp LIBS controller LABELS unit)
 nmpc_add_test(nmpc_qp_test SOURCES controller/nmpc_qp_test.cpp LIBS controller LABELS unit)
+nmpc_add_test(paired_rows_test SOURCES controller/paired_rows_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_sequence_test SOURCES controller/goldfarb_idnani_sequence_test.cpp
   controller/qp_test_support.cpp controller/nmpc_qp_support.cpp LIBS controller LABELS unit)
 nmpc_add_test(sqp_test SOURCES controller/sqp_test.cpp controller/ipopt_reference.cpp controller/dense_sensitivities.cpp

@@ -122,7 +122,8 @@ std::vector<LoopSample> RunClosedLoop(Plant& plant, EncoderPair& encoders,
     const double down = link.Downlink();
     s.frame_lost = up < 0.0;
     if (!s.frame_lost) {
-      const double since = last_frame_t < 0.0 ? 0.0 : t_k - last_frame_t;
+      const double since =
+          last_frame_t < 0.0 ? 0.0 : static_cast<double>(std::llround(t_k * 1e6) - std::llround(last_frame_t * 1e6)) / 1e6;
       last_frame_t = t_k;
       s.control = controller.Step(s.p_measured, s.theta_measured, since);
       s.controlled = true;
@@ -141,7 +142,8 @@ std::vector<LoopSample> RunClosedLoop(Plant& plant, EncoderPair& encoders,
       if (!s.command_lost) {
         s.loop_delay_s = up + s.compute_delay_s + down;
         s.deadline_miss = s.loop_delay_s > dt;
-        in_flight.push_back({t_k + s.loop_delay_s, k, s.control.u});
+        const double fs = options.pwm_full_scale;
+        in_flight.push_back({t_k + s.loop_delay_s, k, static_cast<double>(std::lround(s.control.u * fs)) / fs});
       }
     }
 

@@ -46,6 +46,7 @@ struct LoopOptions {
   double fixed_delay_s = 0.0;
   LinkConfig link;
   double watchdog_timeout_s = 0.1;
+  std::int32_t pwm_full_scale = 1000000;  // the board applies round(u * it) / it
   std::uint64_t seed = 1;
   // Dispatched at the first sample at or after their t_s; disturbances are
   // the plant's (handed to it before the run) and do nothing here.

@@ -118,6 +118,7 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
   options.fixed_delay_s = sc.compute_delay_s;
   options.link = sc.link;
   options.watchdog_timeout_s = sc.watchdog_timeout_s;
+  options.pwm_full_scale = sc.pwm_full_scale;
   options.seed = sc.seed;
   options.events = sc.events;
   options.sensor_noise_p_counts = sc.sensor_noise ? sc.p_noise_counts : 0.0;

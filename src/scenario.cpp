@@ -328,6 +328,8 @@ const Fields<Scenario>& LinkFields() {
     Fields<Scenario> v;
     v.push_back(NumberField<Scenario>("watchdog_timeout_s", &Scenario::watchdog_timeout_s, Closed(0.001, 10.0), "s",
                                       "the board zeroes the PWM when no command has arrived for this long"));
+    v.push_back(IntegerField("pwm_full_scale", &Scenario::pwm_full_scale, 1, 2147483647, "",
+                             "the board's PWM resolution: the COMMAND value for 100 % duty"));
     return v;
   }();
   return f;

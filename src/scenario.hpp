@@ -75,6 +75,9 @@ struct Scenario {
 
   LinkConfig link;
   double watchdog_timeout_s = 0.1;
+  // BOARD_INFO's pwm_full_scale of the simulated board and the emulator:
+  // the COMMAND value for 100 % duty, so u is applied as round(u * it) / it.
+  std::int32_t pwm_full_scale = 1000000;
 
   bool sensor_noise = false;
   double p_noise_counts = 0.0;

@@ -2,7 +2,9 @@
 # commands are lost, seeded; the mean loop delay (5 ms) is compensated, without
 # which the balance turns oscillatory. A lost frame skips a control step (the next
 # estimate differences over 2 Delta); a lost command leaves the last one on
-# the motor. A tip push at 1 s makes the loss matter.
+# the motor; four in a row trip the board's watchdog, and the controller re-arms
+# it on the first frame that reports the trip. A tip push at 1 s makes the loss
+# matter.
 name: packet_loss
 description: balancing with 5 % packet loss each way and a tip push
 seed: 11
@@ -21,6 +23,7 @@ link:
   uplink: {latency_s: 0.002, jitter: exponential, jitter_s: 0.001, loss_probability: 0.05}
   downlink: {latency_s: 0.002, jitter: exponential, jitter_s: 0.001, loss_probability: 0.05}
   watchdog_timeout_s: 0.1
+  rearm_after_frames: 1
 events:
   - {type: tip_impulse, t_s: 1.0, force_N: 1.0, duration_s: 0.05, direction_deg: 0}
 expect:

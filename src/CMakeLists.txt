@@ -9,10 +9,22 @@ add_custom_target(nmpc_build_commit
   BYPRODUCTS ${NMPC_COMMIT_SOURCE}
   COMMENT "Looking up the commit the run folders record"
   VERBATIM)
+# The wire protocol (docs/protocol.md) and the board's state machine: the
+# standard library only, for the controller program, the board emulator and
+# the fuzzer alike.
+add_library(wire wire_protocol.cpp)
+target_include_directories(wire PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(wire PRIVATE nmpc_warnings)
+add_library(board_state board_state.cpp)
+target_link_libraries(board_state PUBLIC wire PRIVATE nmpc_warnings)
+
 add_library(testbench_core
   scenario.cpp
   scenario_events.cpp
   sim_link.cpp
+  loop_records.cpp
+  controller_loop.cpp
+  simulated_board.cpp
   closed_loop.cpp
   run_report.cpp
   run_scenario.cpp
@@ -22,7 +34,7 @@ target_include_directories(testbench_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(testbench_core PRIVATE NMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            NMPC_VERSION="${PROJECT_VERSION}")
 target_link_libraries(testbench_core
-  PUBLIC controller plant nlohmann_json::nlohmann_json
+  PUBLIC controller plant board_state nlohmann_json::nlohmann_json
   PRIVATE nmpc_warnings)
 
 # The program's side: exit statuses for what ends a command (core and render).
@@ -32,11 +44,3 @@ target_link_libraries(testbench_cli PUBLIC testbench_core render PRIVATE nmpc_wa
 add_executable(testbench testbench_main.cpp)
 target_link_libraries(testbench PRIVATE testbench_cli CLI11::CLI11 nmpc_warnings)
 
-# The wire protocol (docs/protocol.md) and the board's state machine: the
-# standard library only, for the controller program, the board emulator and
-# the fuzzer alike.
-add_library(wire wire_protocol.cpp)
-target_include_directories(wire PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(wire PRIVATE nmpc_warnings)
-add_library(board_state board_state.cpp)
-target_link_libraries(board_state PUBLIC wire PRIVATE nmpc_warnings)

@@ -1,44 +1,28 @@
 #pragma once
 // The paper's timing (Fig. 1) with a network between device and controller,
-// all in virtual time. At t_k = k Delta the device samples both encoders and
-// sends a frame; after the uplink delay the controller estimates, solves and
-// sends u_k; after the downlink delay the device applies it (zero-order hold)
-// until a newer command arrives. A lost or late command leaves the last one
-// applied until the watchdog zeroes the PWM. The compute delay is a fixed
-// model (bit-reproducible runs) or the measured solve time.
+// all in virtual time: the simulated board (simulated_board.hpp) and the
+// controller's loop (controller_loop.hpp) on either side of DeviceLink. At
+// t_k = k Delta the board samples both encoders and sends a frame; after the
+// uplink delay the controller estimates, solves and sends u_k; after the
+// downlink delay the board applies it (zero-order hold) until a newer
+// command arrives. A lost or late command leaves the last one applied until
+// the watchdog trips the board to zero, where it stays until the controller
+// re-arms it (its policy: rearm_after_frames). The compute delay is a fixed
+// model (bit-reproducible runs) or the measured time.
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <vector>
 
 #include "controller/nmpc_controller.hpp"
 #include "plant/encoder.hpp"
 #include "plant/plant.hpp"
+#include "src/loop_records.hpp"
 #include "src/scenario.hpp"
 #include "src/sim_link.hpp"
 
 namespace nmpc {
-
-struct LoopSample {
-  double t = 0.0;
-  State x_true = State::Zero();  // at t_k
-  double p_measured = 0.0;       // what the device read at t_k
-  double theta_measured = 0.0;
-  double u_applied = 0.0;        // PWM on the motor at t_k
-  bool frame_lost = false;       // the sensor frame never reached the controller
-  bool command_lost = false;     // the command never reached the device
-  bool controlled = false;       // the controller ran for this sample
-  ControlRecord control;         // valid when controlled
-  double compute_delay_s = 0.0;  // tau_k
-  double loop_delay_s = 0.0;     // t_k to the command's arrival at the device
-  bool deadline_miss = false;    // the command arrived after t_k + Delta
-  bool watchdog = false;         // the watchdog held the PWM at zero at t_k
-  double set_point_m = 0.0;
-  double cost_eval_time_s = 0.0;  // mean time of one cost evaluation in this step
-  // The plan's predicted p and theta over the horizon, x_0..x_N (empty when
-  // the controller did not run); copied after the step, for the video.
-  std::vector<double> predicted_p, predicted_theta;
-};
 
 struct LoopOptions {
   double duration_s = 10.0;
@@ -47,6 +31,9 @@ struct LoopOptions {
   LinkConfig link;
   double watchdog_timeout_s = 0.1;
   std::int32_t pwm_full_scale = 1000000;  // the board applies round(u * it) / it
+  // The end switches close at |p| >= this (the rail's end stops).
+  double end_switch_m = std::numeric_limits<double>::infinity();
+  int rearm_after_frames = 0;  // the controller's re-arm policy; 0: never
   std::uint64_t seed = 1;
   // Dispatched at the first sample at or after their t_s; disturbances are
   // the plant's (handed to it before the run) and do nothing here.
@@ -57,7 +44,8 @@ struct LoopOptions {
 
 using ProgressFn = std::function<void(double fraction)>;
 
-// Runs from the plant's current state (Reset it first) for duration_s.
+// Runs from the plant's current state (Reset it first) for duration_s; the
+// encoders are reset to that state. One merged row a sample.
 std::vector<LoopSample> RunClosedLoop(Plant& plant, EncoderPair& encoders,
                                       NmpcController& controller, const LoopOptions& options,
                                       const ProgressFn& progress = {});

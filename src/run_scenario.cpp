@@ -119,6 +119,8 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
   options.link = sc.link;
   options.watchdog_timeout_s = sc.watchdog_timeout_s;
   options.pwm_full_scale = sc.pwm_full_scale;
+  options.end_switch_m = sc.plant_parameters.rail.end_stop_m;
+  options.rearm_after_frames = sc.rearm_after_frames;
   options.seed = sc.seed;
   options.events = sc.events;
   options.sensor_noise_p_counts = sc.sensor_noise ? sc.p_noise_counts : 0.0;

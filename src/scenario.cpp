@@ -330,6 +330,9 @@ const Fields<Scenario>& LinkFields() {
                                       "the board zeroes the PWM when no command has arrived for this long"));
     v.push_back(IntegerField("pwm_full_scale", &Scenario::pwm_full_scale, 1, 2147483647, "",
                              "the board's PWM resolution: the COMMAND value for 100 % duty"));
+    v.push_back(IntegerField("rearm_after_frames", &Scenario::rearm_after_frames, 0, 1000000, "frames",
+                             "the controller re-arms a tripped board after this many consecutive frames "
+                             "reporting TRIPPED; 0: never (the board itself never resumes)"));
     return v;
   }();
   return f;

@@ -78,6 +78,9 @@ struct Scenario {
   // BOARD_INFO's pwm_full_scale of the simulated board and the emulator:
   // the COMMAND value for 100 % duty, so u is applied as round(u * it) / it.
   std::int32_t pwm_full_scale = 1000000;
+  // The controller re-arms a tripped board after this many consecutive
+  // frames reporting TRIPPED; 0: never (src/controller_loop.hpp).
+  int rearm_after_frames = 0;
 
   bool sensor_noise = false;
   double p_noise_counts = 0.0;

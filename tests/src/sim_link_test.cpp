@@ -88,12 +88,15 @@ TEST(ClosedLoopWatchdog, HoldsTheLastCommandUntilTheTimeout) {
   o.watchdog_timeout_s = 0.06;
   o.link.uplink.loss_probability = 0.5;  // many samples without a new command
   o.seed = 3;
+  o.rearm_after_frames = 1;  // a trip does not end the test
   const std::vector<LoopSample> log = RunTilted(0.2, o);
   int held = 0;
   double last_u = 0.0, last_cmd_t = 0.0;
   for (size_t k = 0; k + 1 < log.size(); ++k) {
     const LoopSample& s = log[k];
-    if (s.controlled && !s.command_lost) { last_u = s.control.u; last_cmd_t = s.t; }
+    // The board applies the command as the wire carries it: round(u * full scale).
+    const double fs = o.pwm_full_scale;
+    if (s.controlled && !s.command_lost) { last_u = static_cast<double>(std::lround(s.control.u * fs)) / fs; last_cmd_t = s.t; }
     const LoopSample& next = log[k + 1];
     if (!next.controlled || next.command_lost) {
       // At t_{k+1} the device still applies the newest command, unless it timed out.
@@ -103,6 +106,43 @@ TEST(ClosedLoopWatchdog, HoldsTheLastCommandUntilTheTimeout) {
     }
   }
   EXPECT_GT(held, 5);
+}
+
+// No automatic resume: once tripped, the board holds 0 to the end while the
+// controller's policy is never to re-arm, though commands keep arriving; with
+// rearm_after_frames = 1 it is armed again by the first frame that reports
+// the trip, and applies the command that follows the ARM.
+TEST(ClosedLoopWatchdog, StaysAtZeroUntilTheControllerReArms) {
+  LoopOptions o;
+  o.duration_s = 0.5;
+  o.watchdog_timeout_s = 0.06;
+  o.link.uplink.loss_probability = 0.5;
+  o.seed = 3;
+  const std::vector<LoopSample> never = RunTilted(0.2, o);
+  size_t first_trip = never.size();
+  for (size_t k = 0; k < never.size(); ++k) {
+    if (never[k].watchdog && first_trip == never.size()) first_trip = k;
+    if (k >= first_trip) {
+      EXPECT_TRUE(never[k].watchdog) << never[k].t;
+      EXPECT_EQ(never[k].u_applied, 0.0) << never[k].t;
+    }
+  }
+  ASSERT_LT(first_trip + 4, never.size());
+  o.rearm_after_frames = 1;
+  const std::vector<LoopSample> rearmed = RunTilted(0.2, o);
+  int resumed = 0;
+  for (size_t k = 0; k + 1 < rearmed.size(); ++k) {
+    // A frame that reports the trip gets an ARM and a command; when that
+    // command arrives, the next sample has it on the motor.
+    if (rearmed[k].watchdog && rearmed[k].controlled && !rearmed[k].command_lost) {
+      const double fs = o.pwm_full_scale;
+      EXPECT_FALSE(rearmed[k + 1].watchdog && rearmed[k + 1].controlled) << rearmed[k].t;
+      EXPECT_EQ(rearmed[k + 1].u_applied, static_cast<double>(std::lround(rearmed[k].control.u * fs)) / fs)
+          << rearmed[k].t;
+      ++resumed;
+    }
+  }
+  EXPECT_GT(resumed, 0);
 }
 
 }  // namespace

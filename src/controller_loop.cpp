@@ -1,0 +1,199 @@
+#include "src/controller_loop.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace nmpc {
+namespace {
+
+double WallSeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+const char* ToString(LoopEnd end) {
+  switch (end) {
+    case LoopEnd::kDuration: return "duration";
+    case LoopEnd::kStopRequested: return "stop_requested";
+    case LoopEnd::kBoardSilent: return "board_silent";
+    case LoopEnd::kLinkClosed: return "link_closed";
+  }
+  return "unknown";
+}
+
+ControllerLoop::ControllerLoop(NmpcController& controller, DeviceLink& link, const ControllerLoopOptions& options)
+    : controller_(controller), link_(link), options_(options) {
+  for (const ScenarioEvent& e : options_.events) {
+    if (e.kind == ScenarioEvent::Kind::kSetPoint) set_points_.push_back(e);
+  }
+  std::stable_sort(set_points_.begin(), set_points_.end(),
+                   [](const ScenarioEvent& a, const ScenarioEvent& b) { return a.t_s < b.t_s; });
+  const size_t points = static_cast<size_t>(controller_.config().horizon) + 1;
+  record_.predicted_p.assign(points, 0.0);
+  record_.predicted_theta.assign(points, 0.0);
+}
+
+void ControllerLoop::SendMessage(const wire::Payload& payload) {
+  link_.Send(wire::Message{next_seq_++, payload});
+}
+
+const wire::BoardInfo& ControllerLoop::Connect() {
+  for (int attempt = 0; attempt < options_.hello_attempts; ++attempt) {
+    const std::uint32_t hello_seq = next_seq_;
+    SendMessage(wire::Hello{wire::kVersion, options_.sample_period_us});
+    const double deadline = link_.Now() + options_.hello_timeout_s;
+    wire::Message m;
+    for (;;) {
+      const ReceiveResult r = link_.Receive(m, deadline);
+      if (r == ReceiveResult::kClosed) throw HandshakeError("the link closed before the board answered HELLO");
+      if (r == ReceiveResult::kTimeout) break;
+      const auto* info = std::get_if<wire::BoardInfo>(&m.payload);
+      if (info == nullptr || m.seq != hello_seq) continue;  // frames may flow already; an old answer
+      const wire::BoardInfo& b = *info;
+      const auto refuse = [](const std::string& what) {
+        throw HandshakeError("refusing to arm: " + what);
+      };
+      if (b.sample_period_us != options_.sample_period_us) {
+        refuse(fmt::format("the board's sample period is {} us, the configuration's controller.sample_s is {} us",
+                           b.sample_period_us, options_.sample_period_us));
+      }
+      const auto cart = static_cast<std::uint32_t>(options_.decoders.cart.counts_per_rev());
+      const auto pendulum = static_cast<std::uint32_t>(options_.decoders.pendulum.counts_per_rev());
+      if (b.cart_counts_per_rev != cart) {
+        refuse(fmt::format("the board's cart encoder has {} counts per revolution, the parameter file's "
+                           "encoders.cart_counts_per_rev is {}",
+                           b.cart_counts_per_rev, cart));
+      }
+      if (b.pendulum_counts_per_rev != pendulum) {
+        refuse(fmt::format("the board's pendulum encoder has {} counts per revolution, the parameter file's "
+                           "encoders.pendulum_counts_per_rev is {}",
+                           b.pendulum_counts_per_rev, pendulum));
+      }
+      info_ = b;
+      return info_;
+    }
+  }
+  throw HandshakeError(fmt::format(
+      "no BOARD_INFO after {} HELLOs ({} s apart): no board at that address, or one that does not speak "
+      "protocol version {}",
+      options_.hello_attempts, options_.hello_timeout_s, wire::kVersion));
+}
+
+void ControllerLoop::Arm() { SendMessage(wire::Arm{}); }
+
+std::int32_t ControllerLoop::ToPwm(double u) const {
+  const double limit = info_.pwm_limit;
+  const double pwm = std::clamp(static_cast<double>(std::lround(u * info_.pwm_full_scale)), -limit, limit);
+  return static_cast<std::int32_t>(pwm);
+}
+
+LoopEnd ControllerLoop::Run(FrameSink& sink, const std::atomic<bool>* stop) {
+  double deadline = link_.Now() + options_.silence_timeout_s;
+  const auto duration_us = static_cast<double>(options_.duration_s) * 1e6;
+  wire::Message m;
+  for (;;) {
+    if (stop != nullptr && stop->load(std::memory_order_relaxed)) return LoopEnd::kStopRequested;
+    const ReceiveResult r = link_.Receive(m, deadline);
+    if (r == ReceiveResult::kClosed) return LoopEnd::kLinkClosed;
+    if (r == ReceiveResult::kTimeout) {
+      // A stop request wakes the wait through the deadline check above.
+      if (stop != nullptr && stop->load(std::memory_order_relaxed)) return LoopEnd::kStopRequested;
+      return LoopEnd::kBoardSilent;
+    }
+    if (!std::holds_alternative<wire::SensorFrame>(m.payload)) {
+      ++counters_.other_messages;
+      continue;
+    }
+    if (have_frame_ && m.seq <= last_frame_seq_) {
+      ++counters_.stale_frames;
+      continue;
+    }
+    const auto& f = std::get<wire::SensorFrame>(m.payload);
+    if (have_frame_ && static_cast<double>(f.board_time_us - first_board_time_us_) >= duration_us) {
+      return LoopEnd::kDuration;
+    }
+    HandleFrame(m, sink);
+    deadline = link_.Now() + options_.silence_timeout_s;
+  }
+}
+
+void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) {
+  const double wall_in = WallSeconds();
+  const auto& f = std::get<wire::SensorFrame>(message.payload);
+  FrameRecord& rec = record_;
+  rec.seq = message.seq;
+  rec.board_time_us = f.board_time_us;
+  rec.cart_count = f.cart_count;
+  rec.pendulum_count = f.pendulum_count;
+  rec.status = f.status;
+  rec.pwm_reported = f.pwm_applied;
+  rec.applied_sensor_seq = f.applied_sensor_seq;
+  rec.received_s = link_.Now();
+  // Loss from the seq gap, dt from the board's clock: no oracle.
+  rec.frames_missed = have_frame_ ? message.seq - last_frame_seq_ - 1 : 0;
+  rec.dt_s = have_frame_ ? static_cast<double>(f.board_time_us - last_board_time_us_) / 1e6 : 0.0;
+  if (!have_frame_) first_board_time_us_ = f.board_time_us;
+  counters_.frames_missed += rec.frames_missed;
+  ++counters_.frames;
+
+  const double t_run = static_cast<double>(f.board_time_us - first_board_time_us_) / 1e6;
+  while (next_set_point_ < set_points_.size() && set_points_[next_set_point_].t_s <= t_run + 1e-12) {
+    set_point_ = set_points_[next_set_point_++].p_m;
+    controller_.set_set_point(set_point_);
+  }
+  rec.set_point_m = set_point_;
+  rec.p_measured = options_.decoders.cart.Decode(f.cart_count);
+  rec.theta_measured = options_.decoders.pendulum.Decode(f.pendulum_count);
+
+  // The re-arm policy (see the header).
+  const bool tripped = (f.status & wire::kStatusTripped) != 0;
+  if (tripped) {
+    ++counters_.tripped_frames;
+    tripped_run_ = (rec.frames_missed == 0 && tripped_run_ > 0) ? tripped_run_ + 1 : 1;
+  } else {
+    tripped_run_ = 0;
+  }
+  rec.rearmed = tripped && options_.rearm_after_frames > 0 && tripped_run_ >= options_.rearm_after_frames;
+  if (rec.rearmed) {
+    Arm();
+    ++counters_.rearms;
+    tripped_run_ = 0;
+  }
+
+  rec.control = controller_.Step(rec.p_measured, rec.theta_measured, rec.dt_s);
+  const Trajectory& pred = controller_.predicted();
+  rec.predicted_p.resize(static_cast<size_t>(pred.cols()));
+  rec.predicted_theta.resize(static_cast<size_t>(pred.cols()));
+  for (Eigen::Index i = 0; i < pred.cols(); ++i) {
+    rec.predicted_p[static_cast<size_t>(i)] = pred(kP, i);
+    rec.predicted_theta[static_cast<size_t>(i)] = pred(kTheta, i);
+  }
+  const int evals = controller_.sqp().cost_evals();
+  rec.cost_eval_time_s = evals > 0 ? controller_.sqp().cost_eval_time_s() / evals : 0.0;
+
+  rec.command_sent = !tripped || rec.rearmed;
+  rec.pwm = 0;
+  rec.command_seq = 0;
+  if (rec.command_sent) {
+    rec.pwm = ToPwm(rec.control.u);
+    rec.command_seq = next_seq_;
+    SendMessage(wire::Command{message.seq, rec.pwm});
+    ++counters_.commands;
+  }
+  rec.latency_s = WallSeconds() - wall_in;
+  have_frame_ = true;
+  last_frame_seq_ = message.seq;
+  last_board_time_us_ = f.board_time_us;
+  sink.Push(rec);
+}
+
+void ControllerLoop::Stop() {
+  if (have_frame_) SendMessage(wire::Command{last_frame_seq_, 0});
+  SendMessage(wire::Disarm{});
+}
+
+}  // namespace nmpc

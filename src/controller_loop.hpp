@@ -1,0 +1,128 @@
+#pragma once
+// The controller's side of the rig path, the one piece of code that both
+// `testbench run` (virtual time) and nmpc-controller (wall clock, UDP) run:
+//
+//   frame in (seq, board time, counts, status) -> decode the counts into
+//   p and theta -> dt from the board's timestamps -> loss from seq gaps ->
+//   estimate and step (NmpcController) -> COMMAND out -> FrameRecord.
+//
+// It never sees the plant. Lifecycle: Connect (HELLO / BOARD_INFO, checked
+// against the parameter file) -> Arm -> Run -> Stop (a zero COMMAND, then
+// DISARM). In Run, handling a frame allocates nothing and does no I/O but
+// the link's send and the sink's copy.
+//
+// Re-arming after a watchdog trip is the controller's policy, not the
+// board's (the board never resumes by itself): with rearm_after_frames = N
+// > 0 the loop sends ARM once it has received N consecutive frames (no seq
+// gap) that report TRIPPED, and commands again from that frame on; with 0
+// it never re-arms. While the board reports TRIPPED and no ARM is due, the
+// loop still estimates and steps (so that the estimate stays current) but
+// sends no COMMAND.
+
+#include <atomic>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+#include "controller/nmpc_controller.hpp"
+#include "plant/encoder.hpp"
+#include "src/device_link.hpp"
+#include "src/loop_records.hpp"
+#include "src/scenario.hpp"
+
+namespace nmpc {
+
+// The board's BOARD_INFO disagrees with the parameter file or the
+// configuration, or no board answered: the controller refuses to arm.
+struct HandshakeError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Where handled frames go: a growing vector in virtual time, a preallocated
+// ring in the real-time program.
+class FrameSink {
+ public:
+  virtual ~FrameSink() = default;
+  // Copies the record (or drops it, counted by the sink); never blocks.
+  virtual void Push(const FrameRecord& record) = 0;
+};
+
+class VectorFrameSink final : public FrameSink {
+ public:
+  void Push(const FrameRecord& record) override { records.push_back(record); }
+  std::vector<FrameRecord> records;
+};
+
+struct ControllerLoopOptions {
+  // The controller's view of the encoders: counts per revolution and the
+  // pulley radius of its parameter file, origin the pose at count 0 (the
+  // scenario's initial_state: where the board powered up).
+  EncoderPair decoders{QuadratureEncoder(4096), QuadratureEncoder(4096)};
+  std::uint32_t sample_period_us = 25000;  // the configuration's Delta
+  double duration_s = std::numeric_limits<double>::infinity();  // board time from the first frame
+  double silence_timeout_s = 0.5;  // no frame for this long: the board is silent
+  int rearm_after_frames = 0;      // 0: never (see above)
+  int hello_attempts = 5;
+  double hello_timeout_s = 0.2;
+  // Only set_point events act here, at the first frame whose board time
+  // (from the first frame) is at or after their t_s.
+  std::vector<ScenarioEvent> events;
+};
+
+enum class LoopEnd { kDuration, kStopRequested, kBoardSilent, kLinkClosed };
+const char* ToString(LoopEnd end);
+
+struct ControllerLoopCounters {
+  std::uint64_t frames = 0;          // handled
+  std::uint64_t frames_missed = 0;   // seq gaps
+  std::uint64_t stale_frames = 0;    // seq not newer than the newest handled: dropped
+  std::uint64_t other_messages = 0;  // BOARD_INFO outside the handshake
+  std::uint64_t commands = 0;
+  std::uint64_t rearms = 0;
+  std::uint64_t tripped_frames = 0;
+};
+
+class ControllerLoop {
+ public:
+  ControllerLoop(NmpcController& controller, DeviceLink& link, const ControllerLoopOptions& options);
+
+  // HELLO until a BOARD_INFO answers it; checks the protocol version, the
+  // sample period and both encoders' counts per revolution. Throws
+  // HandshakeError, naming both values, on a mismatch or when no board
+  // answers.
+  const wire::BoardInfo& Connect();
+  void Arm();
+  // Handles frames until the duration has passed, `stop` turns true, the
+  // board is silent for silence_timeout_s, or the link closes.
+  LoopEnd Run(FrameSink& sink, const std::atomic<bool>* stop = nullptr);
+  // A COMMAND of 0 answering the last frame, then DISARM.
+  void Stop();
+
+  const ControllerLoopCounters& counters() const { return counters_; }
+  const wire::BoardInfo& board_info() const { return info_; }
+  // The PWM for a command u: round(u * full scale), within the board's limit.
+  std::int32_t ToPwm(double u) const;
+
+ private:
+  void HandleFrame(const wire::Message& message, FrameSink& sink);
+  void SendMessage(const wire::Payload& payload);
+
+  NmpcController& controller_;
+  DeviceLink& link_;
+  ControllerLoopOptions options_;
+  std::vector<ScenarioEvent> set_points_;  // sorted by t_s
+  size_t next_set_point_ = 0;
+  double set_point_ = 0.0;
+  wire::BoardInfo info_;
+  std::uint32_t next_seq_ = 1;  // the controller's counter (docs/protocol.md)
+  bool have_frame_ = false;
+  std::uint32_t last_frame_seq_ = 0;
+  std::uint64_t last_board_time_us_ = 0;
+  std::uint64_t first_board_time_us_ = 0;
+  int tripped_run_ = 0;  // consecutive in-sequence frames reporting TRIPPED
+  FrameRecord record_;   // filled in place, then pushed
+  ControllerLoopCounters counters_;
+};
+
+}  // namespace nmpc

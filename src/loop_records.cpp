@@ -1,0 +1,54 @@
+#include "src/loop_records.hpp"
+
+#include <algorithm>
+
+namespace nmpc {
+
+std::vector<LoopSample> MergeRecords(const std::vector<TruthRecord>& truth,
+                                     const std::vector<FrameRecord>& frames,
+                                     const std::vector<ScenarioEvent>& events) {
+  std::vector<const FrameRecord*> by_seq(truth.size(), nullptr);
+  for (const FrameRecord& f : frames) {
+    if (f.seq < by_seq.size()) by_seq[f.seq] = &f;
+  }
+  std::vector<ScenarioEvent> set_points;
+  for (const ScenarioEvent& e : events) {
+    if (e.kind == ScenarioEvent::Kind::kSetPoint) set_points.push_back(e);
+  }
+  std::stable_sort(set_points.begin(), set_points.end(),
+                   [](const ScenarioEvent& a, const ScenarioEvent& b) { return a.t_s < b.t_s; });
+  std::vector<LoopSample> rows;
+  rows.reserve(truth.size());
+  size_t next_set_point = 0;
+  double set_point = 0.0;
+  for (const TruthRecord& r : truth) {
+    while (next_set_point < set_points.size() && set_points[next_set_point].t_s <= r.t + 1e-12) {
+      set_point = set_points[next_set_point++].p_m;
+    }
+    LoopSample s;
+    s.t = r.t;
+    s.x_true = r.x;
+    s.p_measured = r.p_measured;
+    s.theta_measured = r.theta_measured;
+    s.u_applied = r.u_applied;
+    s.watchdog = r.tripped;
+    s.frame_lost = r.frame_lost;
+    s.command_lost = r.command_lost;
+    s.compute_delay_s = r.compute_delay_s;
+    s.loop_delay_s = r.loop_delay_s;
+    s.deadline_miss = r.deadline_miss;
+    s.set_point_m = set_point;
+    if (const FrameRecord* f = by_seq[r.seq]) {
+      s.controlled = true;
+      s.control = f->control;
+      s.set_point_m = f->set_point_m;
+      s.cost_eval_time_s = f->cost_eval_time_s;
+      s.predicted_p = f->predicted_p;
+      s.predicted_theta = f->predicted_theta;
+    }
+    rows.push_back(std::move(s));
+  }
+  return rows;
+}
+
+}  // namespace nmpc

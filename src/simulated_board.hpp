@@ -1,0 +1,97 @@
+#pragma once
+// The board, its network and the plant in virtual time, behind DeviceLink:
+// the testbench's transport. Bit-reproducible: every random choice comes
+// from the seed, and the plant advances only between the board's events.
+//
+// Tick k at t_k = k Delta: scenario events due by t_k act (sensor noise,
+// encoder glitches), the encoders are read (with their noise), BoardState
+// runs its watchdog and builds SENSOR_FRAME k, and the link draws one uplink
+// and one downlink delay (or loss) for this tick. The frame reaches the
+// controller after the uplink delay. The controller's answer to frame k
+// leaves a compute delay after the frame's delivery (the fixed model, or
+// the wall time it really took) and reaches the board after the downlink
+// delay drawn at tick k; an ARM sent while handling frame k travels with
+// it. The board applies what arrives, in time order, through BoardState;
+// the plant runs with the PWM in force between these events. Messages sent
+// before the first tick (the handshake) reach the board at once: the run's
+// clock starts after it.
+//
+// The run ends at steps Delta (steps = the duration's whole samples):
+// Receive returns kClosed then, and frames or commands still in flight are
+// dropped.
+
+#include <chrono>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "plant/encoder.hpp"
+#include "plant/plant.hpp"
+#include "src/board_state.hpp"
+#include "src/closed_loop.hpp"
+#include "src/device_link.hpp"
+#include "src/loop_records.hpp"
+#include "src/sim_link.hpp"
+
+namespace nmpc {
+
+// What the simulated board announces in BOARD_INFO for these options.
+wire::BoardInfo SimulatedBoardInfo(const EncoderPair& encoders, double sample_s, const LoopOptions& options);
+
+class SimulatedBoard final : public DeviceLink {
+ public:
+  // `plant` at its initial state and `encoders` reset to it. Throws
+  // std::invalid_argument when the board info would break a field rule.
+  SimulatedBoard(Plant& plant, const EncoderPair& encoders, double sample_s, const LoopOptions& options,
+                 const ProgressFn& progress = {});
+
+  double Now() override { return now_; }
+  ReceiveResult Receive(wire::Message& out, double deadline_s) override;
+  void Send(const wire::Message& message) override;
+
+  // One record a tick, 0 .. steps-1.
+  const std::vector<TruthRecord>& truth() const { return truth_; }
+  const BoardState& board() const { return board_; }
+
+ private:
+  struct InFlight {
+    double arrival = 0.0;
+    std::uint64_t order = 0;  // ties go in sending order
+    wire::Message message;
+  };
+  static std::vector<InFlight>::iterator Earliest(std::vector<InFlight>& q);
+  // The time the next board event is due at, ordered against arrivals:
+  // tick k is due at the end of interval k-1, t_{k-1} + Delta.
+  double TickBoundary() const;
+  void Tick();
+  void DeliverToBoard(const wire::Message& message, double t);
+  void AdvancePlantTo(double t);
+  double AppliedDuty() const;
+
+  Plant& plant_;
+  EncoderPair encoders_;
+  LoopOptions options_;
+  ProgressFn progress_;
+  double sample_s_;
+  long steps_;
+  BoardState board_;
+  SimulatedLink link_;
+  std::mt19937_64 noise_rng_;
+  double noise_p_, noise_theta_;
+  std::int64_t glitch_p_ = 0, glitch_theta_ = 0;
+  std::vector<ScenarioEvent> events_;  // the board's: sorted by t_s
+  size_t next_event_ = 0;
+
+  long next_tick_ = 0;
+  double plant_t_ = 0.0;   // the plant's time, within the current interval
+  double now_ = 0.0;       // the controller's clock
+  bool closed_ = false;
+  std::uint64_t order_ = 0;
+  std::vector<InFlight> to_board_, to_controller_;
+  std::vector<double> uplink_, downlink_;  // the delays drawn at each tick (< 0: lost)
+  std::vector<TruthRecord> truth_;
+  long delivered_ = -1;  // the last frame handed to the controller
+  std::chrono::steady_clock::time_point delivered_wall_;
+};
+
+}  // namespace nmpc

@@ -1,0 +1,199 @@
+// ControllerLoop against a scripted board: what it sends for what it
+// receives, checked message by message against the protocol's rules
+// (docs/protocol.md) rather than against the loop's own arithmetic.
+
+#include "src/controller_loop.hpp"
+
+#include <gtest/gtest.h>
+
+#include <deque>
+
+#include "plant/lumped_constants.hpp"
+
+namespace nmpc {
+namespace {
+
+// A board that says what the test scripts and records what it is sent.
+class ScriptedLink final : public DeviceLink {
+ public:
+  double Now() override { return now_; }
+  ReceiveResult Receive(wire::Message& out, double deadline_s) override {
+    if (script_.empty()) {
+      now_ = deadline_s;
+      return closed_when_done ? ReceiveResult::kClosed : ReceiveResult::kTimeout;
+    }
+    out = script_.front();
+    script_.pop_front();
+    now_ += 0.001;
+    return ReceiveResult::kMessage;
+  }
+  void Send(const wire::Message& m) override {
+    sent.push_back(m);
+    // Answer a HELLO with the scripted info.
+    if (answer_hello && std::holds_alternative<wire::Hello>(m.payload)) script_.push_front({m.seq, info});
+  }
+  void Frame(std::uint32_t seq, std::uint64_t t_us, std::int32_t cart, std::int32_t pendulum,
+             std::uint32_t status = wire::kStatusArmed) {
+    wire::SensorFrame f;
+    f.board_time_us = t_us;
+    f.cart_count = cart;
+    f.pendulum_count = pendulum;
+    f.status = status;
+    script_.push_back({seq, f});
+  }
+  template <class T>
+  std::vector<wire::Message> SentOf() const {
+    std::vector<wire::Message> v;
+    for (const wire::Message& m : sent)
+      if (std::holds_alternative<T>(m.payload)) v.push_back(m);
+    return v;
+  }
+
+  wire::BoardInfo info{7, 25000, 100000, 4096, 4096, 10000, 10000, 0};
+  bool answer_hello = true;
+  bool closed_when_done = true;
+  std::vector<wire::Message> sent;
+
+ private:
+  std::deque<wire::Message> script_;
+  double now_ = 0.0;
+};
+
+struct Fixture {
+  Fixture() : controller(DeriveLumpedConstants(PhysicalParameters{}), NmpcConfig{}) {
+    options.decoders = {QuadratureEncoder(4096, 0.03), QuadratureEncoder(4096)};
+    options.decoders.pendulum.Reset(0.0);
+  }
+  NmpcController controller;
+  ScriptedLink link;
+  ControllerLoopOptions options;
+};
+
+TEST(ControllerLoopHandshake, RefusesAnEncoderMismatchNamingBothValues) {
+  Fixture f;
+  f.link.info.pendulum_counts_per_rev = 2000;
+  ControllerLoop loop(f.controller, f.link, f.options);
+  try {
+    loop.Connect();
+    FAIL() << "no refusal";
+  } catch (const HandshakeError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("2000"), std::string::npos) << what;
+    EXPECT_NE(what.find("4096"), std::string::npos) << what;
+    EXPECT_NE(what.find("pendulum"), std::string::npos) << what;
+  }
+  EXPECT_TRUE(f.link.SentOf<wire::Arm>().empty());
+}
+
+TEST(ControllerLoopHandshake, RefusesASamplePeriodMismatch) {
+  Fixture f;
+  f.link.info.sample_period_us = 20000;
+  ControllerLoop loop(f.controller, f.link, f.options);
+  EXPECT_THROW(loop.Connect(), HandshakeError);
+}
+
+TEST(ControllerLoopHandshake, GivesUpAfterItsHellosWhenNoBoardAnswers) {
+  Fixture f;
+  f.link.answer_hello = false;
+  f.link.closed_when_done = false;
+  f.options.hello_attempts = 3;
+  ControllerLoop loop(f.controller, f.link, f.options);
+  EXPECT_THROW(loop.Connect(), HandshakeError);
+  const auto hellos = f.link.SentOf<wire::Hello>();
+  ASSERT_EQ(hellos.size(), 3u);
+  EXPECT_EQ(std::get<wire::Hello>(hellos[0].payload).sample_period_us, 25000u);
+}
+
+TEST(ControllerLoop, LossIsTheSeqGapAndDtTheBoardTimeDifference) {
+  Fixture f;
+  ControllerLoop loop(f.controller, f.link, f.options);
+  loop.Connect();
+  loop.Arm();
+  f.link.Frame(10, 1000000, 0, 0);
+  f.link.Frame(11, 1025000, 0, 0);
+  f.link.Frame(14, 1100000, 0, 0);  // 12 and 13 lost
+  f.link.Frame(13, 1075000, 0, 0);  // late: older than the newest
+  f.link.Frame(15, 1125000, 0, 1);
+  VectorFrameSink sink;
+  EXPECT_EQ(loop.Run(sink), LoopEnd::kLinkClosed);
+  ASSERT_EQ(sink.records.size(), 4u);
+  EXPECT_EQ(sink.records[0].frames_missed, 0u);
+  EXPECT_EQ(sink.records[0].dt_s, 0.0);
+  EXPECT_EQ(sink.records[1].dt_s, 0.025);
+  EXPECT_EQ(sink.records[2].seq, 14u);
+  EXPECT_EQ(sink.records[2].frames_missed, 2u);
+  EXPECT_EQ(sink.records[2].dt_s, 0.075);
+  EXPECT_EQ(loop.counters().stale_frames, 1u);
+  EXPECT_EQ(loop.counters().frames_missed, 2u);
+  // One pendulum count decodes to 2 pi / 4096.
+  EXPECT_DOUBLE_EQ(sink.records[3].theta_measured, 2.0 * 3.141592653589793 / 4096);
+  // Every handled frame is answered once, in order, with a newer seq than
+  // the ARM's.
+  const auto commands = f.link.SentOf<wire::Command>();
+  ASSERT_EQ(commands.size(), 4u);
+  const std::uint32_t arm_seq = f.link.SentOf<wire::Arm>().at(0).seq;
+  const std::uint32_t answers[] = {10, 11, 14, 15};
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(std::get<wire::Command>(commands[i].payload).answers_sensor_seq, answers[i]);
+    EXPECT_GT(commands[i].seq, i == 0 ? arm_seq : commands[i - 1].seq);
+  }
+}
+
+TEST(ControllerLoop, StopSendsAZeroCommandThenDisarm) {
+  Fixture f;
+  ControllerLoop loop(f.controller, f.link, f.options);
+  loop.Connect();
+  loop.Arm();
+  f.link.Frame(3, 75000, 0, 50);  // tilted: a nonzero command
+  VectorFrameSink sink;
+  loop.Run(sink);
+  ASSERT_NE(std::get<wire::Command>(f.link.sent.back().payload).pwm, 0);
+  loop.Stop();
+  ASSERT_GE(f.link.sent.size(), 2u);
+  const wire::Message& zero = f.link.sent[f.link.sent.size() - 2];
+  ASSERT_TRUE(std::holds_alternative<wire::Command>(zero.payload));
+  EXPECT_EQ(std::get<wire::Command>(zero.payload).pwm, 0);
+  EXPECT_EQ(std::get<wire::Command>(zero.payload).answers_sensor_seq, 3u);
+  EXPECT_TRUE(std::holds_alternative<wire::Disarm>(f.link.sent.back().payload));
+  EXPECT_GT(f.link.sent.back().seq, zero.seq);
+}
+
+TEST(ControllerLoop, ReArmsAfterItsCountOfTrippedFramesAndNeverWithZero) {
+  for (const int policy : {0, 3}) {
+    Fixture f;
+    f.options.rearm_after_frames = policy;
+    ControllerLoop loop(f.controller, f.link, f.options);
+    loop.Connect();
+    loop.Arm();
+    f.link.Frame(0, 0, 0, 0);
+    f.link.Frame(1, 25000, 0, 0, wire::kStatusTripped);
+    f.link.Frame(2, 50000, 0, 0, wire::kStatusTripped);
+    f.link.Frame(4, 100000, 0, 0, wire::kStatusTripped);  // a gap restarts the count
+    f.link.Frame(5, 125000, 0, 0, wire::kStatusTripped);
+    f.link.Frame(6, 150000, 0, 0, wire::kStatusTripped);  // the third in sequence
+    f.link.Frame(7, 175000, 0, 0, wire::kStatusArmed);
+    VectorFrameSink sink;
+    loop.Run(sink);
+    ASSERT_EQ(sink.records.size(), 7u);
+    std::vector<std::uint32_t> answered;
+    for (const wire::Message& m : f.link.SentOf<wire::Command>()) {
+      answered.push_back(std::get<wire::Command>(m.payload).answers_sensor_seq);
+    }
+    const size_t arms = f.link.SentOf<wire::Arm>().size();
+    if (policy == 0) {
+      EXPECT_EQ(arms, 1u);  // the first only
+      EXPECT_EQ(answered, (std::vector<std::uint32_t>{0, 7}));
+    } else {
+      EXPECT_EQ(arms, 2u);
+      EXPECT_TRUE(sink.records[5].rearmed);
+      EXPECT_EQ(answered, (std::vector<std::uint32_t>{0, 6, 7}));
+      // The re-ARM goes out before the command it makes count.
+      const wire::Message arm = f.link.SentOf<wire::Arm>().at(1);
+      const wire::Message cmd6 = f.link.SentOf<wire::Command>().at(1);
+      EXPECT_LT(arm.seq, cmd6.seq);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace nmpc

@@ -24,6 +24,7 @@ add_library(testbench_core
   sim_link.cpp
   loop_records.cpp
   controller_loop.cpp
+  board_model.cpp
   simulated_board.cpp
   closed_loop.cpp
   run_report.cpp

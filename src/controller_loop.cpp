@@ -113,6 +113,11 @@ LoopEnd ControllerLoop::Run(FrameSink& sink, const std::atomic<bool>* stop) {
       continue;
     }
     const auto& f = std::get<wire::SensorFrame>(m.payload);
+    if (!have_frame_ && options_.start_when_armed && (f.status & wire::kStatusArmed) == 0) {
+      ++counters_.frames_before_start;
+      deadline = link_.Now() + options_.silence_timeout_s;
+      continue;
+    }
     if (have_frame_ && static_cast<double>(f.board_time_us - first_board_time_us_) >= duration_us) {
       return LoopEnd::kDuration;
     }

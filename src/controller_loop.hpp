@@ -63,6 +63,10 @@ struct ControllerLoopOptions {
   double duration_s = std::numeric_limits<double>::infinity();  // board time from the first frame
   double silence_timeout_s = 0.5;  // no frame for this long: the board is silent
   int rearm_after_frames = 0;      // 0: never (see above)
+  // The run starts at the first frame that reports ARMED (the board's run
+  // starts there too); frames before it only show the board is alive.
+  // False for a run that never arms.
+  bool start_when_armed = true;
   int hello_attempts = 5;
   double hello_timeout_s = 0.2;
   // Only set_point events act here, at the first frame whose board time
@@ -78,6 +82,7 @@ struct ControllerLoopCounters {
   std::uint64_t frames_missed = 0;   // seq gaps
   std::uint64_t stale_frames = 0;    // seq not newer than the newest handled: dropped
   std::uint64_t other_messages = 0;  // BOARD_INFO outside the handshake
+  std::uint64_t frames_before_start = 0;
   std::uint64_t commands = 0;
   std::uint64_t rearms = 0;
   std::uint64_t tripped_frames = 0;

@@ -2,55 +2,38 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
-
-#include "src/scenario_events.hpp"
 
 namespace nmpc {
 namespace {
 
-// The controller's address on the simulated network, and the board's.
+// The controller's address on the simulated network.
 constexpr Endpoint kControllerEndpoint{0x7F000001u, 40001};
 
 std::uint64_t Microseconds(double t) { return static_cast<std::uint64_t>(std::llround(t * 1e6)); }
 
-// A board's 32-bit counter: it wraps.
-std::int32_t Counter32(std::int64_t count) { return static_cast<std::int32_t>(static_cast<std::uint32_t>(count)); }
-
 }  // namespace
 
-wire::BoardInfo SimulatedBoardInfo(const EncoderPair& encoders, double sample_s, const LoopOptions& options) {
-  wire::BoardInfo info;
-  info.firmware_id = 0x53494D31u;  // "SIM1"
-  info.sample_period_us = static_cast<std::uint32_t>(Microseconds(sample_s));
-  info.watchdog_us = static_cast<std::uint32_t>(Microseconds(options.watchdog_timeout_s));
-  info.cart_counts_per_rev = static_cast<std::uint32_t>(encoders.cart.counts_per_rev());
-  info.pendulum_counts_per_rev = static_cast<std::uint32_t>(encoders.pendulum.counts_per_rev());
-  info.pwm_full_scale = static_cast<std::uint32_t>(options.pwm_full_scale);
-  info.pwm_limit = info.pwm_full_scale;
-  info.cart_travel_counts =
-      std::isfinite(options.end_switch_m)
-          ? static_cast<std::uint32_t>(std::llround(2.0 * options.end_switch_m / encoders.cart.step()))
-          : 0;
-  return info;
+BoardModelOptions BoardModelOptionsFor(double sample_s, const LoopOptions& options) {
+  BoardModelOptions o;
+  o.sample_s = sample_s;
+  o.watchdog_timeout_s = options.watchdog_timeout_s;
+  o.pwm_full_scale = options.pwm_full_scale;
+  o.end_switch_m = options.end_switch_m;
+  o.seed = options.seed;
+  o.sensor_noise_p_counts = options.sensor_noise_p_counts;
+  o.sensor_noise_theta_counts = options.sensor_noise_theta_counts;
+  o.events = options.events;
+  return o;
 }
 
 SimulatedBoard::SimulatedBoard(Plant& plant, const EncoderPair& encoders, double sample_s,
                                const LoopOptions& options, const ProgressFn& progress)
-    : plant_(plant),
-      encoders_(encoders),
+    : model_(plant, encoders, BoardModelOptionsFor(sample_s, options)),
       options_(options),
       progress_(progress),
       sample_s_(sample_s),
       steps_(std::lround(std::floor(options.duration_s / sample_s + 1e-9))),
-      board_(SimulatedBoardInfo(encoders, sample_s, options)),
-      link_(options.link, options.seed),
-      noise_rng_(options.seed ^ 0x9e3779b97f4a7c15ULL),
-      noise_p_(options.sensor_noise_p_counts),
-      noise_theta_(options.sensor_noise_theta_counts),
-      events_(options.events) {
-  std::stable_sort(events_.begin(), events_.end(),
-                   [](const ScenarioEvent& a, const ScenarioEvent& b) { return a.t_s < b.t_s; });
+      link_(options.link, options.seed) {
   truth_.reserve(static_cast<size_t>(std::max(steps_, 0L)));
   uplink_.reserve(truth_.capacity());
   downlink_.reserve(truth_.capacity());
@@ -65,15 +48,6 @@ std::vector<SimulatedBoard::InFlight>::iterator SimulatedBoard::Earliest(std::ve
 double SimulatedBoard::TickBoundary() const {
   if (next_tick_ == 0) return 0.0;
   return static_cast<double>(next_tick_ - 1) * sample_s_ + sample_s_;
-}
-
-double SimulatedBoard::AppliedDuty() const {
-  return static_cast<double>(board_.pwm_applied()) / static_cast<double>(options_.pwm_full_scale);
-}
-
-void SimulatedBoard::AdvancePlantTo(double t) {
-  if (t > plant_t_) plant_.Advance(t - plant_t_, AppliedDuty());
-  plant_t_ = std::max(plant_t_, t);
 }
 
 ReceiveResult SimulatedBoard::Receive(wire::Message& out, double deadline_s) {
@@ -109,7 +83,7 @@ ReceiveResult SimulatedBoard::Receive(wire::Message& out, double deadline_s) {
     if (!board_pending) {
       // The run is over: the plant finishes the last interval, and what is
       // still in flight is dropped.
-      AdvancePlantTo(boundary);
+      model_.AdvancePlantTo(boundary);
       closed_ = true;
       return ReceiveResult::kClosed;
     }
@@ -128,65 +102,26 @@ ReceiveResult SimulatedBoard::Receive(wire::Message& out, double deadline_s) {
 }
 
 void SimulatedBoard::DeliverToBoard(const wire::Message& message, double t) {
-  AdvancePlantTo(t);
-  const Disposition d = board_.OnMessage(message, kControllerEndpoint, Microseconds(std::max(t, 0.0)));
+  const Disposition d = model_.Deliver(message, kControllerEndpoint, t, Microseconds(std::max(t, 0.0)));
   if (d == Disposition::kInfoRequested) {
-    // The reply takes the uplink's fixed latency: no draw, so that a late
-    // HELLO does not reshuffle the run's random choices.
-    to_controller_.push_back({t + options_.link.uplink.latency_s, order_++, board_.BoardInfoReply(message.seq)});
+    // The reply is at once during the handshake; later it takes the
+    // uplink's fixed latency: no draw, so that a late HELLO does not
+    // reshuffle the run's random choices.
+    const double delay = next_tick_ == 0 ? 0.0 : options_.link.uplink.latency_s;
+    to_controller_.push_back({t + delay, order_++, model_.board().BoardInfoReply(message.seq)});
   }
 }
 
 void SimulatedBoard::Tick() {
   const long k = next_tick_;
-  const double t_k = static_cast<double>(k) * sample_s_;
-  // The plant finishes interval k-1 (which ends at t_{k-1} + Delta) and
-  // interval k starts at t_k.
-  AdvancePlantTo(TickBoundary());
-  plant_t_ = t_k;
-  // The board's events due by t_k act before the encoders are read.
-  struct BoardEffects final : EventEffects {
-    SimulatedBoard& b;
-    explicit BoardEffects(SimulatedBoard& board) : b(board) {}
-    void SetSensorNoise(bool on, double p_counts, double theta_counts) override {
-      b.noise_p_ = on ? p_counts : 0.0;
-      b.noise_theta_ = on ? theta_counts : 0.0;
-    }
-    void GlitchEncoder(bool cart_axis, int counts) override { (cart_axis ? b.glitch_p_ : b.glitch_theta_) += counts; }
-  } effects(*this);
-  while (next_event_ < events_.size() && events_[next_event_].t_s <= t_k + 1e-12) {
-    Dispatch(events_[next_event_++], effects);
-  }
-
-  TruthRecord r;
-  r.seq = static_cast<std::uint32_t>(k);
-  r.t = t_k;
-  r.x = plant_.state();
-  std::normal_distribution<double> n01(0.0, 1.0);
-  // Draw both always: switching noise on and off keeps the stream aligned.
-  const double np = n01(noise_rng_), nt = n01(noise_rng_);
-  const std::int64_t cp =
-      encoders_.cart.Count(plant_.cart_encoder_position()) + glitch_p_ + std::llround(noise_p_ * np);
-  const std::int64_t ct = encoders_.pendulum.Count(r.x[kTheta]) + glitch_theta_ + std::llround(noise_theta_ * nt);
-  r.cart_count = Counter32(cp);
-  r.pendulum_count = Counter32(ct);
-  r.p_measured = encoders_.cart.Decode(cp);
-  r.theta_measured = encoders_.pendulum.Decode(ct);
-  BoardInputs inputs;
-  inputs.cart_count = r.cart_count;
-  inputs.pendulum_count = r.pendulum_count;
-  inputs.left_end_switch = r.x[kP] <= -options_.end_switch_m;
-  inputs.right_end_switch = r.x[kP] >= options_.end_switch_m;
-  const wire::Message frame = board_.Tick(Microseconds(t_k), inputs);
-  r.u_applied = AppliedDuty();
-  r.tripped = board_.mode() == BoardMode::kTripped;
-
+  wire::Message frame;
+  TruthRecord r = model_.Tick(k, Microseconds(static_cast<double>(k) * sample_s_), frame);
   const double up = link_.Uplink();
   const double down = link_.Downlink();
   uplink_.push_back(up);
   downlink_.push_back(down);
   r.frame_lost = up < 0.0;
-  if (!r.frame_lost && board_.peer().has_value()) to_controller_.push_back({t_k + up, order_++, frame});
+  if (!r.frame_lost && model_.board().peer().has_value()) to_controller_.push_back({r.t + up, order_++, frame});
   truth_.push_back(r);
   ++next_tick_;
   if (progress_ && (k % 20 == 0 || k + 1 == steps_)) {

@@ -3,18 +3,15 @@
 // the testbench's transport. Bit-reproducible: every random choice comes
 // from the seed, and the plant advances only between the board's events.
 //
-// Tick k at t_k = k Delta: scenario events due by t_k act (sensor noise,
-// encoder glitches), the encoders are read (with their noise), BoardState
-// runs its watchdog and builds SENSOR_FRAME k, and the link draws one uplink
-// and one downlink delay (or loss) for this tick. The frame reaches the
-// controller after the uplink delay. The controller's answer to frame k
-// leaves a compute delay after the frame's delivery (the fixed model, or
-// the wall time it really took) and reaches the board after the downlink
-// delay drawn at tick k; an ARM sent while handling frame k travels with
-// it. The board applies what arrives, in time order, through BoardState;
-// the plant runs with the PWM in force between these events. Messages sent
-// before the first tick (the handshake) reach the board at once: the run's
-// clock starts after it.
+// Tick k at t_k = k Delta: BoardModel reads the encoders and BoardState
+// builds SENSOR_FRAME k, and the link draws one uplink and one downlink
+// delay (or loss) for this tick. The frame reaches the controller after the
+// uplink delay. The controller's answer to frame k leaves a compute delay
+// after the frame's delivery (the fixed model, or the wall time it really
+// took) and reaches the board after the downlink delay drawn at tick k; an
+// ARM sent while handling frame k travels with it. The board applies what
+// arrives, in time order. Messages sent before the first tick (the
+// handshake) reach the board at once: the run's clock starts after it.
 //
 // The run ends at steps Delta (steps = the duration's whole samples):
 // Receive returns kClosed then, and frames or commands still in flight are
@@ -22,26 +19,21 @@
 
 #include <chrono>
 #include <cstdint>
-#include <random>
 #include <vector>
 
-#include "plant/encoder.hpp"
-#include "plant/plant.hpp"
-#include "src/board_state.hpp"
+#include "src/board_model.hpp"
 #include "src/closed_loop.hpp"
 #include "src/device_link.hpp"
-#include "src/loop_records.hpp"
 #include "src/sim_link.hpp"
 
 namespace nmpc {
 
-// What the simulated board announces in BOARD_INFO for these options.
-wire::BoardInfo SimulatedBoardInfo(const EncoderPair& encoders, double sample_s, const LoopOptions& options);
+// The board model's options for a testbench loop.
+BoardModelOptions BoardModelOptionsFor(double sample_s, const LoopOptions& options);
 
 class SimulatedBoard final : public DeviceLink {
  public:
-  // `plant` at its initial state and `encoders` reset to it. Throws
-  // std::invalid_argument when the board info would break a field rule.
+  // `plant` at its initial state and `encoders` reset to it.
   SimulatedBoard(Plant& plant, const EncoderPair& encoders, double sample_s, const LoopOptions& options,
                  const ProgressFn& progress = {});
 
@@ -51,7 +43,7 @@ class SimulatedBoard final : public DeviceLink {
 
   // One record a tick, 0 .. steps-1.
   const std::vector<TruthRecord>& truth() const { return truth_; }
-  const BoardState& board() const { return board_; }
+  const BoardState& board() const { return model_.board(); }
 
  private:
   struct InFlight {
@@ -60,31 +52,21 @@ class SimulatedBoard final : public DeviceLink {
     wire::Message message;
   };
   static std::vector<InFlight>::iterator Earliest(std::vector<InFlight>& q);
-  // The time the next board event is due at, ordered against arrivals:
-  // tick k is due at the end of interval k-1, t_{k-1} + Delta.
+  // Tick k is due at the end of interval k-1, t_{k-1} + Delta: arrivals
+  // before it come first.
   double TickBoundary() const;
   void Tick();
   void DeliverToBoard(const wire::Message& message, double t);
-  void AdvancePlantTo(double t);
-  double AppliedDuty() const;
 
-  Plant& plant_;
-  EncoderPair encoders_;
+  BoardModel model_;
   LoopOptions options_;
   ProgressFn progress_;
   double sample_s_;
   long steps_;
-  BoardState board_;
   SimulatedLink link_;
-  std::mt19937_64 noise_rng_;
-  double noise_p_, noise_theta_;
-  std::int64_t glitch_p_ = 0, glitch_theta_ = 0;
-  std::vector<ScenarioEvent> events_;  // the board's: sorted by t_s
-  size_t next_event_ = 0;
 
   long next_tick_ = 0;
-  double plant_t_ = 0.0;   // the plant's time, within the current interval
-  double now_ = 0.0;       // the controller's clock
+  double now_ = 0.0;  // the controller's clock
   bool closed_ = false;
   std::uint64_t order_ = 0;
   std::vector<InFlight> to_board_, to_controller_;

@@ -27,6 +27,9 @@ add_library(testbench_core
   board_model.cpp
   simulated_board.cpp
   closed_loop.cpp
+  rig_records.cpp
+  udp_socket.cpp
+  udp_link.cpp
   run_report.cpp
   run_scenario.cpp
   ${NMPC_COMMIT_SOURCE})

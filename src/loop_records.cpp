@@ -7,9 +7,13 @@ namespace nmpc {
 std::vector<LoopSample> MergeRecords(const std::vector<TruthRecord>& truth,
                                      const std::vector<FrameRecord>& frames,
                                      const std::vector<ScenarioEvent>& events) {
+  // Truth counts from its first tick's seq (0 in virtual time; the tick of
+  // the ARM on rig-emulator).
+  const std::uint32_t base = truth.empty() ? 0 : truth.front().seq;
   std::vector<const FrameRecord*> by_seq(truth.size(), nullptr);
   for (const FrameRecord& f : frames) {
-    if (f.seq < by_seq.size()) by_seq[f.seq] = &f;
+    const std::uint32_t i = f.seq - base;  // a frame before the base wraps past the end
+    if (i < by_seq.size()) by_seq[i] = &f;
   }
   std::vector<ScenarioEvent> set_points;
   for (const ScenarioEvent& e : events) {
@@ -38,7 +42,8 @@ std::vector<LoopSample> MergeRecords(const std::vector<TruthRecord>& truth,
     s.loop_delay_s = r.loop_delay_s;
     s.deadline_miss = r.deadline_miss;
     s.set_point_m = set_point;
-    if (const FrameRecord* f = by_seq[r.seq]) {
+    const std::uint32_t i = r.seq - base;
+    if (const FrameRecord* f = i < by_seq.size() ? by_seq[i] : nullptr) {
       s.controlled = true;
       s.control = f->control;
       s.set_point_m = f->set_point_m;

@@ -77,9 +77,9 @@ struct LoopSample {
   std::vector<double> predicted_p, predicted_theta;
 };
 
-// A row for every truth record, in order. A frame record joins the row of
-// its seq; a row without one takes the set-point that `events` put in
-// force by t_k.
+// A row for every truth record, in order (their seqs consecutive). A frame
+// record joins the row of its seq; a row without one takes the set-point
+// that `events` put in force by t_k.
 std::vector<LoopSample> MergeRecords(const std::vector<TruthRecord>& truth,
                                      const std::vector<FrameRecord>& frames,
                                      const std::vector<ScenarioEvent>& events);

@@ -126,16 +126,22 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
   options.sensor_noise_p_counts = sc.sensor_noise ? sc.p_noise_counts : 0.0;
   options.sensor_noise_theta_counts = sc.sensor_noise ? sc.theta_noise_counts : 0.0;
   const std::vector<LoopSample> log = RunClosedLoop(*plant, encoders, controller, options, progress);
+  const nlohmann::json extra = {
+      {"controller_counters",
+       {{"fallbacks_to_shifted_plan", controller.counters().fallbacks_to_shifted_plan},
+        {"fallbacks_to_zero", controller.counters().fallbacks_to_zero},
+        {"qp_failures", controller.counters().qp_failures},
+        {"non_finite", controller.counters().non_finite}}}};
+  return WriteRunFolder(sc, log, extra, out_dir, extras);
+}
 
+RunOutcome WriteRunFolder(const Scenario& sc, const std::vector<LoopSample>& log, const nlohmann::json& extra,
+                          const std::string& out_dir, const RunExtras& extras,
+                          const std::function<void(const std::string& dir)>& write_more) {
   const RunMetrics metrics = ComputeMetrics(log, sc);
   RunOutcome outcome;
   outcome.summary = MakeSummary(sc, metrics, &outcome.pass);
-  outcome.summary["controller_counters"] = {
-      {"fallbacks_to_shifted_plan", controller.counters().fallbacks_to_shifted_plan},
-      {"fallbacks_to_zero", controller.counters().fallbacks_to_zero},
-      {"qp_failures", controller.counters().qp_failures},
-      {"non_finite", controller.counters().non_finite}};
-
+  for (const auto& [key, value] : extra.items()) outcome.summary[key] = value;
   // A folder that cannot be made or written is the user's to put right
   // (--out names it): InputError, located at the folder.
   const fs::path target(out_dir);
@@ -152,6 +158,7 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
     WriteHorizonCsv((tmp / "horizon.csv").string(), log);
     std::ofstream(tmp / "scenario.yaml") << ResolvedScenarioYaml(sc);
     fs::copy_file(sc.parameters_file, tmp / "parameters.yaml");
+    if (write_more) write_more(tmp.string());
     std::ofstream(tmp / "summary.json") << outcome.summary.dump(2) << "\n";
     if (extras.figures) DrawFigures(tmp);
     if (extras.after_write) extras.after_write(tmp.string(), outcome);

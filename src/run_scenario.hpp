@@ -40,6 +40,14 @@ struct RunExtras {
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
                        const RunExtras& extras = {});
 
+// Writes a run folder for the rows of a run (from any transport): log.csv,
+// timing.csv, horizon.csv, scenario.yaml, parameters.yaml, summary.json
+// (with `extra` merged into it), the figures; then `write_more` with the
+// temporary folder for the transport's own files. Throws as RunScenario.
+RunOutcome WriteRunFolder(const Scenario& sc, const std::vector<LoopSample>& log, const nlohmann::json& extra,
+                          const std::string& out_dir, const RunExtras& extras,
+                          const std::function<void(const std::string& dir)>& write_more = {});
+
 // Where the plotting script lives (the source tree).
 std::string PlotScript();
 

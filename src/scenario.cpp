@@ -86,6 +86,13 @@ const std::vector<Named<LinkDirection::Jitter>>& Jitters() {
   return names;
 }
 
+const std::vector<Named<Transport>>& Transports() {
+  static const std::vector<Named<Transport>> names = {
+      {Transport::kVirtual, "virtual", "the simulated board in virtual time, bit-reproducible"},
+      {Transport::kUdp, "udp", "rig-emulator and nmpc-controller as two processes over loopback, in real time"}};
+  return names;
+}
+
 const std::vector<Named<bool>>& Axes() {  // ScenarioEvent::axis_cart
   static const std::vector<Named<bool>> names = {{true, "cart", ""}, {false, "pendulum", ""}};
   return names;
@@ -318,6 +325,13 @@ const Fields<LinkDirection>& LinkDirectionFields() {
     v.push_back(ChoiceField<D>("jitter", &D::jitter, Jitters(), ""));
     v.push_back(NumberField<D>("jitter_s", &D::jitter_s, Closed(0.0, 1.0), "s", ""));
     v.push_back(NumberField<D>("loss_probability", &D::loss_probability, Range{0.0, 1.0, false, true}, "", ""));
+    v.push_back(NumberField<D>("duplicate_probability", &D::duplicate_probability, Closed(0.0, 1.0), "",
+                               "the datagram arrives twice (the receiver drops the copy as stale)"));
+    v.push_back(NumberField<D>("reorder_probability", &D::reorder_probability, Closed(0.0, 1.0), "",
+                               "the datagram is held back by reorder_delay_s, so later ones overtake it"));
+    v.push_back(NumberField<D>("reorder_delay_s", &D::reorder_delay_s, Closed(0.0, 1.0), "s", ""));
+    v.push_back(NumberField<D>("corrupt_probability", &D::corrupt_probability, Closed(0.0, 1.0), "",
+                               "one bit of the datagram flips (the receiver's CRC check drops it)"));
     return v;
   }();
   return f;
@@ -330,6 +344,7 @@ const Fields<Scenario>& LinkFields() {
                                       "the board zeroes the PWM when no command has arrived for this long"));
     v.push_back(IntegerField("pwm_full_scale", &Scenario::pwm_full_scale, 1, 2147483647, "",
                              "the board's PWM resolution: the COMMAND value for 100 % duty"));
+    v.push_back(ChoiceField<Scenario>("transport", &Scenario::transport, Transports(), ""));
     v.push_back(IntegerField("rearm_after_frames", &Scenario::rearm_after_frames, 0, 1000000, "frames",
                              "the controller re-arms a tripped board after this many consecutive frames "
                              "reporting TRIPPED; 0: never (the board itself never resumes)"));
@@ -489,10 +504,11 @@ void EmitSection(YAML::Emitter& y, const char* key, const Fields<T>& fields, con
 const char* ToString(ScenarioEvent::Kind k) { return EventKindOf(k).name; }
 const char* ToString(DelayMode m) { return NameOf(DelayModes(), m); }
 
-Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& sets) {
+namespace {
+
+Scenario LoadScenarioFrom(YAML::Node root, const std::string& path, const std::vector<SetOverride>& sets) {
   Scenario sc;
   sc.source_file = path;
-  YAML::Node root = LoadYamlFile(path);
   InjectedValues injected;
   for (const SetOverride& s : sets) {
     const std::string origin = fmt::format("--set {}={}", s.path, s.value);
@@ -541,6 +557,29 @@ Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& s
   top.Finish();
   const std::string why = ValidateNmpcConfig(sc.controller);
   if (!why.empty()) throw InputError(top.LocationOfKey("controller"), why);
+  return sc;
+}
+
+}  // namespace
+
+Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& sets) {
+  return LoadScenarioFrom(LoadYamlFile(path), path, sets);
+}
+
+Scenario LoadControllerConfig(const std::string& config_path, const std::string& parameters_file) {
+  YAML::Node root = config_path.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(config_path);
+  if (!fs::is_regular_file(parameters_file)) {
+    throw InputError({parameters_file, 0, 0}, "parameter file not found");
+  }
+  if (root.IsMap()) {
+    // The parameter file is the command line's; the plant's own overrides
+    // are the plant's business, not the controller's.
+    if (!root["plant"].IsMap()) root["plant"] = YAML::Node(YAML::NodeType::Map);
+    root["plant"]["parameters"] = fs::absolute(parameters_file).string();
+    root["plant"].remove("overrides");
+  }
+  Scenario sc = LoadScenarioFrom(root, config_path.empty() ? parameters_file : config_path, {});
+  if (config_path.empty()) sc.name = "rig";
   return sc;
 }
 

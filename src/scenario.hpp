@@ -19,6 +19,7 @@
 namespace nmpc {
 
 enum class DelayMode { kFixed, kMeasured };
+enum class Transport { kVirtual, kUdp };
 const char* ToString(DelayMode m);
 
 struct ScenarioEvent {
@@ -81,6 +82,7 @@ struct Scenario {
   // The controller re-arms a tripped board after this many consecutive
   // frames reporting TRIPPED; 0: never (src/controller_loop.hpp).
   int rearm_after_frames = 0;
+  Transport transport = Transport::kVirtual;
 
   bool sensor_noise = false;
   double p_noise_counts = 0.0;
@@ -100,6 +102,14 @@ struct SetOverride {
 // Throws InputError (FILE:LINE:COL, or "--set ..." for an override) for
 // anything wrong in the file, in the parameter file it names, or in `sets`.
 Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& sets = {});
+
+// nmpc-controller's configuration: a scenario file whose controller,
+// timing, link (rearm_after_frames), initial_state (the pose at count 0)
+// and set_point events the controller uses (the other sections are checked
+// and ignored), with `parameters_file` as its parameter file; no file
+// (`config_path` empty) gives every default. Throws InputError as
+// LoadScenario.
+Scenario LoadControllerConfig(const std::string& config_path, const std::string& parameters_file);
 
 // The scenario with every default filled in, as YAML: running it again gives
 // the same run.

@@ -18,4 +18,17 @@ double SimulatedLink::Draw(const LinkDirection& d) {
   return d.latency_s + jitter;
 }
 
+Impairment SimulatedLink::DrawImpairment(const LinkDirection& d) {
+  // Four variates always, as above.
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double dup = unit(impairment_rng_), hold = unit(impairment_rng_), corrupt = unit(impairment_rng_);
+  const auto bit = static_cast<std::uint32_t>(impairment_rng_());
+  Impairment i;
+  i.duplicate = dup < d.duplicate_probability;
+  i.extra_delay_s = hold < d.reorder_probability ? d.reorder_delay_s : 0.0;
+  i.corrupt = corrupt < d.corrupt_probability;
+  i.bit = bit;
+  return i;
+}
+
 }  // namespace nmpc

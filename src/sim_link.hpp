@@ -15,6 +15,20 @@ struct LinkDirection {
   Jitter jitter = Jitter::kNone;
   double jitter_s = 0.0;       // uniform: width of [0, jitter_s]; exponential: mean
   double loss_probability = 0.0;
+  // Beyond latency, jitter and loss (drawn from a stream of their own, so
+  // that turning them on leaves every other draw of the run as it was):
+  double duplicate_probability = 0.0;  // the datagram arrives twice
+  double reorder_probability = 0.0;    // the datagram is held back by reorder_delay_s
+  double reorder_delay_s = 0.03;
+  double corrupt_probability = 0.0;    // one bit of the datagram flips (the receiver's CRC check drops it)
+};
+
+// The rarer impairments of one datagram.
+struct Impairment {
+  bool duplicate = false;
+  double extra_delay_s = 0.0;  // reorder_delay_s when held back, else 0
+  bool corrupt = false;
+  std::uint32_t bit = 0;       // the bit to flip: index modulo the datagram's bits
 };
 
 struct LinkConfig {
@@ -24,15 +38,20 @@ struct LinkConfig {
 
 class SimulatedLink {
  public:
-  SimulatedLink(const LinkConfig& config, std::uint64_t seed) : config_(config), rng_(seed) {}
+  SimulatedLink(const LinkConfig& config, std::uint64_t seed)
+      : config_(config), rng_(seed), impairment_rng_(seed ^ 0xC2B2AE3D27D4EB4FULL) {}
   // Delay of one packet, or a negative value when it is lost.
   double Uplink() { return Draw(config_.uplink); }
   double Downlink() { return Draw(config_.downlink); }
+  Impairment UplinkImpairment() { return DrawImpairment(config_.uplink); }
+  Impairment DownlinkImpairment() { return DrawImpairment(config_.downlink); }
 
  private:
   double Draw(const LinkDirection& d);
+  Impairment DrawImpairment(const LinkDirection& d);
   LinkConfig config_;
   std::mt19937_64 rng_;
+  std::mt19937_64 impairment_rng_;
 };
 
 }  // namespace nmpc

@@ -37,6 +37,7 @@ SimulatedBoard::SimulatedBoard(Plant& plant, const EncoderPair& encoders, double
   truth_.reserve(static_cast<size_t>(std::max(steps_, 0L)));
   uplink_.reserve(truth_.capacity());
   downlink_.reserve(truth_.capacity());
+  downlink_impairments_.reserve(truth_.capacity());
 }
 
 std::vector<SimulatedBoard::InFlight>::iterator SimulatedBoard::Earliest(std::vector<InFlight>& q) {
@@ -94,15 +95,27 @@ ReceiveResult SimulatedBoard::Receive(wire::Message& out, double deadline_s) {
     if (arrival_first) {
       const InFlight arrival = *b;
       to_board_.erase(b);
-      DeliverToBoard(arrival.message, arrival.arrival);
+      DeliverToBoard(arrival);
     } else {
       Tick();
     }
   }
 }
 
-void SimulatedBoard::DeliverToBoard(const wire::Message& message, double t) {
-  const Disposition d = model_.Deliver(message, kControllerEndpoint, t, Microseconds(std::max(t, 0.0)));
+void SimulatedBoard::DeliverToBoard(const InFlight& datagram) {
+  const wire::Message& message = datagram.message;
+  const double t = datagram.arrival;
+  Disposition d;
+  if (datagram.corrupt) {
+    wire::DatagramBuffer bytes{};
+    const std::size_t n = wire::Encode(message, bytes);
+    const std::uint32_t bit = datagram.bit % static_cast<std::uint32_t>(8 * n);
+    bytes[bit / 8] = static_cast<std::uint8_t>(bytes[bit / 8] ^ (1u << (bit % 8)));
+    d = model_.Deliver(std::span<const std::uint8_t>(bytes.data(), n), kControllerEndpoint, t,
+                       Microseconds(std::max(t, 0.0)));
+  } else {
+    d = model_.Deliver(message, kControllerEndpoint, t, Microseconds(std::max(t, 0.0)));
+  }
   if (d == Disposition::kInfoRequested) {
     // The reply is at once during the handshake; later it takes the
     // uplink's fixed latency: no draw, so that a late HELLO does not
@@ -118,10 +131,16 @@ void SimulatedBoard::Tick() {
   TruthRecord r = model_.Tick(k, Microseconds(static_cast<double>(k) * sample_s_), frame);
   const double up = link_.Uplink();
   const double down = link_.Downlink();
+  const Impairment up_extra = link_.UplinkImpairment();
+  downlink_impairments_.push_back(link_.DownlinkImpairment());
   uplink_.push_back(up);
   downlink_.push_back(down);
-  r.frame_lost = up < 0.0;
-  if (!r.frame_lost && model_.board().peer().has_value()) to_controller_.push_back({r.t + up, order_++, frame});
+  r.frame_lost = up < 0.0 || up_extra.corrupt;
+  if (!r.frame_lost && model_.board().peer().has_value()) {
+    const double arrival = r.t + up + up_extra.extra_delay_s;
+    to_controller_.push_back({arrival, order_++, frame});
+    if (up_extra.duplicate) to_controller_.push_back({arrival, order_++, frame});
+  }
   truth_.push_back(r);
   ++next_tick_;
   if (progress_ && (k % 20 == 0 || k + 1 == steps_)) {
@@ -133,7 +152,7 @@ void SimulatedBoard::Send(const wire::Message& message) {
   if (closed_) return;
   if (next_tick_ == 0) {
     // The handshake, before the run's clock starts.
-    DeliverToBoard(message, 0.0);
+    DeliverToBoard(InFlight{0.0, order_++, message});
     return;
   }
   if (delivered_ < 0 || delivered_ >= static_cast<long>(truth_.size())) {
@@ -155,12 +174,14 @@ void SimulatedBoard::Send(const wire::Message& message) {
     if (answer) r.command_lost = true;
     return;
   }
-  const double loop = up + compute + down;
+  const Impairment& extra = downlink_impairments_[k];
+  const double loop = up + compute + down + extra.extra_delay_s;
   if (answer) {
     r.loop_delay_s = loop;
     r.deadline_miss = loop > sample_s_;
   }
-  to_board_.push_back({r.t + loop, order_++, message});
+  to_board_.push_back({r.t + loop, order_++, message, extra.corrupt, extra.bit});
+  if (extra.duplicate) to_board_.push_back({r.t + loop, order_++, message, extra.corrupt, extra.bit});
 }
 
 }  // namespace nmpc

@@ -10,7 +10,10 @@
 // after the frame's delivery (the fixed model, or the wall time it really
 // took) and reaches the board after the downlink delay drawn at tick k; an
 // ARM sent while handling frame k travels with it. The board applies what
-// arrives, in time order. Messages sent before the first tick (the
+// arrives, in time order. Duplicated datagrams arrive twice at once, held
+// back ones later by reorder_delay_s, and corrupted ones reach the board as
+// bytes with one bit flipped (its decoder rejects them) or, on the uplink,
+// count as lost frames (the controller's decoder would drop them). Messages sent before the first tick (the
 // handshake) reach the board at once: the run's clock starts after it.
 //
 // The run ends at steps Delta (steps = the duration's whole samples):
@@ -50,13 +53,15 @@ class SimulatedBoard final : public DeviceLink {
     double arrival = 0.0;
     std::uint64_t order = 0;  // ties go in sending order
     wire::Message message;
+    bool corrupt = false;     // arrives with bit `bit` flipped
+    std::uint32_t bit = 0;
   };
   static std::vector<InFlight>::iterator Earliest(std::vector<InFlight>& q);
   // Tick k is due at the end of interval k-1, t_{k-1} + Delta: arrivals
   // before it come first.
   double TickBoundary() const;
   void Tick();
-  void DeliverToBoard(const wire::Message& message, double t);
+  void DeliverToBoard(const InFlight& datagram);
 
   BoardModel model_;
   LoopOptions options_;
@@ -71,6 +76,7 @@ class SimulatedBoard final : public DeviceLink {
   std::uint64_t order_ = 0;
   std::vector<InFlight> to_board_, to_controller_;
   std::vector<double> uplink_, downlink_;  // the delays drawn at each tick (< 0: lost)
+  std::vector<Impairment> downlink_impairments_;
   std::vector<TruthRecord> truth_;
   long delivered_ = -1;  // the last frame handed to the controller
   std::chrono::steady_clock::time_point delivered_wall_;

@@ -48,3 +48,13 @@ target_link_libraries(testbench_cli PUBLIC testbench_core render PRIVATE nmpc_wa
 add_executable(testbench testbench_main.cpp)
 target_link_libraries(testbench PRIVATE testbench_cli CLI11::CLI11 nmpc_warnings)
 
+
+# The rig path's programs (docs/protocol.md): the controller over UDP and the
+# board in software.
+add_library(realtime realtime.cpp)
+target_include_directories(realtime PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(realtime PUBLIC fmt::fmt PRIVATE nmpc_warnings)
+add_executable(nmpc-controller nmpc_controller_main.cpp)
+target_link_libraries(nmpc-controller PRIVATE testbench_cli realtime CLI11::CLI11 nmpc_warnings)
+add_executable(rig-emulator rig_emulator_main.cpp rig_emulator.cpp)
+target_link_libraries(rig-emulator PRIVATE testbench_cli realtime CLI11::CLI11 nmpc_warnings)

@@ -137,6 +137,8 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
   rec.status = f.status;
   rec.pwm_reported = f.pwm_applied;
   rec.applied_sensor_seq = f.applied_sensor_seq;
+  rec.board_commands_ignored = f.commands_ignored;
+  rec.board_packets_rejected = f.packets_rejected;
   rec.received_s = link_.Now();
   // Loss from the seq gap, dt from the board's clock: no oracle.
   rec.frames_missed = have_frame_ ? message.seq - last_frame_seq_ - 1 : 0;

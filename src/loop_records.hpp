@@ -38,6 +38,8 @@ struct FrameRecord {
   std::uint32_t status = 0;            // wire::kStatus* bits as the frame reported them
   std::int32_t pwm_reported = 0;       // the frame's pwm_applied
   std::uint32_t applied_sensor_seq = 0;
+  std::uint32_t board_commands_ignored = 0;  // the board's totals as the frame reported them
+  std::uint32_t board_packets_rejected = 0;
   std::uint32_t frames_missed = 0;     // the seq gap before this frame
   double dt_s = 0.0;                   // board time since the previous frame (0 for the first)
   double p_measured = 0.0;             // the counts decoded by the controller

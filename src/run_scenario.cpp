@@ -37,7 +37,9 @@ std::string Python() {
   return fs::exists("/usr/bin/python3") ? std::string("/usr/bin/python3") : std::string("python3");
 }
 
-std::unique_ptr<Plant> MakePlant(const Scenario& sc) {
+}  // namespace
+
+std::unique_ptr<Plant> MakeScenarioPlant(const Scenario& sc) {
   if (sc.plant_model == "bullet") {
     BulletPlantOptions o;
     o.physics_rate_hz = sc.physics_rate_hz;
@@ -53,6 +55,8 @@ std::unique_ptr<Plant> MakePlant(const Scenario& sc) {
   }
   return std::make_unique<ReferencePlant>(DeriveLumpedConstants(sc.plant_parameters));
 }
+
+namespace {
 
 std::string Slurp(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -104,7 +108,7 @@ fs::path TemporaryBeside(const fs::path& target) {
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
                        const RunExtras& extras) {
   NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
-  std::unique_ptr<Plant> plant = MakePlant(sc);
+  std::unique_ptr<Plant> plant = MakeScenarioPlant(sc);
   plant->Reset(sc.initial_state);
   EncoderPair encoders{QuadratureEncoder(sc.plant_parameters.encoders.cart_counts_per_rev,
                                          sc.plant_parameters.drive.pulley_radius_m),

@@ -4,6 +4,7 @@
 // interrupted or failed run never leaves a half-written folder behind.
 
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -47,6 +48,10 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
 RunOutcome WriteRunFolder(const Scenario& sc, const std::vector<LoopSample>& log, const nlohmann::json& extra,
                           const std::string& out_dir, const RunExtras& extras,
                           const std::function<void(const std::string& dir)>& write_more = {});
+
+// The scenario's plant (Bullet with its disturbance events, or CVODE), not
+// yet reset.
+std::unique_ptr<Plant> MakeScenarioPlant(const Scenario& sc);
 
 // Where the plotting script lives (the source tree).
 std::string PlotScript();

@@ -1,0 +1,295 @@
+// nmpc-controller: the NMPC as a real-time program that talks to a board
+// over UDP (docs/protocol.md): a real board or rig-emulator.
+//   nmpc-controller --device udp://HOST:PORT --parameters FILE [--config FILE]
+//                   [--duration S] [--out RUN_DIR] [--rt-priority N] [--cpu K] [--no-arm]
+// Exit status: 0 the run ended (duration, SIGINT or SIGTERM), 2 bad input,
+// 3 internal error, 4 the handshake refused to arm (or no board answered),
+// 5 the board went silent during the run.
+
+#include <pthread.h>
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/chrono.h>
+#include <fmt/format.h>
+
+#include "plant/input_error.hpp"
+#include "plant/lumped_constants.hpp"
+#include "src/controller_loop.hpp"
+#include "src/exit_status.hpp"
+#include "src/frame_ring.hpp"
+#include "src/realtime.hpp"
+#include "src/rig_records.hpp"
+#include "src/run_scenario.hpp"
+#include "src/scenario.hpp"
+#include "src/udp_link.hpp"
+
+namespace {
+
+constexpr int kExitRefused = 4;
+constexpr int kExitBoardSilent = 5;
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void OnStopSignal(int) { g_stop.store(true, std::memory_order_relaxed); }
+
+void InstallStopHandlers() {
+  struct sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: the wait in ppoll returns EINTR
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+struct Args {
+  std::string device, parameters, config, out;
+  double duration_s = 0.0;
+  int rt_priority = 80;
+  int cpu = -1;
+  bool no_arm = false;
+  bool no_figures = false;
+  double silence_s = 0.5;
+  std::size_t ring = 8192;
+};
+
+// Drains the ring into frames.csv and memory until told to stop, then once
+// more: the real-time thread never waits for it.
+class Writer {
+ public:
+  Writer(nmpc::FrameRing& ring, std::FILE* csv, std::size_t horizon_points)
+      : ring_(ring), csv_(csv), scratch_() {
+    scratch_.predicted_p.assign(horizon_points, 0.0);
+    scratch_.predicted_theta.assign(horizon_points, 0.0);
+  }
+  void Run() {
+    while (!done_.load(std::memory_order_acquire)) {
+      DrainOnce();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    DrainOnce();
+  }
+  void Finish() { done_.store(true, std::memory_order_release); }
+  std::vector<nmpc::FrameRecord> records;
+  std::uint32_t first_tripped_seq = 0;
+  bool saw_trip = false;
+
+ private:
+  void DrainOnce() {
+    while (ring_.Pop(scratch_)) {
+      nmpc::WriteFramesCsvRow(csv_, scratch_);
+      if (!saw_trip && (scratch_.status & nmpc::wire::kStatusTripped) != 0) {
+        saw_trip = true;
+        first_tripped_seq = scratch_.seq;
+        fmt::print(stderr, "nmpc-controller: warning: the board reports its watchdog TRIPPED at frame {}\n",
+                   scratch_.seq);
+      }
+      records.push_back(scratch_);
+    }
+    std::fflush(csv_);
+  }
+  nmpc::FrameRing& ring_;
+  std::FILE* csv_;
+  nmpc::FrameRecord scratch_;
+  std::atomic<bool> done_{false};
+};
+
+int RunController(const Args& a) {
+  const nmpc::Scenario sc = nmpc::LoadControllerConfig(a.config, a.parameters);
+  nmpc::Endpoint board;
+  try {
+    board = nmpc::ParseUdpDevice(a.device);
+  } catch (const std::invalid_argument& e) {
+    throw nmpc::InputError({"--device", 0, 0}, e.what());
+  }
+  const double sample_s = sc.controller.sample_s;
+  const std::string out =
+      a.out.empty() ? (std::filesystem::path("runs") /
+                       fmt::format("rig-{:%Y%m%d-%H%M%S}", fmt::localtime(std::time(nullptr))))
+                          .string()
+                    : a.out;
+
+  nmpc::NmpcController controller(nmpc::DeriveLumpedConstants(sc.parameters), sc.controller);
+  nmpc::ControllerLoopOptions lo;
+  lo.decoders = {nmpc::QuadratureEncoder(sc.parameters.encoders.cart_counts_per_rev,
+                                         sc.parameters.drive.pulley_radius_m),
+                 nmpc::QuadratureEncoder(sc.parameters.encoders.pendulum_counts_per_rev)};
+  lo.decoders.cart.Reset(sc.initial_state[nmpc::kP]);
+  lo.decoders.pendulum.Reset(sc.initial_state[nmpc::kTheta]);
+  lo.sample_period_us = static_cast<std::uint32_t>(std::llround(sample_s * 1e6));
+  lo.duration_s = a.duration_s > 0.0 ? a.duration_s : std::numeric_limits<double>::infinity();
+  lo.silence_timeout_s = a.silence_s;
+  lo.rearm_after_frames = sc.rearm_after_frames;
+  lo.start_when_armed = !a.no_arm;
+  lo.events = sc.events;
+
+  InstallStopHandlers();
+  nmpc::UdpDeviceLink link(board, {0, 0}, &g_stop);
+  const std::size_t points = static_cast<std::size_t>(sc.controller.horizon) + 1;
+  nmpc::FrameRing ring(a.ring, points);
+
+  // frames.csv grows as the run goes, beside the run folder until the end.
+  std::filesystem::create_directories(std::filesystem::path(out).has_parent_path()
+                                          ? std::filesystem::path(out).parent_path()
+                                          : std::filesystem::path("."));
+  const std::string frames_path = out + ".frames.csv";
+  std::FILE* csv = std::fopen(frames_path.c_str(), "wb");
+  if (csv == nullptr) throw nmpc::InputError({frames_path, 0, 0}, "cannot write");
+  nmpc::WriteFramesCsvHeader(csv);
+
+  // The writer starts before the real-time settings, so that it keeps the
+  // normal policy, and with the stop signals blocked, so that they reach
+  // the real-time thread's wait.
+  Writer writer(ring, csv, points);
+  sigset_t block, old;
+  sigemptyset(&block);
+  sigaddset(&block, SIGINT);
+  sigaddset(&block, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &block, &old);
+  std::thread writer_thread([&] { writer.Run(); });
+  pthread_sigmask(SIG_SETMASK, &old, nullptr);
+
+  for (const std::string& w : {nmpc::LockAndPrefaultMemory(), nmpc::UseFifoScheduling(a.rt_priority),
+                               nmpc::PinToCpu(a.cpu)}) {
+    if (!w.empty()) fmt::print(stderr, "nmpc-controller: warning: {}\n", w);
+  }
+
+  nmpc::ControllerLoop loop(controller, link, lo);
+  const auto finish_writer = [&] {
+    writer.Finish();
+    writer_thread.join();
+    std::fclose(csv);
+  };
+  fmt::print(stderr, "nmpc-controller: HELLO to {} (protocol {}, {} us)\n", nmpc::ToString(board),
+             nmpc::wire::kVersion, lo.sample_period_us);
+  try {
+    const nmpc::wire::BoardInfo& info = loop.Connect();
+    fmt::print(stderr,
+               "nmpc-controller: board firmware {:#010x}: {} us, watchdog {} us, encoders {}/{} counts per rev, "
+               "PWM full scale {} (limit {})\n",
+               info.firmware_id, info.sample_period_us, info.watchdog_us, info.cart_counts_per_rev,
+               info.pendulum_counts_per_rev, info.pwm_full_scale, info.pwm_limit);
+  } catch (const nmpc::HandshakeError& e) {
+    finish_writer();
+    std::filesystem::remove(frames_path);
+    fmt::print(stderr, "nmpc-controller: {} (board {}, parameter file {})\n", e.what(), nmpc::ToString(board),
+               sc.parameters_file);
+    return kExitRefused;
+  }
+  if (!a.no_arm) {
+    loop.Arm();
+    fmt::print(stderr, "nmpc-controller: ARM sent; controlling\n");
+  } else {
+    fmt::print(stderr, "nmpc-controller: --no-arm: watching frames, the motor stays off\n");
+  }
+  const nmpc::LoopEnd end = loop.Run(ring, &g_stop);
+  loop.Stop();  // a zero command, then DISARM
+  finish_writer();
+
+  // The run folder: the controller's view only (no plant here).
+  std::vector<nmpc::FrameRecord>& frames = writer.records;
+  const std::uint32_t full_scale = loop.board_info().pwm_full_scale;
+  const std::vector<nmpc::TruthRecord> rows = nmpc::TruthFromFrames(frames, sample_s, full_scale);
+  const std::vector<nmpc::LoopSample> log = nmpc::MergeRecords(rows, frames, sc.events);
+  const nmpc::DeadlineStats deadline = nmpc::ComputeDeadlineStats(frames, sample_s);
+  const nmpc::ControllerLoopCounters& c = loop.counters();
+  const nmpc::UdpLinkCounters& l = link.counters();
+  const nmpc::wire::BoardInfo& info = loop.board_info();
+  nlohmann::json extra = {
+      {"transport", "udp"},
+      {"device", a.device},
+      {"end", nmpc::ToString(end)},
+      {"board_info",
+       {{"firmware_id", info.firmware_id}, {"sample_period_us", info.sample_period_us},
+        {"watchdog_us", info.watchdog_us}, {"cart_counts_per_rev", info.cart_counts_per_rev},
+        {"pendulum_counts_per_rev", info.pendulum_counts_per_rev}, {"pwm_full_scale", info.pwm_full_scale},
+        {"pwm_limit", info.pwm_limit}, {"cart_travel_counts", info.cart_travel_counts}}},
+      {"deadline_monitor", deadline.ToJson(sample_s)},
+      {"loop_counters",
+       {{"frames", c.frames}, {"frames_missed", c.frames_missed}, {"stale_frames", c.stale_frames},
+        {"frames_before_start", c.frames_before_start}, {"commands", c.commands}, {"rearms", c.rearms},
+        {"tripped_frames", c.tripped_frames}}},
+      {"link_counters",
+       {{"datagrams", l.datagrams}, {"accepted", l.accepted}, {"wrong_source", l.wrong_source},
+        {"rejected", l.rejected_total()}, {"frames_skipped", l.frames_skipped}, {"send_failures", l.send_failures}}},
+      {"ring", {{"capacity", ring.capacity()}, {"dropped", ring.dropped()}}},
+      {"controller_counters",
+       {{"fallbacks_to_shifted_plan", controller.counters().fallbacks_to_shifted_plan},
+        {"fallbacks_to_zero", controller.counters().fallbacks_to_zero},
+        {"qp_failures", controller.counters().qp_failures},
+        {"non_finite", controller.counters().non_finite}}}};
+  if (!frames.empty()) {
+    // The board's own totals, as its last frame reported them.
+    extra["board_counters"] = {{"commands_ignored", frames.back().board_commands_ignored},
+                               {"packets_rejected", frames.back().board_packets_rejected}};
+  }
+  nmpc::RunExtras extras;
+  extras.figures = !a.no_figures;
+  const nmpc::RunOutcome r = nmpc::WriteRunFolder(sc, log, extra, out, extras, [&](const std::string& dir) {
+    std::filesystem::rename(frames_path, std::filesystem::path(dir) / "frames.csv");
+    nmpc::WriteDeadlineCsv((std::filesystem::path(dir) / "deadline.csv").string(), frames, sample_s);
+  });
+  fmt::print(stderr, "nmpc-controller: {} frames, {} commands, {} deadline misses, {} records dropped -> {}\n",
+             c.frames, c.commands, deadline.late_commands + deadline.slow_commands, ring.dropped(), r.out_dir);
+  if (end == nmpc::LoopEnd::kBoardSilent) {
+    fmt::print(stderr,
+               "nmpc-controller: the board went silent: no frame for {} s (the last was seq {}); zero command and "
+               "DISARM sent, logs complete\n",
+               a.silence_s, frames.empty() ? 0u : frames.back().seq);
+    return kExitBoardSilent;
+  }
+  return nmpc::kExitPass;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "nmpc-controller: the NMPC against a board over UDP (docs/protocol.md): the rig's board or rig-emulator.\n"
+      "HELLO, check BOARD_INFO against the parameter file, ARM, then one COMMAND for every SENSOR_FRAME;\n"
+      "SIGINT or SIGTERM: a zero COMMAND, DISARM, logs flushed, exit 0.\n"
+      "Exit status: 0 the run ended, 2 bad input, 3 internal error, 4 refused to arm (mismatch, or no\n"
+      "board answered), 5 the board went silent during the run (logs complete)."};
+  Args a;
+  app.add_option("--device", a.device, "The board, udp://HOST:PORT")->required();
+  app.add_option("--parameters", a.parameters, "Parameter file (docs/parameters.md): the model, the encoders")
+      ->required();
+  app.add_option("--config", a.config,
+                 "Scenario-format file: its controller, timing, link.rearm_after_frames, initial_state (the pose at "
+                 "count 0) and set_point events are used");
+  app.add_option("--duration", a.duration_s, "Seconds of board time from the first armed frame (default: until a signal)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--out", a.out, "Run folder to write (default runs/rig-DATE-TIME)");
+  app.add_option("--rt-priority", a.rt_priority, "SCHED_FIFO priority of the control thread, 0 for none")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
+  app.add_option("--cpu", a.cpu, "CPU to pin the control thread to (default: none)")->check(CLI::NonNegativeNumber);
+  app.add_option("--silence-timeout", a.silence_s, "Seconds without a frame after which the board counts as silent")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_flag("--no-figures", a.no_figures, "Skip response.png, timing.png and deadline.png");
+  app.add_flag("--no-arm", a.no_arm, "Never ARM: watch the frames with the motor off (a first run)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : nmpc::kExitBadInput;
+  }
+  try {
+    return RunController(a);
+  } catch (...) {
+    const nmpc::ErrorReport report = nmpc::ReportError(std::current_exception());
+    fmt::print(stderr, "nmpc-controller: {}\n", report.message);
+    return report.status;
+  }
+}

@@ -6,7 +6,10 @@
 response.png -- cart position, pendulum angle and input against time with
                 their limits (the paper's Figs. 5 and 6);
 timing.png   -- histogram of solve times coloured by SQP iteration count, and
-                of cost-function evaluation times (the paper's Fig. 7).
+                of cost-function evaluation times (the paper's Fig. 7);
+deadline.png -- for a run over UDP (deadline.csv, here or in controller/):
+                histograms of the frame-to-command latency and of the frame
+                period's deviation from the sample period, misses marked.
 """
 import csv
 import math
@@ -106,6 +109,38 @@ def timing(run_dir, rows):
     plt.close(fig)
 
 
+def deadline(run_dir, rows, sample_s):
+    lat = [float(r["latency_s"]) * 1e6 for r in rows if float(r["latency_s"]) > 0]
+    jit = [(float(r["period_s"]) - sample_s) * 1e6 for r in rows if float(r["period_s"]) > 0]
+    late = sum(int(r["late"]) for r in rows)
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    ax[0].hist(lat, bins=60, color="tab:blue")
+    ax[0].set_yscale("log")
+    ax[0].set_xlabel("frame received to command sent [us]")
+    ax[0].set_ylabel("frames")
+    ax[1].hist(jit, bins=60, color="tab:green")
+    ax[1].set_yscale("log")
+    ax[1].set_xlabel("frame period minus the sample period [us]")
+    fig.suptitle(f"deadline monitor: {len(lat)} commands, {late} misses (wall clock)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(run_dir, "deadline.png"), dpi=110)
+    plt.close(fig)
+
+
+def sample_period(run_dir):
+    try:
+        with open(os.path.join(run_dir, "scenario.yaml")) as f:
+            section = ""
+            for line in f:
+                if not line.startswith(" ") and ":" in line:
+                    section = line.split(":")[0].strip()
+                if section == "controller" and line.strip().startswith("sample_s:"):
+                    return float(line.split(":", 1)[1])
+    except OSError:
+        pass
+    return 0.025
+
+
 def main():
     if len(sys.argv) != 2 or sys.argv[1] in ("-h", "--help"):
         print(__doc__.strip())
@@ -114,6 +149,10 @@ def main():
     lim = scenario_limits(run_dir)
     response(run_dir, read_csv(os.path.join(run_dir, "log.csv")), lim)
     timing(run_dir, read_csv(os.path.join(run_dir, "timing.csv")))
+    for where in ("deadline.csv", os.path.join("controller", "deadline.csv")):
+        if os.path.exists(os.path.join(run_dir, where)):
+            deadline(run_dir, read_csv(os.path.join(run_dir, where)), sample_period(run_dir))
+            break
     return 0
 
 

@@ -30,6 +30,7 @@ add_library(testbench_core
   rig_records.cpp
   udp_socket.cpp
   udp_link.cpp
+  udp_run.cpp
   run_report.cpp
   run_scenario.cpp
   ${NMPC_COMMIT_SOURCE})
@@ -58,3 +59,4 @@ add_executable(nmpc-controller nmpc_controller_main.cpp)
 target_link_libraries(nmpc-controller PRIVATE testbench_cli realtime CLI11::CLI11 nmpc_warnings)
 add_executable(rig-emulator rig_emulator_main.cpp rig_emulator.cpp)
 target_link_libraries(rig-emulator PRIVATE testbench_cli realtime CLI11::CLI11 nmpc_warnings)
+add_dependencies(testbench rig-emulator nmpc-controller)

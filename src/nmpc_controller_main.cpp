@@ -170,8 +170,8 @@ int RunController(const Args& a) {
     writer_thread.join();
     std::fclose(csv);
   };
-  fmt::print(stderr, "nmpc-controller: HELLO to {} (protocol {}, {} us)\n", nmpc::ToString(board),
-             nmpc::wire::kVersion, lo.sample_period_us);
+  fmt::print(stderr, "nmpc-controller: HELLO to {} from {} (protocol {}, {} us)\n", nmpc::ToString(board),
+             nmpc::ToString(link.local()), nmpc::wire::kVersion, lo.sample_period_us);
   try {
     const nmpc::wire::BoardInfo& info = loop.Connect();
     fmt::print(stderr,

@@ -19,6 +19,7 @@
 #include "plant/reference_plant.hpp"
 #include "src/run_report.hpp"
 #include "src/scenario_events.hpp"
+#include "src/udp_run.hpp"
 
 #ifndef NMPC_SOURCE_DIR
 #define NMPC_SOURCE_DIR "."
@@ -107,6 +108,7 @@ fs::path TemporaryBeside(const fs::path& target) {
 
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
                        const RunExtras& extras) {
+  if (sc.transport == Transport::kUdp) return RunScenarioOverUdp(sc, out_dir, extras);
   NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
   std::unique_ptr<Plant> plant = MakeScenarioPlant(sc);
   plant->Reset(sc.initial_state);

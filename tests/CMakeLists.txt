@@ -54,6 +54,11 @@ nmpc_add_test(testbench_cli_test SOURCES src/testbench_cli_test.cpp LIBS testben
 target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(testbench_cli_test testbench)
 
+# The rig path's programs over loopback in real time (docs/protocol.md).
+nmpc_add_test(rig_programs_test SOURCES src/rig_programs_test.cpp LIBS testbench_core LABELS hil)
+target_compile_definitions(rig_programs_test PRIVATE NMPC_PROGRAM_DIR="$<TARGET_FILE_DIR:nmpc-controller>")
+add_dependencies(rig_programs_test nmpc-controller rig-emulator)
+
 # Every shipped scenario is a test: its expectations decide.
 file(GLOB NMPC_SCENARIOS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/*.yaml)
 foreach(file ${NMPC_SCENARIOS})
@@ -61,8 +66,26 @@ foreach(file ${NMPC_SCENARIOS})
   add_test(NAME scenario.${name}
            COMMAND testbench run ${file} --out ${CMAKE_BINARY_DIR}/scenario-runs/${name}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(scenario.${name} PROPERTIES LABELS scenario TIMEOUT 600)
+  set_tests_properties(scenario.${name} PROPERTIES LABELS scenario TIMEOUT 600 FIXTURES_SETUP virtual.${name})
 endforeach()
+
+# CI runs the paper's two experiments over UDP too: rig-emulator and
+# nmpc-controller as two processes on loopback in real time, judged by the
+# same expectations, and compared with the virtual-time runs.
+foreach(name tip_disturbance swing_up)
+  add_test(NAME hil.${name}
+           COMMAND testbench run ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml --set link.transport=udp --no-figures
+                   --out ${CMAKE_BINARY_DIR}/hil-runs/${name}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(hil.${name} PROPERTIES LABELS hil TIMEOUT 120 FIXTURES_SETUP udp.${name} RUN_SERIAL TRUE)
+endforeach()
+add_executable(udp_vs_virtual_test src/udp_vs_virtual_test.cpp)
+target_link_libraries(udp_vs_virtual_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main
+                      nmpc_warnings)
+target_compile_definitions(udp_vs_virtual_test PRIVATE NMPC_BINARY_DIR="${CMAKE_BINARY_DIR}")
+add_test(NAME hil.udp_vs_virtual COMMAND udp_vs_virtual_test)
+set_tests_properties(hil.udp_vs_virtual PROPERTIES LABELS hil FIXTURES_REQUIRED
+                     "udp.tip_disturbance;virtual.tip_disturbance")
 
 # CI renders the paper's two experiments headlessly, at a reduced size.
 foreach(name swing_up tip_disturbance)

@@ -43,7 +43,8 @@ nmpc_add_test(closed_loop_test SOURCES src/closed_loop_test.cpp LIBS testbench_c
 nmpc_add_test(closed_loop_bullet_test SOURCES src/closed_loop_bullet_test.cpp LIBS testbench_core
               LABELS "closed_loop;bullet" PREFIX bullet.)
 nmpc_add_test(scenario_test SOURCES src/scenario_test.cpp LIBS testbench_core LABELS unit)
-nmpc_add_test(controller_loop_test SOURCES src/controller_loop_test.cpp LIBS testbench_core LABELS unit)
+nmpc_add_test(controller_loop_test SOURCES src/controller_loop_test.cpp src/allocation_counter.cpp LIBS testbench_core
+              LABELS unit)
 nmpc_add_test(sim_link_test SOURCES src/sim_link_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(wire_protocol_test SOURCES src/wire_protocol_test.cpp src/allocation_counter.cpp LIBS wire LABELS unit)
 nmpc_add_test(board_state_test SOURCES src/board_state_test.cpp src/allocation_counter.cpp LIBS board_state LABELS unit)

@@ -9,6 +9,8 @@
 #include <deque>
 
 #include "plant/lumped_constants.hpp"
+#include "src/frame_ring.hpp"
+#include "tests/src/allocation_counter.hpp"
 
 namespace nmpc {
 namespace {
@@ -193,6 +195,28 @@ TEST(ControllerLoop, ReArmsAfterItsCountOfTrippedFramesAndNeverWithZero) {
       EXPECT_LT(arm.seq, cmd6.seq);
     }
   }
+}
+
+// The real-time path: handling a frame into the preallocated ring (the
+// step, the decode, the command's encode and send, the record's copy)
+// allocates nothing; a full ring drops and counts.
+TEST(ControllerLoop, HandlesFramesIntoTheRingWithoutAllocating) {
+  Fixture f;
+  ControllerLoop loop(f.controller, f.link, f.options);
+  loop.Connect();
+  loop.Arm();
+  for (std::uint32_t k = 0; k < 40; ++k) f.link.Frame(k, 25000ull * k, static_cast<std::int32_t>(k), 30);
+  f.link.sent.reserve(f.link.sent.size() + 64);
+  FrameRing ring(32, static_cast<std::size_t>(f.controller.config().horizon) + 1);
+  const long before = testing::AllocationCount();
+  EXPECT_EQ(loop.Run(ring), LoopEnd::kLinkClosed);
+  EXPECT_EQ(testing::AllocationCount(), before);
+  EXPECT_EQ(loop.counters().frames, 40u);
+  EXPECT_EQ(ring.dropped(), 8u);  // 40 records into 32 slots, none taken out
+  FrameRecord r;
+  ASSERT_TRUE(ring.Pop(r));
+  EXPECT_EQ(r.seq, 0u);
+  EXPECT_EQ(r.predicted_p.size(), static_cast<std::size_t>(f.controller.config().horizon) + 1);
 }
 
 }  // namespace

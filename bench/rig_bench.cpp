@@ -1,0 +1,148 @@
+// The rig path's two figures (README, "Benchmarks"):
+//   rig_bench roundtrip [N]   loopback UDP round trip of a COMMAND-sized
+//                             datagram, echoed by a thread on the other core
+//   rig_bench run [SECONDS]   rig-emulator (core 0) and nmpc-controller
+//                             (core 1) on tip_disturbance for SECONDS of real
+//                             time: frame-to-command latency against the
+//                             control step's own solve time, misses, and the
+//                             emulator's tick lateness
+// Each prints median, 99th percentile and max.
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "src/rig_records.hpp"
+#include "src/udp_socket.hpp"
+#include "src/wire_protocol.hpp"
+
+namespace {
+
+void Pin(int cpu) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+}
+
+void Report(const char* what, std::vector<double> us) {
+  fmt::print("{:<44} median {:8.1f} us   p99 {:8.1f} us   max {:8.1f} us   (n = {})\n", what,
+             nmpc::Percentile(us, 0.5), nmpc::Percentile(us, 0.99), *std::max_element(us.begin(), us.end()),
+             us.size());
+}
+
+int RoundTrip(int n) {
+  nmpc::UdpSocket a({0x7F000001u, 0}), b({0x7F000001u, 0});
+  std::atomic<bool> done{false};
+  std::thread echo([&] {
+    Pin(1);
+    nmpc::wire::DatagramBuffer buf{};
+    nmpc::Endpoint from;
+    while (!done.load()) {
+      if (b.WaitReadable(nmpc::MonotonicSeconds() + 0.1) != nmpc::UdpSocket::Wait::kReadable) continue;
+      while (const auto k = b.ReceiveFrom(buf, from)) b.SendTo({buf.data(), *k}, from);
+    }
+  });
+  Pin(0);
+  nmpc::wire::DatagramBuffer buf{};
+  const std::size_t size = nmpc::wire::Encode({1, nmpc::wire::Command{1, 100}}, buf);
+  std::vector<double> rtt;
+  nmpc::Endpoint from;
+  for (int i = 0; i < n + 100; ++i) {
+    const double t0 = nmpc::MonotonicSeconds();
+    a.SendTo({buf.data(), size}, b.local());
+    while (!a.ReceiveFrom(buf, from)) a.WaitReadable(t0 + 1.0);
+    if (i >= 100) rtt.push_back((nmpc::MonotonicSeconds() - t0) * 1e6);  // after 100 warm-up trips
+  }
+  done = true;
+  echo.join();
+  Report("loopback round trip (24-byte COMMAND)", rtt);
+  return 0;
+}
+
+int Run(double seconds) {
+  const std::string bin = NMPC_PROGRAM_DIR, src = NMPC_SOURCE_DIR;
+  const std::string dir = (std::filesystem::temp_directory_path() / fmt::format("rig-bench-{}", getpid())).string();
+  std::filesystem::create_directories(dir);
+  // The shipped scenario, re-arming after a trip (a stall of this machine
+  // longer than the watchdog time would otherwise end the measurement).
+  const std::string scenario = dir + "/tip_disturbance.yaml";
+  {
+    std::ifstream in(src + "/scenarios/tip_disturbance.yaml");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string relative = "params/rig.yaml";
+    text.replace(text.find(relative), relative.size(), src + "/scenarios/params/rig.yaml");
+    std::ofstream(scenario) << text << "link:\n  rearm_after_frames: 1\n";
+  }
+  const std::string cmd = fmt::format(
+      "{0}/rig-emulator --scenario {1} --port 0 --out {2}/emulator --duration {3} --cpu 0 > {2}/port 2> "
+      "{2}/emulator.log & sleep 0.5; "
+      "{0}/nmpc-controller --device udp://127.0.0.1:$(sed -n 's/.*:\\([0-9]*\\)$/\\1/p' {2}/port) "
+      "--parameters {4}/scenarios/params/rig.yaml --config {1} --duration {3} --cpu 1 --no-figures --out {2}/run "
+      "2> {2}/controller.log; wait",
+      bin, scenario, dir, seconds, src);
+  fmt::print("running {} s of tip_disturbance over loopback (emulator on core 0, controller on core 1)...\n",
+             seconds);
+  std::fflush(stdout);
+  if (std::system(cmd.c_str()) != 0 || !std::filesystem::exists(dir + "/run/frames.csv")) {
+    fmt::print(stderr, "the run failed; logs in {}\n", dir);
+    return 1;
+  }
+  const std::vector<nmpc::FrameRecord> frames = nmpc::ReadFramesCsv(dir + "/run/frames.csv");
+  std::vector<double> latency, solve, period;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (!frames[i].command_sent) continue;
+    latency.push_back(frames[i].latency_s * 1e6);
+    solve.push_back(frames[i].control.solve_time_s * 1e6);
+    if (i > 0 && frames[i].seq == frames[i - 1].seq + 1) {
+      period.push_back(std::abs(frames[i].received_s - frames[i - 1].received_s - 0.025) * 1e6);
+    }
+  }
+  const std::vector<nmpc::TruthRecord> truth = nmpc::ReadTruthCsv(dir + "/emulator/truth.csv");
+  std::vector<double> late;
+  std::ifstream in(dir + "/emulator/truth.csv");
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) late.push_back(std::stod(line.substr(line.rfind(',') + 1)) * 1e6);
+  const nlohmann::json s = nlohmann::json::parse(std::ifstream(dir + "/run/summary.json"));
+  Report("control step (solve time), commanded frames", solve);
+  Report("frame received to command sent", latency);
+  Report("frame period jitter |period - 25 ms|", period);
+  Report("emulator tick lateness", late);
+  const nlohmann::json e = nlohmann::json::parse(std::ifstream(dir + "/emulator/emulator.json"));
+  int truth_misses = 0;
+  for (const nmpc::TruthRecord& r : truth) truth_misses += r.deadline_miss ? 1 : 0;
+  fmt::print("deadline misses: {} (board-reported late commands {}, commands over 25 ms {}); commands arriving "
+             "after the next tick (emulator) {}; watchdog trips {}; re-arms {}; records dropped {}\n",
+             s["deadline_monitor"]["misses"].get<int>(), s["deadline_monitor"]["late_commands"].get<int>(),
+             s["deadline_monitor"]["slow_commands"].get<int>(), truth_misses,
+             e["board"]["watchdog_trips"].get<int>(), s["loop_counters"]["rearms"].get<int>(),
+             s["ring"]["dropped"].get<int>());
+  fmt::print("p99 latency minus p99 step: {:.1f} us; folders in {}\n",
+             nmpc::Percentile(latency, 0.99) - nmpc::Percentile(solve, 0.99), dir);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string mode = argc > 1 ? argv[1] : "";
+  if (mode == "roundtrip") return RoundTrip(argc > 2 ? std::atoi(argv[2]) : 20000);
+  if (mode == "run") return Run(argc > 2 ? std::atof(argv[2]) : 60.0);
+  fmt::print(stderr, "usage: rig_bench roundtrip [N] | run [SECONDS]\n");
+  return 2;
+}

@@ -9,11 +9,28 @@ add_custom_target(nmpc_build_commit
   BYPRODUCTS ${NMPC_COMMIT_SOURCE}
   COMMENT "Looking up the commit the run folders record"
   VERBATIM)
+# The wire protocol (docs/protocol.md) and the board's state machine: the
+# standard library only, for the controller program, the board emulator and
+# the fuzzer alike.
+add_library(wire wire_protocol.cpp)
+target_include_directories(wire PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(wire PRIVATE nmpc_warnings)
+add_library(board_state board_state.cpp)
+target_link_libraries(board_state PUBLIC wire PRIVATE nmpc_warnings)
+
 add_library(testbench_core
   scenario.cpp
   scenario_events.cpp
   sim_link.cpp
+  loop_records.cpp
+  controller_loop.cpp
+  board_model.cpp
+  simulated_board.cpp
   closed_loop.cpp
+  rig_records.cpp
+  udp_socket.cpp
+  udp_link.cpp
+  udp_run.cpp
   run_report.cpp
   run_scenario.cpp
   ${NMPC_COMMIT_SOURCE})
@@ -22,7 +39,7 @@ target_include_directories(testbench_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(testbench_core PRIVATE NMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            NMPC_VERSION="${PROJECT_VERSION}")
 target_link_libraries(testbench_core
-  PUBLIC controller plant nlohmann_json::nlohmann_json
+  PUBLIC controller plant board_state nlohmann_json::nlohmann_json
   PRIVATE nmpc_warnings)
 
 # The program's side: exit statuses for what ends a command (core and render).
@@ -32,11 +49,14 @@ target_link_libraries(testbench_cli PUBLIC testbench_core render PRIVATE nmpc_wa
 add_executable(testbench testbench_main.cpp)
 target_link_libraries(testbench PRIVATE testbench_cli CLI11::CLI11 nmpc_warnings)
 
-# The wire protocol (docs/protocol.md) and the board's state machine: the
-# standard library only, for the controller program, the board emulator and
-# the fuzzer alike.
-add_library(wire wire_protocol.cpp)
-target_include_directories(wire PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(wire PRIVATE nmpc_warnings)
-add_library(board_state board_state.cpp)
-target_link_libraries(board_state PUBLIC wire PRIVATE nmpc_warnings)
+
+# The rig path's programs (docs/protocol.md): the controller over UDP and the
+# board in software.
+add_library(realtime realtime.cpp)
+target_include_directories(realtime PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(realtime PUBLIC fmt::fmt PRIVATE nmpc_warnings)
+add_executable(nmpc-controller nmpc_controller_main.cpp)
+target_link_libraries(nmpc-controller PRIVATE testbench_cli realtime CLI11::CLI11 nmpc_warnings)
+add_executable(rig-emulator rig_emulator_main.cpp rig_emulator.cpp)
+target_link_libraries(rig-emulator PRIVATE testbench_cli realtime CLI11::CLI11 nmpc_warnings)
+add_dependencies(testbench rig-emulator nmpc-controller)

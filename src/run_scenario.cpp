@@ -19,6 +19,7 @@
 #include "plant/reference_plant.hpp"
 #include "src/run_report.hpp"
 #include "src/scenario_events.hpp"
+#include "src/udp_run.hpp"
 
 #ifndef NMPC_SOURCE_DIR
 #define NMPC_SOURCE_DIR "."
@@ -37,7 +38,9 @@ std::string Python() {
   return fs::exists("/usr/bin/python3") ? std::string("/usr/bin/python3") : std::string("python3");
 }
 
-std::unique_ptr<Plant> MakePlant(const Scenario& sc) {
+}  // namespace
+
+std::unique_ptr<Plant> MakeScenarioPlant(const Scenario& sc) {
   if (sc.plant_model == "bullet") {
     BulletPlantOptions o;
     o.physics_rate_hz = sc.physics_rate_hz;
@@ -53,6 +56,8 @@ std::unique_ptr<Plant> MakePlant(const Scenario& sc) {
   }
   return std::make_unique<ReferencePlant>(DeriveLumpedConstants(sc.plant_parameters));
 }
+
+namespace {
 
 std::string Slurp(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -103,8 +108,9 @@ fs::path TemporaryBeside(const fs::path& target) {
 
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
                        const RunExtras& extras) {
+  if (sc.transport == Transport::kUdp) return RunScenarioOverUdp(sc, out_dir, extras);
   NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
-  std::unique_ptr<Plant> plant = MakePlant(sc);
+  std::unique_ptr<Plant> plant = MakeScenarioPlant(sc);
   plant->Reset(sc.initial_state);
   EncoderPair encoders{QuadratureEncoder(sc.plant_parameters.encoders.cart_counts_per_rev,
                                          sc.plant_parameters.drive.pulley_radius_m),
@@ -118,21 +124,30 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
   options.fixed_delay_s = sc.compute_delay_s;
   options.link = sc.link;
   options.watchdog_timeout_s = sc.watchdog_timeout_s;
+  options.pwm_full_scale = sc.pwm_full_scale;
+  options.end_switch_m = sc.plant_parameters.rail.end_stop_m;
+  options.rearm_after_frames = sc.rearm_after_frames;
   options.seed = sc.seed;
   options.events = sc.events;
   options.sensor_noise_p_counts = sc.sensor_noise ? sc.p_noise_counts : 0.0;
   options.sensor_noise_theta_counts = sc.sensor_noise ? sc.theta_noise_counts : 0.0;
   const std::vector<LoopSample> log = RunClosedLoop(*plant, encoders, controller, options, progress);
+  const nlohmann::json extra = {
+      {"controller_counters",
+       {{"fallbacks_to_shifted_plan", controller.counters().fallbacks_to_shifted_plan},
+        {"fallbacks_to_zero", controller.counters().fallbacks_to_zero},
+        {"qp_failures", controller.counters().qp_failures},
+        {"non_finite", controller.counters().non_finite}}}};
+  return WriteRunFolder(sc, log, extra, out_dir, extras);
+}
 
+RunOutcome WriteRunFolder(const Scenario& sc, const std::vector<LoopSample>& log, const nlohmann::json& extra,
+                          const std::string& out_dir, const RunExtras& extras,
+                          const std::function<void(const std::string& dir)>& write_more) {
   const RunMetrics metrics = ComputeMetrics(log, sc);
   RunOutcome outcome;
   outcome.summary = MakeSummary(sc, metrics, &outcome.pass);
-  outcome.summary["controller_counters"] = {
-      {"fallbacks_to_shifted_plan", controller.counters().fallbacks_to_shifted_plan},
-      {"fallbacks_to_zero", controller.counters().fallbacks_to_zero},
-      {"qp_failures", controller.counters().qp_failures},
-      {"non_finite", controller.counters().non_finite}};
-
+  for (const auto& [key, value] : extra.items()) outcome.summary[key] = value;
   // A folder that cannot be made or written is the user's to put right
   // (--out names it): InputError, located at the folder.
   const fs::path target(out_dir);
@@ -149,6 +164,7 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
     WriteHorizonCsv((tmp / "horizon.csv").string(), log);
     std::ofstream(tmp / "scenario.yaml") << ResolvedScenarioYaml(sc);
     fs::copy_file(sc.parameters_file, tmp / "parameters.yaml");
+    if (write_more) write_more(tmp.string());
     std::ofstream(tmp / "summary.json") << outcome.summary.dump(2) << "\n";
     if (extras.figures) DrawFigures(tmp);
     if (extras.after_write) extras.after_write(tmp.string(), outcome);

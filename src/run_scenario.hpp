@@ -4,6 +4,7 @@
 // interrupted or failed run never leaves a half-written folder behind.
 
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -39,6 +40,18 @@ struct RunExtras {
 // no folder is left behind then.
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
                        const RunExtras& extras = {});
+
+// Writes a run folder for the rows of a run (from any transport): log.csv,
+// timing.csv, horizon.csv, scenario.yaml, parameters.yaml, summary.json
+// (with `extra` merged into it), the figures; then `write_more` with the
+// temporary folder for the transport's own files. Throws as RunScenario.
+RunOutcome WriteRunFolder(const Scenario& sc, const std::vector<LoopSample>& log, const nlohmann::json& extra,
+                          const std::string& out_dir, const RunExtras& extras,
+                          const std::function<void(const std::string& dir)>& write_more = {});
+
+// The scenario's plant (Bullet with its disturbance events, or CVODE), not
+// yet reset.
+std::unique_ptr<Plant> MakeScenarioPlant(const Scenario& sc);
 
 // Where the plotting script lives (the source tree).
 std::string PlotScript();

@@ -149,6 +149,7 @@ def run_one(testbench, folder, run, sets):
     with open(os.path.join(out, "summary.json")) as f:
         summary = json.load(f)
     result["pass"] = bool(summary["pass"])
+    result["failed"] = [e["name"] for e in summary["expectations"] if not e["pass"]]
     for e in summary["expectations"]:
         if e["name"] == "upright_within_s":
             result["upright_s"] = e["value"]
@@ -169,10 +170,13 @@ def main():
     ap.add_argument("--json", help="write every run's outcome here")
     ap.add_argument("--write", help="keep the scenario files in this folder")
     ap.add_argument("--label", default="", help="printed with the figures")
+    ap.add_argument("--keep-runs", help="write the run folders here instead of a temporary folder")
     args = ap.parse_args()
 
     runs = draw_runs(args.runs, args.seed, args.mismatch)
-    with tempfile.TemporaryDirectory(prefix="swing_grid_") as folder:
+    with tempfile.TemporaryDirectory(prefix="swing_grid_") as scratch:
+        folder = args.keep_runs or scratch
+        os.makedirs(folder, exist_ok=True)
         for run in runs:
             with open(os.path.join(folder, f"grid_{run['index']:03d}.yaml"), "w") as f:
                 f.write(scenario_text(run, PARAMS, {}, args.noise_counts))
@@ -201,7 +205,8 @@ def main():
         if not r["pass"]:
             print(f"  fail {r['index']:3d} {r['plant']:9s} delay {1000 * r['delay_s']:.2f} ms p {r['p_m']:+.3f} "
                   f"th {r['theta_rad']:.3f} v {r['v_m_per_s']:+.3f} w {r['omega_rad_per_s']:+.3f} seed "
-                  f"{r['noise_seed']} m{r['mass']} f{r['friction']} k{r['torque']} upright {r.get('upright_s')}")
+                  f"{r['noise_seed']} m{r['mass']} f{r['friction']} k{r['torque']} upright {r.get('upright_s', 0):.2f} "
+                  f"{','.join(r.get('failed', []))}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=1)

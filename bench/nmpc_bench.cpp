@@ -57,7 +57,7 @@ struct Shooting {
   NmpcConfig cfg;
   EulerModel model{DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps};
   ShootingWorkspace ws{cfg.horizon, cfg.euler_substeps};
-  CostWeights w = CostWeightsOf(cfg);
+  CostWeights w = CostWeightsOf(cfg, model);
 };
 
 void BM_Linearize(benchmark::State& state) {

@@ -4,6 +4,7 @@ add_library(controller
   nmpc_config.cpp
   euler_model.cpp
   shooting.cpp
+  terminal_cost.cpp
   lq_step.cpp
   goldfarb_idnani.cpp
   goldfarb_idnani_factors.cpp

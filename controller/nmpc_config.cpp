@@ -17,6 +17,14 @@ constexpr int kMaxLineSearchSteps = 60;  // each halves the step: 2^-60 is below
 constexpr double kMaxArmijoC1 = 0.5;
 }  // namespace
 
+void ApplyProfile(NmpcConfig* c) {
+  if (c->profile != Profile::kPaper) return;
+  c->theta_cost = ThetaCost::kQuadratic;
+  c->q_energy = 0.0;
+  c->lqr_guess = false;
+  c->terminal_cost = TerminalCost::kNone;
+}
+
 std::string ValidateNmpcConfig(const NmpcConfig& c) {
   auto finite_pos = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (c.horizon < 1 || c.horizon > kMaxHorizon)
@@ -27,6 +35,7 @@ std::string ValidateNmpcConfig(const NmpcConfig& c) {
   for (double qi : c.q)
     if (!std::isfinite(qi) || qi < 0.0) return "Q weights must be finite and >= 0";
   if (!finite_pos(c.r)) return "R must be positive (it makes the Gauss-Newton Hessian definite)";
+  if (!(std::isfinite(c.q_energy) && c.q_energy >= 0.0)) return "q_energy must be finite and >= 0";
   if (!finite_pos(c.u_max)) return "u_max must be positive";
   if (!finite_pos(c.p_max)) return "p_max must be positive";
   if (!finite_pos(c.slack_l1)) return "slack_l1 must be positive";

@@ -20,6 +20,26 @@ namespace nmpc {
 // keeps the plain shift.
 enum class WarmStart { kShift, kFeedback };
 
+// The stage cost's theta term. kQuadratic is the paper's q_theta theta^2 on
+// the wrapped angle. kPeriodic is q_theta 2 (1 - cos theta), the square of
+// the residual 2 sin(theta / 2): equal to theta^2 near upright to fourth
+// order, smooth and 2 pi-periodic, so that hanging is a maximum of the term
+// and neither swing direction is preferred (the quadratic term's gradient
+// flips sign where the wrapped angle passes pi).
+enum class ThetaCost { kQuadratic, kPeriodic };
+
+// What is added to the last stage's cost. kNone is the paper's. kLqr adds
+// phi(x_N)^T (P - Q) phi(x_N), with P the upright LQR's Riccati matrix for
+// the same Q and R and phi the stage residual (terminal_cost.hpp), so that
+// the horizon ends with the infinite-horizon cost-to-go of balancing.
+enum class TerminalCost { kNone, kLqr };
+
+// A named formulation. kDefault is this project's (the periodic theta term,
+// the energy term, the LQR guess; docs/controller.md, "Robustness");
+// kPaper is the paper's (quadratic theta, no energy term, one SQP from the
+// warm start), which reproduces its logs to the bit.
+enum class Profile { kDefault, kPaper };
+
 struct NmpcConfig {
   int horizon = 60;            // N
   double sample_s = 0.025;     // Delta
@@ -46,10 +66,28 @@ struct NmpcConfig {
   int max_qp_iterations = 400;  // active-set changes per QP
   int max_line_search_steps = 20;
   double armijo_c1 = 1e-4;
+  // A second SQP each step, started from the upright LQR's closed-loop
+  // rollout from the estimate (u_k = clip(K phi(x_k)), K from the terminal
+  // cost's Riccati matrix); the plan with the lower merit is kept. The
+  // shifted plan of a swing that went past upright keeps the SQP in the
+  // basin of going round again, where the pendulum could be caught instead.
+  bool lqr_guess = false;
+  ThetaCost theta_cost = ThetaCost::kQuadratic;
+  // Weight of the pendulum's energy term (CostWeights in shooting.hpp): the
+  // squared energy above upright rest, in units of m_p l_c g. Zero is the
+  // paper's (no such term). It makes a spinning pendulum as costly as a
+  // hanging one, which the periodic theta term alone does not.
+  double q_energy = 0.0;
+  TerminalCost terminal_cost = TerminalCost::kNone;
+  Profile profile = Profile::kDefault;  // the formulation ApplyProfile sets
 
   int num_variables() const { return horizon + 1; }          // u_1..u_N, s
   int num_constraints() const { return 4 * horizon + 1; }     // 2N input, 2N position, s >= 0
 };
+
+// Sets the formulation of c.profile: for kPaper theta_cost, q_energy,
+// lqr_guess and terminal_cost take the paper's values; kDefault leaves them.
+void ApplyProfile(NmpcConfig* c);
 
 // Returns an empty string when the configuration is usable, else what is wrong.
 std::string ValidateNmpcConfig(const NmpcConfig& c);

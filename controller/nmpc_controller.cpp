@@ -5,6 +5,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "controller/terminal_cost.hpp"
 #include "plant/angle.hpp"
 
 namespace nmpc {
@@ -30,11 +31,19 @@ NmpcController::NmpcController(const LumpedConstants& model_constants, const Nmp
     : config_(Validated(config)),
       model_(model_constants, config.sample_s, config.euler_substeps),
       sqp_(model_, config_),
+      guess_plan_(Eigen::VectorXd::Zero(config.horizon + 1)),
+      weights_(CostWeightsOf(config_, model_)),
       estimator_(config.sample_s),
       plan_(Eigen::VectorXd::Zero(config.horizon + 1)),
       shifted_(Eigen::VectorXd::Zero(config.horizon + 1)),
       gains_(static_cast<size_t>(config.horizon), Eigen::RowVector4d::Zero()),
       planned_(Trajectory::Zero(4, config.horizon + 1)) {
+  if (config_.lqr_guess) {
+    guess_sqp_.emplace(model_, config_);
+    const StateMatrix p = weights_.has_terminal ? StateMatrix(weights_.terminal + StateMatrix(weights_.q.asDiagonal()))
+                                                : UprightRiccatiMatrix(model_, weights_.q, weights_.r);
+    lqr_gain_ = UprightLqrGain(model_, p, weights_.r);
+  }
   // Warm-up: two control steps of a swing from hanging at rest, then Reset.
   // They touch every page of the workspace and bind every library call, so
   // that the first real step does not pay for first-touch page faults and
@@ -51,6 +60,8 @@ void NmpcController::Reset() {
   has_plan_ = false;
   has_gains_ = false;
   sqp_.ResetWarmStart();
+  if (guess_sqp_) guess_sqp_->ResetWarmStart();
+  kept_guess_ = false;
   last_u_ = 0.0;
   record_ = ControlRecord{};
   counters_ = ControllerCounters{};
@@ -114,6 +125,7 @@ void NmpcController::PrepareWarmStart(const State& x0, double dt) noexcept {
   }
   shifted_[n] = plan_[n];
   sqp_.ShiftWarmStart(shift);
+  if (guess_sqp_) guess_sqp_->ShiftWarmStart(shift);
   if (!shifted_.allFinite()) shifted_.setZero();
 }
 
@@ -124,20 +136,56 @@ bool NmpcController::SolvePlan(const State& x0) noexcept {
     return false;
   }
   plan_ = shifted_;
+  kept_guess_ = false;
   const SqpResult r = sqp_.Solve(x0, &plan_);
+  if (r.status == SqpStatus::kQpFailed) ++counters_.qp_failures;
+  if (r.status == SqpStatus::kNonFinite) ++counters_.non_finite;
+  // A failed QP after accepted steps still leaves a plan better than the
+  // warm start; only a plan the solver never improved counts as a fallback.
+  auto usable = [](const SqpResult& res, const Eigen::VectorXd& plan) {
+    const bool failed = res.status == SqpStatus::kNonFinite ||
+                        (res.status == SqpStatus::kQpFailed && res.accepted_steps == 0);
+    return !failed && plan.allFinite() && std::isfinite(res.objective);
+  };
+  bool ok = usable(r, plan_);
+  Record(r);
+  if (!guess_sqp_) return ok;
+  // The LQR guess's SQP: its plan is kept when it is usable and its merit
+  // is lower (or the warm-started plan is not usable).
+  LqrGuess(x0);
+  const SqpResult g = guess_sqp_->Solve(x0, &guess_plan_);
+  if (usable(g, guess_plan_) && (!ok || PlanMerit(g) < PlanMerit(r))) {
+    plan_ = guess_plan_;
+    kept_guess_ = true;
+    ok = true;
+    Record(g);
+  }
+  return ok;
+}
+
+void NmpcController::Record(const SqpResult& r) noexcept {
   record_.sqp_iterations = r.iterations;
   record_.qp_iterations = r.qp_iterations;
   record_.status = r.status;
   record_.cost = r.objective;
   record_.max_violation = r.max_violation;
   record_.kkt_residual = r.kkt_residual;
-  if (r.status == SqpStatus::kQpFailed) ++counters_.qp_failures;
-  if (r.status == SqpStatus::kNonFinite) ++counters_.non_finite;
-  // A failed QP after accepted steps still leaves a plan better than the
-  // warm start; only a plan the solver never improved counts as a fallback.
-  const bool failed = r.status == SqpStatus::kNonFinite ||
-                      (r.status == SqpStatus::kQpFailed && r.accepted_steps == 0);
-  return !failed && plan_.allFinite() && std::isfinite(r.objective);
+}
+
+double NmpcController::PlanMerit(const SqpResult& r) const noexcept {
+  return r.objective + config_.slack_l1 * r.max_violation;
+}
+
+void NmpcController::LqrGuess(const State& x0) noexcept {
+  State x = x0;
+  for (int k = 0; k < config_.horizon; ++k) {
+    State e = x - weights_.reference;
+    e[kTheta] = WrapAngle(e[kTheta]);
+    const double u = std::clamp(lqr_gain_.dot(e), -config_.u_max, config_.u_max);
+    guess_plan_[k] = std::isfinite(u) ? u : 0.0;
+    x = model_.Step(x, guess_plan_[k]);
+  }
+  guess_plan_[config_.horizon] = 0.0;
 }
 
 void NmpcController::KeepFeedbackGains(bool usable) noexcept {
@@ -148,10 +196,10 @@ void NmpcController::KeepFeedbackGains(bool usable) noexcept {
   // not belong to.
   has_gains_ = usable && config_.warm_start == WarmStart::kFeedback;
   for (int k = 0; k <= config_.horizon && has_gains_; ++k)
-    has_gains_ = std::abs(WrapAngle(sqp_.predicted()(kTheta, k))) < config_.feedback_angle_rad;
+    has_gains_ = std::abs(WrapAngle(kept().predicted()(kTheta, k))) < config_.feedback_angle_rad;
   if (!has_gains_) return;
-  sqp_.FeedbackGains(&gains_);
-  planned_ = sqp_.predicted();
+  kept().FeedbackGains(&gains_);
+  planned_ = kept().predicted();
 }
 
 double NmpcController::ChooseCommand(bool usable) noexcept {

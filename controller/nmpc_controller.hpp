@@ -10,6 +10,7 @@
 // and counts it.
 
 #include <chrono>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -57,17 +58,24 @@ class NmpcController {
   // the warm start shifts by as many samples.
   const ControlRecord& Step(double p_measured, double theta_measured, double dt = 0.0) noexcept;
   // Cart set-point: the cost penalises p - set_point instead of p.
-  void set_set_point(double p_ref) { sqp_.set_set_point(p_ref); }
+  void set_set_point(double p_ref) {
+    sqp_.set_set_point(p_ref);
+    if (guess_sqp_) guess_sqp_->set_set_point(p_ref);
+    weights_.reference[kP] = p_ref;
+  }
 
   // The plan behind the last command: u_0..u_{N-1} and the slack.
   const Eigen::VectorXd& plan() const { return plan_; }
   // Predicted states x_0..x_N of that plan.
-  const Trajectory& predicted() const { return sqp_.predicted(); }
+  const Trajectory& predicted() const { return kept().predicted(); }
   // The warm start the last step's SQP began from (NmpcConfig::warm_start).
   const Eigen::VectorXd& warm_start() const { return shifted_; }
   const ControllerCounters& counters() const { return counters_; }
   const NmpcConfig& config() const { return config_; }
-  const Sqp& sqp() const { return sqp_; }
+  // The SQP whose plan was kept (the warm-started one, or the LQR guess's).
+  const Sqp& sqp() const { return kept(); }
+  // Whether the last step kept the plan of the LQR guess's SQP.
+  bool kept_lqr_guess() const { return kept_guess_; }
 
  private:
   // Step's phases, in the order it calls them.
@@ -78,10 +86,23 @@ class NmpcController {
   void KeepFeedbackGains(bool usable) noexcept;
   double ChooseCommand(bool usable) noexcept;
   void FallBack(Fallback to) noexcept;  // the plan and record of a fallback, counted
+  // The upright LQR's clipped closed-loop rollout from x0 into guess_plan_.
+  void LqrGuess(const State& x0) noexcept;
+  // A solve's merit for choosing between plans: its objective plus the
+  // exact penalty on its largest violation.
+  double PlanMerit(const SqpResult& r) const noexcept;
+  void Record(const SqpResult& r) noexcept;
+  const Sqp& kept() const { return kept_guess_ ? *guess_sqp_ : sqp_; }
 
   NmpcConfig config_;
   EulerModel model_;
   Sqp sqp_;
+  // With NmpcConfig::lqr_guess: the second SQP, its start and the gain.
+  std::optional<Sqp> guess_sqp_;
+  Eigen::VectorXd guess_plan_;
+  Eigen::RowVector4d lqr_gain_ = Eigen::RowVector4d::Zero();
+  CostWeights weights_;
+  bool kept_guess_ = false;
   StateEstimator estimator_;
   Eigen::VectorXd plan_;
   Eigen::VectorXd shifted_;

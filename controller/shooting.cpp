@@ -1,5 +1,8 @@
 #include "controller/shooting.hpp"
 
+#include "controller/terminal_cost.hpp"
+#include "plant/angle.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -7,7 +10,41 @@ namespace nmpc {
 namespace {
 // x_{k+1}'s and u_k's share of V(u), the same wherever a cost is summed.
 double StageCost(const CostWeights& w, const State& x_next, double u) {
-  return (x_next - w.reference).cwiseAbs2().dot(w.q) + w.r * u * u;
+  if (!w.periodic_theta && !(w.energy_weight > 0.0))
+    return (x_next - w.reference).cwiseAbs2().dot(w.q) + w.r * u * u;
+  const double e = EnergyResidual(w, x_next, nullptr);
+  return CostResidual(w, x_next, nullptr).cwiseAbs2().dot(w.q) + w.energy_weight * e * e + w.r * u * u;
+}
+
+// The Gauss-Newton terms of each stage's state cost at the trajectory in ws
+// (ShootingWorkspace::stage_weight and the rest). For the quadratic theta
+// term they are Q and Q (x_k - reference), the same numbers as the
+// quadratic cost's own expressions.
+void StageTerms(const CostWeights& w, ShootingWorkspace* ws) {
+  const int n = ws->horizon;
+  for (int k = 1; k <= n; ++k) {
+    const State x = ws->x.col(k);
+    if (!w.periodic_theta) {
+      ws->stage_weight[static_cast<size_t>(k)] = w.q;
+      ws->stage_gradient[static_cast<size_t>(k)] = w.q.cwiseProduct(x - w.reference);
+    } else {
+      State j;
+      const State phi = CostResidual(w, x, &j);
+      ws->stage_weight[static_cast<size_t>(k)] = w.q.cwiseProduct(j).cwiseProduct(j);
+      ws->stage_gradient[static_cast<size_t>(k)] = w.q.cwiseProduct(j).cwiseProduct(phi);
+    }
+    if (w.energy_weight > 0.0) {
+      State de;
+      const double e = EnergyResidual(w, x, &de);
+      ws->stage_energy[static_cast<size_t>(k)] = std::sqrt(w.energy_weight) * de;
+      ws->stage_gradient[static_cast<size_t>(k)] += (w.energy_weight * e) * de;
+    }
+  }
+  if (!w.has_terminal) return;
+  State j;
+  const State phi = TerminalResidual(w, ws->x.col(n), &j);
+  ws->terminal_hessian = j.asDiagonal() * w.terminal * j.asDiagonal();
+  ws->terminal_gradient = j.asDiagonal() * (w.terminal * phi);
 }
 
 // Gradient, Hessian and position sensitivities from the trajectory and the
@@ -16,11 +53,57 @@ void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, 
               Eigen::Ref<Eigen::MatrixXd> H, Eigen::Ref<Eigen::MatrixXd> S);
 }  // namespace
 
-CostWeights CostWeightsOf(const NmpcConfig& config) {
+CostWeights CostWeightsOf(const NmpcConfig& config, const EulerModel& model) {
   CostWeights w;
   w.q << config.q[0], config.q[1], config.q[2], config.q[3];
   w.r = config.r;
+  w.periodic_theta = config.theta_cost == ThetaCost::kPeriodic;
+  w.energy_weight = config.q_energy;
+  w.energy_inertia = model.constants().a1 / model.constants().g;
+  if (config.terminal_cost == TerminalCost::kLqr) {
+    w.has_terminal = true;
+    w.terminal = UprightRiccatiMatrix(model, w.q, w.r) - StateMatrix(w.q.asDiagonal());
+  }
   return w;
+}
+
+State CostResidual(const CostWeights& w, const State& x, State* jacobian_diagonal) {
+  State phi = x - w.reference;
+  if (jacobian_diagonal) jacobian_diagonal->setOnes();
+  if (w.periodic_theta) {
+    const double half = 0.5 * phi[kTheta];
+    phi[kTheta] = 2.0 * std::sin(half);
+    if (jacobian_diagonal) (*jacobian_diagonal)[kTheta] = std::cos(half);
+  }
+  return phi;
+}
+
+double EnergyResidual(const CostWeights& w, const State& x, State* gradient) {
+  if (!(w.energy_weight > 0.0)) {
+    if (gradient) gradient->setZero();
+    return 0.0;
+  }
+  const double omega = x[kOmega];
+  if (gradient) *gradient << 0.0, -std::sin(x[kTheta]), 0.0, w.energy_inertia * omega;
+  return 0.5 * w.energy_inertia * omega * omega + std::cos(x[kTheta]) - 1.0;
+}
+
+State TerminalResidual(const CostWeights& w, const State& x, State* jacobian_diagonal) {
+  // phi with theta wrapped first: T couples theta with p, v and omega, and
+  // 2 sin(theta / 2) changes sign with a whole turn, so unwrapped the term
+  // would not be 2 pi-periodic. It jumps at theta = pi (hanging), where a
+  // plan's end is far from the LQR's region anyway.
+  State wrapped = x;
+  wrapped[kTheta] = WrapAngle(x[kTheta]);
+  CostWeights periodic = w;
+  periodic.periodic_theta = true;
+  return CostResidual(periodic, wrapped, jacobian_diagonal);
+}
+
+double TerminalCost(const CostWeights& w, const State& x) {
+  if (!w.has_terminal) return 0.0;
+  const State phi = TerminalResidual(w, x, nullptr);
+  return phi.dot(w.terminal * phi);
 }
 
 ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
@@ -34,7 +117,10 @@ ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
       hessian(n, n),
       gradient(n),
       position_sensitivity(Eigen::MatrixXd::Zero(n, n)),  // the zeros above the diagonal are never written
-      forward_sensitivity(n, 4) {}
+      forward_sensitivity(n, 4),
+      stage_weight(static_cast<size_t>(n) + 1, State::Zero()),
+      stage_gradient(static_cast<size_t>(n) + 1, State::Zero()),
+      stage_energy(static_cast<size_t>(n) + 1, State::Zero()) {}
 
 double Rollout(const EulerModel& model, const CostWeights& w, const State& x0,
                const Eigen::Ref<const Eigen::VectorXd>& u, Trajectory* x,
@@ -70,6 +156,8 @@ void RolloutTogether(const EulerModel& model, const CostWeights& w, const State&
       cost[b] += StageCost(w, states[b], inputs[b]);
     }
   }
+  if (w.has_terminal)
+    for (int b = 0; b < count; ++b) cost[b] += TerminalCost(w, states[b]);
 }
 
 void Linearize(const EulerModel& model, const CostWeights& w, const State& x0,
@@ -91,17 +179,24 @@ namespace {
 void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, ShootingWorkspace* ws,
               Eigen::Ref<Eigen::MatrixXd> H, Eigen::Ref<Eigen::MatrixXd> S) {
   const int n = ws->horizon;
-  const auto Q = w.q.asDiagonal();
-  // Adjoint mu_k = Q x_k + A_k^T mu_{k+1} and Riccati-like P_k, k = N..1.
-  ws->adjoint[n] = Q * (ws->x.col(n) - w.reference);
-  ws->P[n] = Q;
+  // Adjoint mu_k = Q_k phi_k + A_k^T mu_{k+1} and Riccati-like P_k, k = N..1,
+  // with each stage's Gauss-Newton terms (StageTerms), x_N's terminal term
+  // added.
+  ws->adjoint[n] = ws->stage_gradient[static_cast<size_t>(n)];
+  ws->P[n] = ws->stage_weight[static_cast<size_t>(n)].asDiagonal();
+  if (w.energy_weight > 0.0) ws->P[n] += ws->stage_energy[static_cast<size_t>(n)] * ws->stage_energy[static_cast<size_t>(n)].transpose();
+  if (w.has_terminal) {
+    ws->adjoint[n] += ws->terminal_gradient;
+    ws->P[n] += ws->terminal_hessian;
+  }
   for (int k = n - 1; k >= 1; --k) {
-    ws->adjoint[k].noalias() = Q * (ws->x.col(k) - w.reference);
+    ws->adjoint[k].noalias() = ws->stage_gradient[static_cast<size_t>(k)];
     ws->adjoint[k].noalias() += ws->A[k].transpose() * ws->adjoint[k + 1];
     StateMatrix pa;
     pa.noalias() = ws->P[k + 1] * ws->A[k];
     ws->P[k].noalias() = ws->A[k].transpose() * pa;
-    ws->P[k].diagonal() += w.q;
+    ws->P[k].diagonal() += ws->stage_weight[static_cast<size_t>(k)];
+    if (w.energy_weight > 0.0) ws->P[k] += ws->stage_energy[static_cast<size_t>(k)] * ws->stage_energy[static_cast<size_t>(k)].transpose();
   }
 
   // dV/du_j = 2 r u_j + 2 B_j^T mu_{j+1}
@@ -190,7 +285,9 @@ void LinearizeAlong(const EulerModel& model, const CostWeights& w,
     model.JacobiansAlongTogether(count, entering, u.data() + k, A, B);
   }
   for (int k = 0; k < n; ++k) cost += StageCost(w, ws->x.col(k + 1), u[k]);
+  if (w.has_terminal) cost += TerminalCost(w, ws->x.col(n));
   ws->cost = cost;
+  StageTerms(w, ws);
   Condense(w, u, ws, hessian, position_sensitivity);
 }
 
@@ -199,10 +296,17 @@ bool RiccatiRecursion(const ShootingWorkspace& ws, const CostWeights& w, const d
   // P_N = Q, p_N = Q e_N; for k = N-1..0, with P, p those of k+1:
   //   s_k = r + B^T P B,  K_k = -B^T P A / s_k,  kappa_k = -(r u_k + B^T p) / s_k,
   //   P_k = Q + A^T P A - (A^T P B)(B^T P A) / s_k,  p_k = Q e_k + A^T (p + P B kappa_k).
-  const auto Q = w.q.asDiagonal();
-  StateMatrix P = Q;
+  // Q_k and Q_k e_k are each stage's Gauss-Newton terms (StageTerms), x_N's
+  // terminal term added.
+  const int n = ws.horizon;
+  StateMatrix P = ws.stage_weight[static_cast<size_t>(n)].asDiagonal();
+  if (w.energy_weight > 0.0) P += ws.stage_energy[static_cast<size_t>(n)] * ws.stage_energy[static_cast<size_t>(n)].transpose();
+  if (w.has_terminal) P += ws.terminal_hessian;
   State p = State::Zero();
-  if (u) p = Q * (ws.x.col(ws.horizon) - w.reference);
+  if (u) {
+    p = ws.stage_gradient[static_cast<size_t>(n)];
+    if (w.has_terminal) p += ws.terminal_gradient;
+  }
   bool positive = true;
   for (int k = ws.horizon - 1; k >= 0; --k) {
     const StateMatrix& A = ws.A[static_cast<size_t>(k)];
@@ -218,9 +322,10 @@ bool RiccatiRecursion(const ShootingWorkspace& ws, const CostWeights& w, const d
       feedforward[k] = kappa;
     }
     if (k == 0) break;  // x_0 is given: P_0 and p_0 are not needed
-    if (u) p = Q * (ws.x.col(k) - w.reference) + A.transpose() * (p + pb * kappa);
+    if (u) p = ws.stage_gradient[static_cast<size_t>(k)] + A.transpose() * (p + pb * kappa);
     StateMatrix next = A.transpose() * P * A - bpa.transpose() * bpa / s;
-    next.diagonal() += w.q;
+    next.diagonal() += ws.stage_weight[static_cast<size_t>(k)];
+    if (w.energy_weight > 0.0) next += ws.stage_energy[static_cast<size_t>(k)] * ws.stage_energy[static_cast<size_t>(k)].transpose();
     P = 0.5 * (next + next.transpose());  // symmetric against rounding
   }
   return positive;

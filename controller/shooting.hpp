@@ -12,7 +12,9 @@
 // S, which the constraints need, are kept.
 //
 // Indices: u_k for k = 0..N-1; x_k for k = 0..N, x_0 given; the cost sums
-// x_k^T Q x_k for k = 1..N and r u_k^2 for k = 0..N-1.
+// x_k^T Q x_k for k = 1..N and r u_k^2 for k = 0..N-1 (the paper's; with a
+// periodic theta term and a terminal term, CostWeights below). Q enters
+// through each stage's Gauss-Newton weight, so Q above is that weight.
 
 #include <vector>
 
@@ -27,14 +29,42 @@ using Trajectory = Eigen::Matrix<double, 4, Eigen::Dynamic>;  // column k = x_k
 // Column k M + i: EulerModel::Step's record of substep i of sample k (M substeps).
 using SubstepStates = Eigen::Matrix<double, EulerModel::kRecord, Eigen::Dynamic>;
 
+// The stage cost of x_k (k = 1..N) is phi(x_k)^T Q phi(x_k) with the
+// residual phi(x) = x - reference, whose theta entry is 2 sin(theta / 2)
+// when periodic_theta (ThetaCost::kPeriodic); x_N adds phi(x_N)^T T
+// phi(x_N) when has_terminal. The Gauss-Newton Hessian takes J^T Q J with
+// J = dphi/dx = diag(1, cos(theta / 2), 1, 1).
 struct CostWeights {
   State q = State::Zero();          // diag(Q)
   double r = 0.0;
   State reference = State::Zero();  // the cost penalises x - reference (a cart set-point)
+  bool periodic_theta = false;
+  // The pendulum's energy term q_e e(x)^2, e = energy_inertia omega^2 / 2 +
+  // cos(theta) - 1 (the energy above upright rest over m_p l_c g: 0 upright
+  // at rest, -2 hanging at rest); energy_inertia = a1 / g = J_p / (m_p l_c g).
+  double energy_weight = 0.0;
+  double energy_inertia = 0.0;
+  bool has_terminal = false;
+  StateMatrix terminal = StateMatrix::Zero();  // T, symmetric positive semidefinite
 };
 
-// The weights of a configuration (Q, R; reference zero).
-CostWeights CostWeightsOf(const NmpcConfig& config);
+// The weights of a configuration (Q, R, the theta and energy terms;
+// reference zero),
+// with the terminal weight T = P - Q from the upright LQR of `model`
+// (terminal_cost.hpp) when the configuration asks for it.
+CostWeights CostWeightsOf(const NmpcConfig& config, const EulerModel& model);
+
+// phi(x) and the diagonal of its Jacobian (diag(1, cos(theta / 2), 1, 1),
+// or ones when theta's term is quadratic).
+State CostResidual(const CostWeights& w, const State& x, State* jacobian_diagonal);
+// The energy residual e(x) and its gradient (zero weight: zero).
+double EnergyResidual(const CostWeights& w, const State& x, State* gradient);
+// x_N's terminal residual: phi with theta wrapped to (-pi, pi] and its
+// entry 2 sin(theta / 2) whatever the stage term (so that the term is 2
+// pi-periodic), and its Jacobian's diagonal.
+State TerminalResidual(const CostWeights& w, const State& x, State* jacobian_diagonal);
+// x_N's terminal term phi^T T phi (zero without one).
+double TerminalCost(const CostWeights& w, const State& x);
 
 // Everything one linearisation produces; sized once for a horizon N.
 struct ShootingWorkspace {
@@ -52,6 +82,16 @@ struct ShootingWorkspace {
   // N x 4 scratch of the condensing sweep: column r holds d x_r / d u_j
   // over j, contiguous, so that the sweep is vector arithmetic across j.
   Eigen::Matrix<double, Eigen::Dynamic, 4> forward_sensitivity;
+  // The state costs' Gauss-Newton terms at the linearisation, entries
+  // 1..N: the diagonal of J^T Q J and half the gradient J^T Q phi; and x_N's
+  // terminal term's, J^T T J and J^T T phi (zero without one).
+  std::vector<State> stage_weight;
+  std::vector<State> stage_gradient;
+  // With an energy term, J^T Q J gains the rank-one part v v^T with
+  // v = sqrt(q_e) de/dx, entries 1..N (zero without one).
+  std::vector<State> stage_energy;
+  StateMatrix terminal_hessian = StateMatrix::Zero();
+  State terminal_gradient = State::Zero();
   double cost = 0.0;
 };
 

@@ -23,7 +23,7 @@ const char* ToString(SqpStatus s) {
 Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
     : model_(model),
       config_(config),
-      weights_(CostWeightsOf(config)),
+      weights_(CostWeightsOf(config, model)),
       n_(config.horizon),
       shooting_(config.horizon, config.euler_substeps),
       qp_(config),

@@ -71,6 +71,27 @@ const std::vector<Named<WarmStart>>& WarmStarts() {
   return names;
 }
 
+const std::vector<Named<ThetaCost>>& ThetaCosts() {
+  static const std::vector<Named<ThetaCost>> names = {
+      {ThetaCost::kPeriodic, "periodic", "q_θ 2(1 − cos θ), smooth and 2π-periodic"},
+      {ThetaCost::kQuadratic, "quadratic", "the paper's q_θ θ², θ wrapped"}};
+  return names;
+}
+
+const std::vector<Named<TerminalCost>>& TerminalCosts() {
+  static const std::vector<Named<TerminalCost>> names = {
+      {TerminalCost::kLqr, "lqr", "x_N's cost-to-go of the upright LQR"},
+      {TerminalCost::kNone, "none", "the paper's"}};
+  return names;
+}
+
+const std::vector<Named<Profile>>& Profiles() {
+  static const std::vector<Named<Profile>> names = {
+      {Profile::kDefault, "default", "the keys as given"},
+      {Profile::kPaper, "paper", "the paper's formulation, to the bit"}};
+  return names;
+}
+
 const std::vector<Named<DelayMode>>& DelayModes() {
   static const std::vector<Named<DelayMode>> names = {
       {DelayMode::kFixed, "fixed", "bit-reproducible"},
@@ -289,6 +310,20 @@ const Fields<NmpcConfig>& ControllerFields() {
     v.push_back(IntegerField("max_sqp_iterations", &C::max_sqp_iterations, 1, 1000, "", "1 is a real-time iteration"));
     v.push_back(NumberField<C>("kkt_tolerance", &C::kkt_tolerance, Range::NonNegative(), "", "early exit"));
     v.push_back(IntegerField("max_qp_iterations", &C::max_qp_iterations, 1, 100000, "", "active-set changes per QP"));
+    v.push_back(ChoiceField<C>("theta_cost", &C::theta_cost, ThetaCosts(), "the stage cost's θ term"));
+    v.push_back(ChoiceField<C>("terminal_cost", &C::terminal_cost, TerminalCosts(), "added to x_N's stage cost"));
+    v.push_back(NumberField<C>("q_energy", &C::q_energy, Range::NonNegative(), "",
+                               "weight on the squared pendulum energy above upright rest (units of m_p l_c g)"));
+    v.push_back(FlagField<C>("lqr_guess", &C::lqr_guess,
+                             "also solve from the upright LQR's rollout; keep the plan of lower merit"));
+    Field<C> profile = ChoiceField<C>("profile", &C::profile, Profiles(),
+                                      "`paper` sets theta_cost, q_energy, lqr_guess and terminal_cost to the paper's "
+                                      "formulation, whatever they say; see docs/controller.md");
+    profile.load = [load = profile.load](MapReader& r, C& k, const Scenario& sc) {
+      load(r, k, sc);
+      ApplyProfile(&k);
+    };
+    v.push_back(profile);
     return v;
   }();
   return f;

@@ -27,6 +27,7 @@ nmpc_add_test(all_finite_test SOURCES controller/all_finite_test.cpp LIBS contro
 nmpc_add_test(euler_model_test SOURCES controller/euler_model_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(shooting_test SOURCES controller/shooting_test.cpp controller/dense_sensitivities.cpp
   LIBS controller LABELS unit)
+nmpc_add_test(terminal_cost_test SOURCES controller/terminal_cost_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(lq_step_test SOURCES controller/lq_step_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_test SOURCES controller/goldfarb_idnani_test.cpp controller/qp_test_support.cpp
   LIBS controller LABELS unit)

@@ -3,6 +3,8 @@
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
 
+#include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "controller/shooting.hpp"
@@ -45,7 +47,7 @@ class NmpcNlp : public Ipopt::TNLP {
   Eigen::VectorXd U(const Number* x) const { return Eigen::Map<const Eigen::VectorXd>(x, n_); }
   double Cost(const Number* x) const {
     Trajectory tr(4, n_ + 1);
-    return Rollout(model_, CostWeightsOf(c_), x0_, U(x), &tr) + c_.slack_l1 * x[n_] + c_.slack_l2 * x[n_] * x[n_];
+    return Rollout(model_, CostWeightsOf(c_, model_), x0_, U(x), &tr) + c_.slack_l1 * x[n_] + c_.slack_l2 * x[n_] * x[n_];
   }
   Trajectory States(const Number* x) const {
     Trajectory tr(4, n_ + 1);
@@ -56,10 +58,35 @@ class NmpcNlp : public Ipopt::TNLP {
   bool eval_grad_f(Index, const Number* x, bool, Number* g) override {
     const Eigen::MatrixXd S = DenseSensitivities(model_, x0_, U(x));
     const Trajectory tr = States(x);
+    // d(stage cost of x_k)/dx_k, written out from the formulation's
+    // definition (nmpc_config.hpp), the paper's 2 Q x_k when it is chosen.
+    Trajectory dl(4, n_ + 1);
+    const CostWeights w = CostWeightsOf(c_, model_);
+    for (int k = 1; k <= n_; ++k) {
+      const State xk = tr.col(k);
+      State d;
+      for (int i = 0; i < 4; ++i) d[i] = 2.0 * c_.q[static_cast<size_t>(i)] * xk[i];
+      if (c_.theta_cost == ThetaCost::kPeriodic) d[kTheta] = 2.0 * c_.q[1] * std::sin(xk[kTheta]);
+      if (c_.q_energy > 0.0) {
+        const double ai = model_.constants().a1 / model_.constants().g;
+        const double e = 0.5 * ai * xk[kOmega] * xk[kOmega] + std::cos(xk[kTheta]) - 1.0;
+        d[kTheta] += 2.0 * c_.q_energy * e * -std::sin(xk[kTheta]);
+        d[kOmega] += 2.0 * c_.q_energy * e * ai * xk[kOmega];
+      }
+      if (k == n_ && w.has_terminal) {
+        const double th = std::remainder(xk[kTheta], 2.0 * std::numbers::pi);
+        State phi = xk;
+        phi[kTheta] = 2.0 * std::sin(0.5 * th);
+        State tphi = 2.0 * w.terminal * phi;
+        tphi[kTheta] *= std::cos(0.5 * th);
+        d += tphi;
+      }
+      dl.col(k) = d;
+    }
     for (int j = 0; j < n_; ++j) {
       double gj = 2.0 * c_.r * x[j];
       for (int k = j + 1; k <= n_; ++k)
-        for (int i = 0; i < 4; ++i) gj += 2.0 * c_.q[static_cast<size_t>(i)] * tr(i, k) * S(4 * (k - 1) + i, j);
+        for (int i = 0; i < 4; ++i) gj += dl(i, k) * S(4 * (k - 1) + i, j);
       g[j] = gj;
     }
     g[n_] = c_.slack_l1 + 2.0 * c_.slack_l2 * x[n_];

@@ -26,12 +26,16 @@ TEST(LqStep, IsTheCondensedQpsUnconstrainedMinimiser) {
   std::mt19937 rng(17);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
   Eigen::VectorXd du(cfg.horizon), dp(cfg.horizon);
-  for (int trial = 0; trial < 20; ++trial) {
-    CostWeights w = CostWeightsOf(cfg);
+  NmpcConfig robust = cfg;  // the periodic theta, energy and terminal terms
+  robust.theta_cost = ThetaCost::kPeriodic;
+  robust.q_energy = 20.0;
+  robust.terminal_cost = TerminalCost::kLqr;
+  for (int trial = 0; trial < 40; ++trial) {
+    CostWeights w = CostWeightsOf(trial < 20 ? cfg : robust, model);
     if (trial % 2) w.reference[kP] = 0.3 * U(rng);  // a cart set-point
     State x0;
     // Upright and balancing, then anywhere (swinging, hanging).
-    const double spread = trial < 10 ? 0.1 : std::numbers::pi;
+    const double spread = trial % 20 < 10 ? 0.1 : std::numbers::pi;
     x0 << 0.3 * U(rng), spread * U(rng), 1.0 * U(rng), 3.0 * U(rng);
     Eigen::VectorXd u(cfg.horizon);
     for (int k = 0; k < cfg.horizon; ++k) u[k] = 0.5 * U(rng);
@@ -49,7 +53,7 @@ TEST(LqStep, RefusesANonFiniteLinearisation) {
   const NmpcConfig cfg;
   const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps);
   ShootingWorkspace ws(cfg.horizon, cfg.euler_substeps);
-  const CostWeights w = CostWeightsOf(cfg);
+  const CostWeights w = CostWeightsOf(cfg, model);
   State x0;
   x0 << 0.0, 0.1, 0.0, 0.0;
   const Eigen::VectorXd u = Eigen::VectorXd::Zero(cfg.horizon);

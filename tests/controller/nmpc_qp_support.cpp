@@ -10,7 +10,7 @@ QpProblem NmpcQpAt(const EulerModel& model, const NmpcConfig& config, const Stat
   Eigen::VectorXd z = Eigen::VectorXd::Zero(config.horizon + 1);
   z.head(config.horizon) = u;
   NmpcQp qp(config);
-  qp.Update(model, CostWeightsOf(config), x0, z, false, &ws);
+  qp.Update(model, CostWeightsOf(config, model), x0, z, false, &ws);
   return qp.problem();
 }
 

@@ -17,7 +17,7 @@ namespace {
 struct Rig {
   NmpcConfig cfg;
   EulerModel model{DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps};
-  CostWeights w = CostWeightsOf(cfg);
+  CostWeights w = CostWeightsOf(cfg, model);
   int n = cfg.horizon;
 };
 

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
@@ -98,6 +99,109 @@ TEST(Shooting, StructuredHessianEqualsDenseGaussNewtonProduct) {
   for (int k = 1; k <= f.n; ++k) xs.segment<4>(4 * (k - 1)) = ws.x.col(k);
   const Eigen::VectorXd g = 2.0 * (S.transpose() * qbar.asDiagonal() * xs + f.w.r * f.u);
   EXPECT_LT((ws.gradient - g).lpNorm<Eigen::Infinity>(), 1e-9 * (1.0 + g.lpNorm<Eigen::Infinity>()));
+}
+
+// The robust formulation's weights: the periodic theta term, the energy
+// term and the upright LQR's terminal term, with a cart set-point.
+CostWeights RobustWeights(const Fixture& f) {
+  NmpcConfig c;
+  c.theta_cost = ThetaCost::kPeriodic;
+  c.q_energy = 20.0;
+  c.terminal_cost = TerminalCost::kLqr;
+  CostWeights w = CostWeightsOf(c, f.model);
+  w.reference[kP] = 0.3;
+  return w;
+}
+
+// The state cost of x written out from its definition (nmpc_config.hpp):
+// q_p (p - p_ref)^2 + q_theta 2 (1 - cos theta) + q_v v^2 + q_omega omega^2
+// + q_e (a1 omega^2 / (2 g) + cos theta - 1)^2, plus the terminal term.
+double StateCostWrittenOut(const Fixture& f, const CostWeights& w, const State& x, bool last) {
+  const double e = f.c.a1 * x[kOmega] * x[kOmega] / (2.0 * f.c.g) + std::cos(x[kTheta]) - 1.0;
+  double v = w.q[kP] * (x[kP] - w.reference[kP]) * (x[kP] - w.reference[kP]) +
+             w.q[kTheta] * 2.0 * (1.0 - std::cos(x[kTheta])) + w.q[kV] * x[kV] * x[kV] +
+             w.q[kOmega] * x[kOmega] * x[kOmega] + w.energy_weight * e * e;
+  if (last) {
+    State phi = x - w.reference;
+    phi[kTheta] = 2.0 * std::sin(0.5 * std::remainder(x[kTheta], 2.0 * std::numbers::pi));
+    v += phi.dot(w.terminal * phi);
+  }
+  return v;
+}
+
+TEST(Shooting, RobustCostIsTheWrittenOutCost) {
+  Fixture f;
+  const CostWeights w = RobustWeights(f);
+  Trajectory x(4, f.n + 1);
+  const double cost = Rollout(f.model, w, f.x0, f.u, &x);
+  double expected = 0.0;
+  for (int k = 1; k <= f.n; ++k) expected += StateCostWrittenOut(f, w, x.col(k), k == f.n) + w.r * f.u[k - 1] * f.u[k - 1];
+  EXPECT_NEAR(cost, expected, 1e-12 * expected);
+  // 2 pi-periodic in theta: the same rollout a whole turn on costs the same.
+  State turned = f.x0;
+  turned[kTheta] += 2.0 * std::numbers::pi;
+  EXPECT_NEAR(Rollout(f.model, w, turned, f.u, &x), cost, 1e-9 * cost);
+}
+
+TEST(Shooting, RobustGradientMatchesCentralDifferencesOfTheCost) {
+  Fixture f;
+  const CostWeights w = RobustWeights(f);
+  ShootingWorkspace ws(f.n, f.model.substeps());
+  Linearize(f.model, w, f.x0, f.u, &ws);
+  Trajectory x(4, f.n + 1);
+  EXPECT_DOUBLE_EQ(ws.cost, Rollout(f.model, w, f.x0, f.u, &x));
+  const double h = 1e-6;
+  for (int j = 0; j < f.n; ++j) {
+    Eigen::VectorXd up = f.u, um = f.u;
+    up[j] += h;
+    um[j] -= h;
+    const double fd = (Rollout(f.model, w, f.x0, up, &x) - Rollout(f.model, w, f.x0, um, &x)) / (2 * h);
+    EXPECT_NEAR(ws.gradient[j], fd, 1e-5 * (1.0 + std::abs(fd))) << "j = " << j;
+  }
+}
+
+TEST(Shooting, RobustHessianIsTheGaussNewtonProductOfTheResiduals) {
+  // The stacked residual r(u) = [W^1/2 phi(x_k); sqrt(q_e) e(x_k); T^1/2
+  // phi(x_N); sqrt(r) u], its Jacobian by central differences of the
+  // rollout; the Gauss-Newton Hessian is 2 J^T J and the gradient 2 J^T r.
+  Fixture f;
+  const CostWeights w = RobustWeights(f);
+  ShootingWorkspace ws(f.n, f.model.substeps());
+  Linearize(f.model, w, f.x0, f.u, &ws);
+  const Eigen::LLT<Eigen::Matrix4d> t(w.terminal);
+  ASSERT_EQ(t.info(), Eigen::Success) << "T = P - Q should be positive definite";
+  const Eigen::Matrix4d tu = t.matrixU();  // T = U^T U
+  auto residual = [&](const Eigen::VectorXd& uu) {
+    Trajectory x(4, f.n + 1);
+    Rollout(f.model, w, f.x0, uu, &x);
+    Eigen::VectorXd r(5 * f.n + 4 + f.n);
+    for (int k = 1; k <= f.n; ++k) {
+      const State xk = x.col(k);
+      State phi = xk - w.reference;
+      phi[kTheta] = 2.0 * std::sin(0.5 * xk[kTheta]);
+      r.segment<4>(5 * (k - 1)) = w.q.cwiseSqrt().cwiseProduct(phi);
+      r[5 * (k - 1) + 4] = std::sqrt(w.energy_weight) *
+                           (f.c.a1 * xk[kOmega] * xk[kOmega] / (2.0 * f.c.g) + std::cos(xk[kTheta]) - 1.0);
+      phi[kTheta] = 2.0 * std::sin(0.5 * std::remainder(xk[kTheta], 2.0 * std::numbers::pi));
+      if (k == f.n) r.segment<4>(5 * f.n) = tu * phi;
+    }
+    r.tail(f.n) = std::sqrt(w.r) * uu;
+    return r;
+  };
+  const Eigen::VectorXd r0 = residual(f.u);
+  EXPECT_NEAR(r0.squaredNorm(), ws.cost, 1e-10 * ws.cost);
+  Eigen::MatrixXd J(r0.size(), f.n);
+  const double h = 1e-6;
+  for (int j = 0; j < f.n; ++j) {
+    Eigen::VectorXd up = f.u, um = f.u;
+    up[j] += h;
+    um[j] -= h;
+    J.col(j) = (residual(up) - residual(um)) / (2 * h);
+  }
+  const Eigen::MatrixXd H = 2.0 * J.transpose() * J;
+  EXPECT_LT((ws.hessian - H).lpNorm<Eigen::Infinity>(), 1e-6 * H.lpNorm<Eigen::Infinity>());
+  const Eigen::VectorXd g = 2.0 * J.transpose() * r0;
+  EXPECT_LT((ws.gradient - g).lpNorm<Eigen::Infinity>(), 1e-6 * (1.0 + g.lpNorm<Eigen::Infinity>()));
 }
 
 TEST(Shooting, LinearizingAlongARecordedRolloutEqualsAFreshLinearization) {

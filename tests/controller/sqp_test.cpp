@@ -82,6 +82,37 @@ TEST(Sqp, ConvergedSolutionMatchesIpopt) {
   EXPECT_GE(unconstrained, 3) << "the unconstrained QP path was not exercised";
 }
 
+TEST(Sqp, ConvergedRobustSolutionMatchesIpopt) {
+  // The periodic theta term, the energy term and the terminal term: the
+  // Gauss-Newton SQP's converged point against Ipopt's Newton steps on the
+  // exact Hessian of the same NLP, from the SQP's answer and from cold.
+  const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
+  NmpcConfig c = ConvergedConfig(1e-9, 300);
+  c.theta_cost = ThetaCost::kPeriodic;
+  c.q_energy = 20.0;
+  c.terminal_cost = TerminalCost::kLqr;
+  const EulerModel model(lc, c.sample_s, c.euler_substeps);
+  // Swinging states: from upright ones a zero start falls into the plans
+  // that go round again, whose large energy residuals make Gauss-Newton
+  // converge only linearly (docs/controller.md); the controller's LQR guess
+  // is what finds the balancing plan there.
+  State hanging, rising;
+  hanging << 0.0, 3.0, 0.0, 0.5;
+  rising << 0.2, -1.8, 0.5, -6.0;
+  const std::vector<Case> cases = {Cases()[2], {"near_hanging", hanging}, {"rising", rising}};
+  for (const Case& cs : cases) {
+    Sqp sqp(model, c);
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(c.num_variables());
+    const SqpResult r = sqp.Solve(cs.x0, &z);
+    // Converged, or stopped by the line search at rounding level of the merit.
+    ASSERT_LT(r.kkt_residual, 1e-8) << cs.name << " " << ToString(r.status);
+    const IpoptReferenceResult ref = SolveWithIpopt(model, c, cs.x0, z);
+    ASSERT_TRUE(ref.solved) << cs.name << " Ipopt status " << ref.status;
+    EXPECT_LT((z.head(c.horizon) - ref.z.head(c.horizon)).lpNorm<Eigen::Infinity>(), 1e-4) << cs.name;
+    EXPECT_NEAR(r.objective, ref.objective, 1e-7 * std::abs(ref.objective) + c.slack_l1 * 1e-6) << cs.name;
+  }
+}
+
 TEST(Sqp, MeritDecreasesOnAcceptedSteps) {
   const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
   const NmpcConfig c = ConvergedConfig(1e-10, 30);
@@ -122,7 +153,7 @@ TEST(Sqp, RespectsTheIterationCap) {
     EXPECT_LE(z.head(c.horizon).cwiseAbs().maxCoeff(), c.u_max);
     // The reported objective and prediction belong to the returned plan.
     Trajectory x(4, c.horizon + 1);
-    const double v = Rollout(model, CostWeightsOf(c), Cases()[1].x0, z.head(c.horizon), &x);
+    const double v = Rollout(model, CostWeightsOf(c, model), Cases()[1].x0, z.head(c.horizon), &x);
     const double s = z[c.horizon];
     EXPECT_EQ(sqp.predicted(), x);
     EXPECT_EQ(r.objective, v + c.slack_l1 * s + c.slack_l2 * s * s);

@@ -1,7 +1,9 @@
 #pragma once
-// Everything that defines the NMPC problem and its solver budget. Defaults are
-// the paper's: N = 60, Delta = 25 ms, Q = diag(1, 10, 1e-4, 1e-4), R = 0.1,
-// |u| <= 0.5, |p| <= 0.7 (soft), at most 4 SQP iterations.
+// Everything that defines the NMPC problem and its solver budget. The sizes,
+// weights and limits are the paper's: N = 60, Delta = 25 ms, Q = diag(1, 10,
+// 1e-4, 1e-4), R = 0.1, |u| <= 0.5, |p| <= 0.7 (soft), at most 4 SQP
+// iterations; the formulation is this project's (periodic theta term,
+// energy term, LQR guess), and Profile::kPaper gives the paper's.
 
 #include <array>
 #include <string>
@@ -71,13 +73,13 @@ struct NmpcConfig {
   // cost's Riccati matrix); the plan with the lower merit is kept. The
   // shifted plan of a swing that went past upright keeps the SQP in the
   // basin of going round again, where the pendulum could be caught instead.
-  bool lqr_guess = false;
-  ThetaCost theta_cost = ThetaCost::kQuadratic;
+  bool lqr_guess = true;
+  ThetaCost theta_cost = ThetaCost::kPeriodic;
   // Weight of the pendulum's energy term (CostWeights in shooting.hpp): the
   // squared energy above upright rest, in units of m_p l_c g. Zero is the
   // paper's (no such term). It makes a spinning pendulum as costly as a
   // hanging one, which the periodic theta term alone does not.
-  double q_energy = 0.0;
+  double q_energy = 20.0;
   TerminalCost terminal_cost = TerminalCost::kNone;
   Profile profile = Profile::kDefault;  // the formulation ApplyProfile sets
 

@@ -64,6 +64,17 @@ foreach(file ${NMPC_SCENARIOS})
   set_tests_properties(scenario.${name} PROPERTIES LABELS scenario TIMEOUT 600)
 endforeach()
 
+# The robustness subset of scripts/swing_grid.py (both plants, the mismatch
+# box's corners), each judged by its own expectations.
+file(GLOB NMPC_ROBUSTNESS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/robustness/*.yaml)
+foreach(file ${NMPC_ROBUSTNESS})
+  get_filename_component(name ${file} NAME_WE)
+  add_test(NAME robustness.${name}
+           COMMAND testbench run ${file} --out ${CMAKE_BINARY_DIR}/robustness-runs/${name} --no-figures
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(robustness.${name} PROPERTIES LABELS robustness TIMEOUT 120)
+endforeach()
+
 # CI renders the paper's two experiments headlessly, at a reduced size.
 foreach(name swing_up tip_disturbance)
   add_test(NAME video.${name}

@@ -32,10 +32,12 @@ std::vector<int> AllBounds(int n) {
   return g;
 }
 
-// The NMPC's QP at the plan u (slack zero) from x0, as the SQP poses it:
-// 61 variables, input bounds, the 120 position rows.
+// The NMPC's QP at the plan u (slack zero) from x0, as the SQP poses it for
+// the paper's formulation: 61 variables, input bounds, the 120 position rows.
 QpProblem NmpcQp(const State& x0, const Eigen::VectorXd& u) {
-  const NmpcConfig cfg;
+  NmpcConfig cfg;
+  cfg.profile = Profile::kPaper;
+  ApplyProfile(&cfg);
   const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps);
   return NmpcQpAt(model, cfg, x0, u);
 }

@@ -98,6 +98,40 @@ TEST(NmpcController, ControlStepAllocatesNothing) {
   EXPECT_GT(g_allocations.load() - before, 0);
 }
 
+TEST(NmpcController, PaperProfileStepAllocatesNothingAndKeepsOneSqp) {
+  // The paper's formulation (one SQP from the warm start) along the same
+  // kind of swing and balance; and the default keeps the LQR guess's plan
+  // on some steps of a balance, which that path's allocation count covers.
+  for (Profile profile : {Profile::kPaper, Profile::kDefault}) {
+    NmpcConfig c;
+    c.profile = profile;
+    ApplyProfile(&c);
+    NmpcController ctl(Model(), c);
+    const EulerModel model(Model(), c.sample_s, c.euler_substeps);
+    long total = 0;
+    int kept_guess = 0;
+    State x;
+    x << 0.1, 0.3, 0.0, 0.0;
+    for (int k = 0; k < 80; ++k) {
+      const long before = g_allocations.load();
+      const ControlRecord& r = ctl.Step(x[kP], x[kTheta]);
+      total += g_allocations.load() - before;
+      ASSERT_TRUE(std::isfinite(r.u));
+      ASSERT_LE(std::abs(r.u), c.u_max);
+      ASSERT_LE(r.sqp_iterations, c.max_sqp_iterations);
+      kept_guess += ctl.kept_lqr_guess();
+      x = model.Step(x, r.u);
+    }
+    EXPECT_EQ(total, 0) << "heap allocations inside Step()";
+    EXPECT_LT(std::abs(x[kTheta]), 0.05) << "balanced";
+    if (profile == Profile::kPaper) {
+      EXPECT_EQ(kept_guess, 0);
+    } else {
+      EXPECT_GT(kept_guess, 0) << "the LQR guess's plan was never kept";
+    }
+  }
+}
+
 TEST(NmpcController, ControlStepAllocatesNothingOnItsOtherPaths) {
   // The phases the test above does not reach: the prediction over a loop
   // delay, lost frames (the warm start shifted by two samples), and the

@@ -27,9 +27,11 @@ std::vector<Case> Cases() {
   return {{"at_limit", at_limit}, {"tilted", tilted}, {"swinging", swinging}, {"balancing", balancing}};
 }
 
-// Run to convergence, with room for it.
+// The paper's NLP, run to convergence, with room for it.
 NmpcConfig ConvergedConfig(double kkt_tolerance, int max_iterations) {
   NmpcConfig c;
+  c.profile = Profile::kPaper;
+  ApplyProfile(&c);
   c.max_sqp_iterations = max_iterations;
   c.kkt_tolerance = kkt_tolerance;
   c.max_qp_iterations = 2000;

@@ -29,7 +29,11 @@ std::vector<LoopSample> RunSwingUp(const Scenario& sc) {
 }
 
 TEST(ClosedLoop, ReferenceSwingUpSucceeds) {
-  const Scenario sc = LoadScenario("scenarios/reference_swing_up.yaml");
+  // The paper's formulation, whose Fig. 5 this reproduces (the default's
+  // swing-up is the scenario test's, scenarios/reference_swing_up.yaml).
+  Scenario sc = LoadScenario("scenarios/reference_swing_up.yaml");
+  sc.controller.profile = Profile::kPaper;
+  ApplyProfile(&sc.controller);
   ASSERT_EQ(sc.delay_mode, DelayMode::kFixed);
   const std::vector<LoopSample> log = RunSwingUp(sc);
   ASSERT_EQ(log.size(), 400u);

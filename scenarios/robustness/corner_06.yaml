@@ -1,0 +1,38 @@
+# Swing-up grid run 6 (scripts/swing_grid.py): bullet plant,
+# mass x0.7, friction x2.0, torque constant x1.15.
+name: corner_06
+description: swing-up from near hanging, judged by its expectations
+seed: 7
+plant:
+  model: bullet
+  parameters: ../params/rig.yaml
+  overrides:
+    pendulum.rod_mass_kg: 0.084
+    pendulum.tip_mass_kg: 0.021
+    cart.viscous_friction_Ns_per_m: 1.2
+    cart.coulomb_friction_N: 0.4
+    pendulum.viscous_friction_Nms_per_rad: 0.003
+    pendulum.coulomb_friction_Nm: 0.001
+    motor.torque_constant_Nm_per_A: 0.069
+    motor.back_emf_constant_Vs_per_rad: 0.069
+duration_s: 10
+initial_state:
+  p_m: 0.3587
+  theta_rad: 3.0174
+  v_m_per_s: -0.0912
+  omega_rad_per_s: 0.4739
+timing:
+  compute_delay: fixed
+  compute_delay_s: 0.00322
+sensors:
+  noise: true
+  p_noise_counts: 1.0
+  theta_noise_counts: 1.0
+expect:
+  upright_within_s: 7.0
+  hold_upright_s: 3.0
+  upright_tolerance_rad: 0.05
+  max_abs_u: 0.5
+  max_abs_p: 0.72
+  max_position_violation: 0.02
+  max_deadline_misses: 0

@@ -27,6 +27,7 @@ nmpc_add_test(all_finite_test SOURCES controller/all_finite_test.cpp LIBS contro
 nmpc_add_test(euler_model_test SOURCES controller/euler_model_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(shooting_test SOURCES controller/shooting_test.cpp controller/dense_sensitivities.cpp
   LIBS controller LABELS unit)
+nmpc_add_test(terminal_cost_test SOURCES controller/terminal_cost_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(lq_step_test SOURCES controller/lq_step_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_test SOURCES controller/goldfarb_idnani_test.cpp controller/qp_test_support.cpp
   LIBS controller LABELS unit)
@@ -88,6 +89,16 @@ target_compile_definitions(udp_vs_virtual_test PRIVATE NMPC_BINARY_DIR="${CMAKE_
 add_test(NAME hil.udp_vs_virtual COMMAND udp_vs_virtual_test)
 set_tests_properties(hil.udp_vs_virtual PROPERTIES LABELS hil FIXTURES_REQUIRED
                      "udp.tip_disturbance;virtual.tip_disturbance")
+# The robustness subset of scripts/swing_grid.py (both plants, the mismatch
+# box's corners), each judged by its own expectations.
+file(GLOB NMPC_ROBUSTNESS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/robustness/*.yaml)
+foreach(file ${NMPC_ROBUSTNESS})
+  get_filename_component(name ${file} NAME_WE)
+  add_test(NAME robustness.${name}
+           COMMAND testbench run ${file} --out ${CMAKE_BINARY_DIR}/robustness-runs/${name} --no-figures
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(robustness.${name} PROPERTIES LABELS robustness TIMEOUT 120)
+endforeach()
 
 # CI renders the paper's two experiments headlessly, at a reduced size.
 foreach(name swing_up tip_disturbance)

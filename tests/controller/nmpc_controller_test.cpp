@@ -6,43 +6,12 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
-#include <new>
 #include <numbers>
 
 #include "plant/physical_parameters.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-// The replacements pair malloc with free; GCC, inlining a delete into its
-// caller, sees free() applied to what "operator new" returned and warns.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, std::align_val_t a) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  const std::size_t al = static_cast<std::size_t>(a);
-  if (void* p = std::aligned_alloc(al, (n + al - 1) / al * al)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+#include "tests/src/allocation_counter.hpp"
 
 namespace nmpc {
 namespace {
@@ -59,9 +28,9 @@ TEST(NmpcController, ControlStepAllocatesNothing) {
   long total = 0;
   int corrected = 0, warm = 0, unconstrained = 0, paired = 0;
   auto step = [&](double p, double th) {
-    const long before = g_allocations.load();
+    const long before = testing::AllocationCount();
     const ControlRecord& r = ctl.Step(p, th);
-    total += g_allocations.load() - before;
+    total += testing::AllocationCount() - before;
     EXPECT_TRUE(std::isfinite(r.u));
     for (int i = 0; i < r.sqp_iterations; ++i) {
       const SqpIterate& it = ctl.sqp().trace()[static_cast<size_t>(i)];
@@ -93,9 +62,9 @@ TEST(NmpcController, ControlStepAllocatesNothing) {
   EXPECT_GT(paired, 0) << "no line search backtracked";
   EXPECT_GT(warm, 0);
   // The counter works: a vector allocates.
-  const long before = g_allocations.load();
+  const long before = testing::AllocationCount();
   std::vector<double> v(10);
-  EXPECT_GT(g_allocations.load() - before, 0);
+  EXPECT_GT(testing::AllocationCount() - before, 0);
 }
 
 TEST(NmpcController, PaperProfileStepAllocatesNothingAndKeepsOneSqp) {
@@ -113,9 +82,9 @@ TEST(NmpcController, PaperProfileStepAllocatesNothingAndKeepsOneSqp) {
     State x;
     x << 0.1, 0.3, 0.0, 0.0;
     for (int k = 0; k < 80; ++k) {
-      const long before = g_allocations.load();
+      const long before = testing::AllocationCount();
       const ControlRecord& r = ctl.Step(x[kP], x[kTheta]);
-      total += g_allocations.load() - before;
+      total += testing::AllocationCount() - before;
       ASSERT_TRUE(std::isfinite(r.u));
       ASSERT_LE(std::abs(r.u), c.u_max);
       ASSERT_LE(r.sqp_iterations, c.max_sqp_iterations);
@@ -143,9 +112,9 @@ TEST(NmpcController, ControlStepAllocatesNothingOnItsOtherPaths) {
   long total = 0;
   int lost = 0, zero = 0, shifted = 0;
   auto step = [&](double p, double th, double dt) {
-    const long before = g_allocations.load();
+    const long before = testing::AllocationCount();
     const ControlRecord& r = ctl.Step(p, th, dt);
-    total += g_allocations.load() - before;
+    total += testing::AllocationCount() - before;
     EXPECT_TRUE(std::isfinite(r.u));
     zero += r.fallback == Fallback::kZero;
     shifted += r.fallback == Fallback::kShiftedPlan;

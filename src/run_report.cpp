@@ -11,18 +11,10 @@
 #include "controller/state_estimator.hpp"
 #include "plant/input_error.hpp"
 #include "src/build_commit.hpp"
+#include "src/rig_records.hpp"  // Percentile
 
 namespace nmpc {
 namespace {
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const size_t i = static_cast<size_t>(std::floor(pos));
-  const size_t j = std::min(i + 1, v.size() - 1);
-  return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
-}
 
 // The run folder's files are where --out puts them: failing to write one is
 // the user's to put right (a full disk, a folder without permission).

@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <vector>
 
@@ -34,12 +35,33 @@ Situation Hanging() { return {0.0, std::numbers::pi, 0.0, std::numbers::pi - 0.0
 Situation Swing() { return {0.30, 2.20, 0.36, 2.05}; }       // mid-swing, input saturated
 Situation Upright() { return {0.10, 0.10, 0.13, 0.14}; }     // upright after a push
 
-void BM_ControlStep(benchmark::State& state, Situation s) {
+// The controller's configuration of a formulation: the default, or the
+// paper's (controller.profile: paper). The step benchmarks run both, so
+// that each figure of the default has the paper's beside it in one run.
+NmpcConfig ConfigOf(Profile profile) {
+  NmpcConfig c;
+  c.profile = profile;
+  ApplyProfile(&c);
+  return c;
+}
+
+// One object per formulation, made by make() (a std::unique_ptr<T>) on
+// first use: the harness calls a benchmark function once per repetition,
+// and a control loop's state must outlive the repetitions.
+template <class T, class Make>
+T& PerProfile(Profile profile, Make make) {
+  static std::unique_ptr<T> slots[2];
+  auto& slot = slots[profile == Profile::kPaper ? 1 : 0];
+  if (!slot) slot = make();
+  return *slot;
+}
+
+void BM_ControlStep(benchmark::State& state, Situation s, Profile profile) {
   // One controller for all repetitions, as a control loop has one: a
   // repetition is then the step alone, not the step of a controller whose
-  // storage was just allocated (the harness calls this function once per
-  // repetition).
-  static NmpcController ctl(DeriveLumpedConstants(PhysicalParameters{}), NmpcConfig{});
+  // storage was just allocated.
+  NmpcController& ctl = PerProfile<NmpcController>(
+      profile, [&] { return std::make_unique<NmpcController>(DeriveLumpedConstants(PhysicalParameters{}), ConfigOf(profile)); });
   int iters = 0;
   for (auto _ : state) {
     ctl.Reset();
@@ -52,9 +74,10 @@ void BM_ControlStep(benchmark::State& state, Situation s) {
   state.counters["sqp_iterations"] = iters;
 }
 
-// The default rig's model and weights with a workspace for them.
+// The default rig's model and the paper's weights with a workspace for
+// them: the QP benchmarks time the solver on the paper's QP.
 struct Shooting {
-  NmpcConfig cfg;
+  NmpcConfig cfg = ConfigOf(Profile::kPaper);
   EulerModel model{DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps};
   ShootingWorkspace ws{cfg.horizon, cfg.euler_substeps};
   CostWeights w = CostWeightsOf(cfg, model);
@@ -134,10 +157,11 @@ void BM_LqStep(benchmark::State& state) {
 // Each repetition is the next sample of the same run (400 repetitions =
 // 10 s), so the median and max are over the steps of a real swing-up and
 // balance, warm starts and all.
-void BM_ClosedLoopStep(benchmark::State& state) {
+void BM_ClosedLoopStep(benchmark::State& state, Profile profile) {
   struct Loop {
-    Loop() : plant(DeriveLumpedConstants(PhysicalParameters{})),
-             ctl(DeriveLumpedConstants(PhysicalParameters{}), NmpcConfig{}) {
+    explicit Loop(Profile p)
+        : plant(DeriveLumpedConstants(PhysicalParameters{})),
+          ctl(DeriveLumpedConstants(PhysicalParameters{}), ConfigOf(p)) {
       State x0;
       x0 << 0.0, std::numbers::pi, 0.0, 0.0;
       plant.Reset(x0);
@@ -146,7 +170,7 @@ void BM_ClosedLoopStep(benchmark::State& state) {
     NmpcController ctl;
     double u = 0.0;
   };
-  static Loop loop;
+  Loop& loop = PerProfile<Loop>(profile, [&] { return std::make_unique<Loop>(profile); });
   for (auto _ : state) {
     const State x = loop.plant.state();
     const ControlRecord* r = nullptr;
@@ -166,38 +190,39 @@ void BM_ClosedLoopStep(benchmark::State& state) {
 // saturated mid-swing steps. BM_ControlStep/swing is the same regime
 // entered from a reset (a warm start computed with no velocity yet), which
 // is harder.
-void BM_ControlStepMidSwing(benchmark::State& state) {
+void BM_ControlStepMidSwing(benchmark::State& state, Profile profile) {
   struct Snapshot {
     NmpcController ctl;
     double p, theta;
   };
-  static const std::vector<Snapshot> snapshots = [] {
+  using Snapshots = std::vector<Snapshot>;
+  const Snapshots& snapshots = PerProfile<Snapshots>(profile, [&] {
     const LumpedConstants constants = DeriveLumpedConstants(PhysicalParameters{});
     ReferencePlant plant(constants);
     State x0;
     x0 << 0.0, std::numbers::pi, 0.0, 0.0;
     plant.Reset(x0);
-    NmpcController ctl(constants, NmpcConfig{});
-    std::vector<Snapshot> kept;
+    NmpcController ctl(constants, ConfigOf(profile));
+    auto kept = std::make_unique<Snapshots>();
     for (int k = 0; k < 400; ++k) {
       const State x = plant.state();
       const NmpcController before = ctl;
       const double u = ctl.Step(x[kP], x[kTheta]).u;
       const double from_upright = std::abs(WrapAngle(x[kTheta]));
       if (std::abs(u) >= NmpcConfig{}.u_max && from_upright > 0.8 && from_upright < 2.6)
-        kept.push_back({before, x[kP], x[kTheta]});
+        kept->push_back({before, x[kP], x[kTheta]});
       plant.Advance(NmpcConfig{}.sample_s, u);
     }
     return kept;
-  }();
+  });
   if (snapshots.empty()) {
     state.SkipWithError("the swing-up had no saturated mid-swing sample");
     return;
   }
-  static NmpcController ctl = snapshots.front().ctl;
-  static size_t next = 0;
+  NmpcController& ctl = PerProfile<NmpcController>(profile, [&] { return std::make_unique<NmpcController>(snapshots.front().ctl); });
+  static size_t next[2] = {0, 0};
   for (auto _ : state) {
-    const Snapshot& s = snapshots[next++ % snapshots.size()];
+    const Snapshot& s = snapshots[next[profile == Profile::kPaper ? 1 : 0]++ % snapshots.size()];
     ctl = s.ctl;
     const ControlRecord* r = nullptr;
     TimeOneCall(state, [&] { r = &ctl.Step(s.p, s.theta); });
@@ -207,19 +232,27 @@ void BM_ControlStepMidSwing(benchmark::State& state) {
 }
 
 #define NMPC_PER_CALL(fn) BENCHMARK(fn)->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 300)
-#define NMPC_PER_CALL_CAPTURE(fn, name, arg) \
-  BENCHMARK_CAPTURE(fn, name, arg)->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 300)
+#define NMPC_PER_CALL_CAPTURE(fn, name, ...) \
+  BENCHMARK_CAPTURE(fn, name, __VA_ARGS__)->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 300)
 
-// BM_ControlStep/hanging, /swing, /upright
-NMPC_PER_CALL_CAPTURE(BM_ControlStep, hanging, Hanging());
-NMPC_PER_CALL_CAPTURE(BM_ControlStep, swing, Swing());
-NMPC_PER_CALL_CAPTURE(BM_ControlStep, upright, Upright());
-NMPC_PER_CALL(BM_ControlStepMidSwing);
+// BM_ControlStep/hanging, /swing, /upright, each of the default and of the
+// paper's formulation (/paper), interleaved so that a noisy stretch of the
+// machine hits both alike.
+NMPC_PER_CALL_CAPTURE(BM_ControlStep, hanging, Hanging(), Profile::kDefault);
+NMPC_PER_CALL_CAPTURE(BM_ControlStep, hanging/paper, Hanging(), Profile::kPaper);
+NMPC_PER_CALL_CAPTURE(BM_ControlStep, swing, Swing(), Profile::kDefault);
+NMPC_PER_CALL_CAPTURE(BM_ControlStep, swing/paper, Swing(), Profile::kPaper);
+NMPC_PER_CALL_CAPTURE(BM_ControlStep, upright, Upright(), Profile::kDefault);
+NMPC_PER_CALL_CAPTURE(BM_ControlStep, upright/paper, Upright(), Profile::kPaper);
+NMPC_PER_CALL_CAPTURE(BM_ControlStepMidSwing, default, Profile::kDefault);
+NMPC_PER_CALL_CAPTURE(BM_ControlStepMidSwing, paper, Profile::kPaper);
 NMPC_PER_CALL(BM_Linearize);
 NMPC_PER_CALL(BM_QpSolve);
 NMPC_PER_CALL(BM_QpSolveWarm);
 NMPC_PER_CALL(BM_LqStep);
-BENCHMARK(BM_ClosedLoopStep)->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 400);
+BENCHMARK_CAPTURE(BM_ClosedLoopStep, default, Profile::kDefault)
+    ->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 400);
+BENCHMARK_CAPTURE(BM_ClosedLoopStep, paper, Profile::kPaper)->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 400);
 
 }  // namespace
 }  // namespace nmpc

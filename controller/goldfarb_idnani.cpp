@@ -257,7 +257,13 @@ QpStatus GoldfarbIdnani::Start(const QpView& qp, QpSolution* out, const int* gue
     return out->status;
   }
   std::fill(is_active_.begin(), is_active_.begin() + 2 * n_ + m_, 0);
-  if (!AllFinite(qp.H) || !AllFinite(qp.g) || !AllFinite(qp.C) || qp.d.hasNaN() || qp.lb.hasNaN() ||
+  // One pass over C gives its rows' squared norms and pairing (PairedRows).
+  // A row with a finite norm is finite, so only a norm that is not (an
+  // infinity or a NaN, or an overflow) needs the exact check of C.
+  auto squared_norm = row_scale_.head(m_);
+  paired_rows_.Detect(qp.C, squared_norm);
+  const bool rows_finite = AllFinite(squared_norm) || AllFinite(qp.C);
+  if (!rows_finite || !AllFinite(qp.H) || !AllFinite(qp.g) || qp.d.hasNaN() || qp.lb.hasNaN() ||
       qp.ub.hasNaN()) {
     x_.head(n_).setZero();
     return Finish(qp, out, QpStatus::kNonFinite);
@@ -303,14 +309,9 @@ QpStatus GoldfarbIdnani::Start(const QpView& qp, QpSolution* out, const int* gue
   FreeMinimum(qp);
   x_.head(n_) = x_base_.head(n_);
 
-  // Rows are compared by their slack per unit normal (|C_r|^2 summed by
-  // columns: C is stored by columns).
-  auto squared_norm = row_scale_.head(m_);
-  squared_norm.setZero();
-  for (int j = 0; j < n_; ++j) squared_norm += qp.C.col(j).cwiseAbs2();
+  // Rows are compared by their slack per unit normal.
   for (int r = 0; r < m_; ++r) row_scale_[r] = squared_norm[r] > 0.0 ? 1.0 / std::sqrt(squared_norm[r]) : 1.0;
   Thresholds(qp);
-  paired_rows_.Detect(qp.C);
 
   if (nb_ > 0 || guess_count > 0) {
     std::fill(moved_before_.begin(), moved_before_.begin() + n_, 0);

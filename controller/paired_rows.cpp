@@ -1,5 +1,7 @@
 #include "controller/paired_rows.hpp"
 
+#include <algorithm>
+
 namespace nmpc {
 
 PairedRows::PairedRows(int max_rows, int max_variables)
@@ -8,27 +10,47 @@ PairedRows::PairedRows(int max_rows, int max_variables)
       a_(max_rows / 2),
       e_(max_rows / 2) {}
 
-bool PairedRows::Detect(const MatrixRef& C) {
+bool PairedRows::Detect(const MatrixRef& C, Eigen::Ref<Eigen::VectorXd> squared_norms) {
   const auto m = C.rows();
-  paired_ = false;
-  if (m < 2 || m % 2 != 0 || m / 2 > a_.size() || C.cols() > static_cast<Eigen::Index>(first_.size())) return false;
-  pairs_ = static_cast<int>(m / 2);
-  columns_ = static_cast<int>(C.cols());
+  auto norms = squared_norms.head(m);
+  paired_ = m >= 2 && m % 2 == 0 && m / 2 <= a_.size() && C.cols() <= static_cast<Eigen::Index>(first_.size());
+  if (paired_) {
+    pairs_ = static_cast<int>(m / 2);
+    columns_ = static_cast<int>(C.cols());
+    paired_ = DetectPairs(C, norms);
+  }
+  if (paired_) {
+    norms.tail(pairs_) = norms.head(pairs_);
+  } else {
+    norms.setZero();
+    for (Eigen::Index j = 0; j < C.cols(); ++j) norms += C.col(j).cwiseAbs2();
+  }
+  return paired_;
+}
+
+bool PairedRows::DetectPairs(const MatrixRef& C, Eigen::Ref<Eigen::VectorXd> squared_norms) {
+  double* norms = squared_norms.data();
+  std::fill(norms, norms + pairs_, 0.0);
   for (int j = 0; j < columns_; ++j) {
-    const auto upper = C.col(j).head(pairs_);
-    const auto lower = C.col(j).tail(pairs_);
-    if (lower == -upper) {
-      opposite_[static_cast<size_t>(j)] = 1;
-    } else if (lower == upper) {
-      opposite_[static_cast<size_t>(j)] = 0;
-    } else {
-      return false;
-    }
+    const double* upper = C.col(j).data();
+    const double* lower = upper + pairs_;
     int first = 0;
     while (first < pairs_ && upper[first] == 0.0) ++first;
+    for (int i = 0; i < first; ++i)
+      if (lower[i] != 0.0) return false;
+    // The first non-zero entry decides the column's kind, the rest must
+    // follow it: an exact comparison, so a NaN never pairs.
+    const bool opposite = first == pairs_ || lower[first] == -upper[first];
+    const double sign = opposite ? -1.0 : 1.0;
+    int mismatches = 0;
+    for (int i = first; i < pairs_; ++i) {
+      mismatches += lower[i] != sign * upper[i];
+      norms[i] += upper[i] * upper[i];
+    }
+    if (mismatches != 0) return false;
+    opposite_[static_cast<size_t>(j)] = opposite ? 1 : 0;
     first_[static_cast<size_t>(j)] = first;
   }
-  paired_ = true;
   return true;
 }
 

@@ -23,8 +23,11 @@ class PairedRows {
   PairedRows(int max_rows, int max_variables);
 
   // Whether C's rows pair as above (an even number of rows, at least two);
-  // the products below are for this C until the next Detect. O(m n).
-  bool Detect(const MatrixRef& C);
+  // the products below are for this C until the next Detect. It also
+  // writes each row's squared norm |C_r|^2 to the first m entries of
+  // squared_norms, in the same pass when the rows pair (a pair's two rows
+  // have one norm, and the leading zeros add nothing). One pass, O(m n).
+  bool Detect(const MatrixRef& C, Eigen::Ref<Eigen::VectorXd> squared_norms);
   bool paired() const { return paired_; }
 
   // out = C x.
@@ -35,6 +38,9 @@ class PairedRows {
 
  private:
   void Combine(Eigen::Ref<Eigen::VectorXd> out, double sign);  // out = sign * [a + e; -a + e]
+  // Detect's pass when the rows may pair: false at the first column that
+  // does not; the upper half's norms in squared_norms.head(pairs_).
+  bool DetectPairs(const MatrixRef& C, Eigen::Ref<Eigen::VectorXd> squared_norms);
 
   int pairs_ = 0;
   int columns_ = 0;

@@ -1,6 +1,7 @@
 #include "controller/paired_rows.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace nmpc {
 
@@ -28,26 +29,40 @@ bool PairedRows::Detect(const MatrixRef& C, Eigen::Ref<Eigen::VectorXd> squared_
   return paired_;
 }
 
+namespace {
+
+// Sum of |a_i - sign b_i| over [begin, end): zero exactly when a_i = sign b_i
+// for every i, with finite entries (an infinity or a NaN gives a NaN).
+// Four running sums, which the compiler makes vector adds: a comparison of
+// doubles per entry would not vectorise (GCC 12).
+double AbsoluteDifference(const double* a, const double* b, double sign, int begin, int end) {
+  double s[4] = {0.0, 0.0, 0.0, 0.0};
+  int i = begin;
+  for (; i + 4 <= end; i += 4)
+    for (int k = 0; k < 4; ++k) s[k] += std::abs(a[i + k] - sign * b[i + k]);
+  for (; i < end; ++i) s[0] += std::abs(a[i] - sign * b[i]);
+  return (s[0] + s[1]) + (s[2] + s[3]);
+}
+
+}  // namespace
+
 bool PairedRows::DetectPairs(const MatrixRef& C, Eigen::Ref<Eigen::VectorXd> squared_norms) {
+  const int pairs = pairs_;  // a local bound: the stores to norms cannot change it, so the loops vectorise
   double* norms = squared_norms.data();
-  std::fill(norms, norms + pairs_, 0.0);
+  std::fill(norms, norms + pairs, 0.0);
   for (int j = 0; j < columns_; ++j) {
     const double* upper = C.col(j).data();
-    const double* lower = upper + pairs_;
+    const double* lower = upper + pairs;
     int first = 0;
-    while (first < pairs_ && upper[first] == 0.0) ++first;
-    for (int i = 0; i < first; ++i)
-      if (lower[i] != 0.0) return false;
-    // The first non-zero entry decides the column's kind, the rest must
-    // follow it: an exact comparison, so a NaN never pairs.
-    const bool opposite = first == pairs_ || lower[first] == -upper[first];
+    while (first < pairs && upper[first] == 0.0) ++first;
+    // Below the upper half's leading zeros the lower half is zero too; the
+    // first non-zero entry decides the column's kind, and the rest follow it
+    // exactly (a NaN or an infinity never pairs).
+    const bool opposite = first == pairs || lower[first] == -upper[first];
     const double sign = opposite ? -1.0 : 1.0;
-    int mismatches = 0;
-    for (int i = first; i < pairs_; ++i) {
-      mismatches += lower[i] != sign * upper[i];
-      norms[i] += upper[i] * upper[i];
-    }
-    if (mismatches != 0) return false;
+    if (AbsoluteDifference(lower, upper, 0.0, 0, first) + AbsoluteDifference(lower, upper, sign, first, pairs) != 0.0)
+      return false;
+    for (int i = first; i < pairs; ++i) norms[i] += upper[i] * upper[i];
     opposite_[static_cast<size_t>(j)] = opposite ? 1 : 0;
     first_[static_cast<size_t>(j)] = first;
   }

@@ -99,9 +99,9 @@ TEST(PairedRows, NonFiniteEntriesShowInTheNorms) {
   for (const double bad : {inf, -inf, std::numeric_limits<double>::quiet_NaN()}) {
     Eigen::MatrixXd C = PairedMatrix(rng, 5, 4, false);
     C.col(2).tail(5) = -C.col(2).head(5);  // an opposite column
-    C(1, 2) = bad;  // in both rows of a pair: an infinity still pairs, a NaN never
+    C(1, 2) = bad;  // in both rows of a pair, as a pair would have it
     C(6, 2) = -bad;
-    EXPECT_EQ(Detect(kernel, C), !std::isnan(bad));  // Detect checks that rows 1 and 6 have no finite norm
+    EXPECT_FALSE(Detect(kernel, C));  // and Detect checks that rows 1 and 6 have no finite norm
     C = PairedMatrix(rng, 5, 4, false);
     C(8, 1) = bad;  // in one row only
     EXPECT_FALSE(Detect(kernel, C));

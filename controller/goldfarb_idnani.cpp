@@ -444,12 +444,27 @@ void GoldfarbIdnani::FixedMultipliers(const QpView& qp) {
   // Stationarity G x + a = N u, read at a fixed variable v with normal
   // s_v e_v: u_v = s_v ((G x + a)_v - sum over active rows u_c (n_c)_v),
   // with G x + a in gradient_.
-  for (int b = 0; b < nb_; ++b) {
-    const int v = fixed_[static_cast<size_t>(b)];
-    double sum = gradient_[v];
-    for (int j = 0; j < q_; ++j) sum += u_[j] * qp.C(Row(active_[static_cast<size_t>(j)]), v);  // n_c = -C_r
-    u_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? sum : -sum;
+  auto sum = u_fixed_.head(nb_);
+  for (int b = 0; b < nb_; ++b) sum[b] = gradient_[fixed_[static_cast<size_t>(b)]];
+  AddActiveRowsAtFixed(qp, u_, sum);
+  SignByBoundSide(sum);
+}
+
+void GoldfarbIdnani::AddActiveRowsAtFixed(const QpView& qp, const Eigen::VectorXd& weights,
+                                          Eigen::Ref<Eigen::VectorXd> sum) const {
+  // sum_b += sum over active positions j of w_j C_{r_j, v_b} (minus w_j
+  // (n_c)_v, as n_c = -C_r), j in order. Row by row, so that the fixed
+  // variables' sums are independent chains, each added up in j's order.
+  for (int j = 0; j < q_; ++j) {
+    const double w = weights[j];
+    const int r = Row(active_[static_cast<size_t>(j)]);
+    for (int b = 0; b < nb_; ++b) sum[b] += w * qp.C(r, fixed_[static_cast<size_t>(b)]);
   }
+}
+
+void GoldfarbIdnani::SignByBoundSide(Eigen::Ref<Eigen::VectorXd> values) const {
+  for (int b = 0; b < nb_; ++b)
+    if (side_[static_cast<size_t>(fixed_[static_cast<size_t>(b)])] > 0) values[b] = -values[b];
 }
 
 // ---------------------------------------------------------------------------
@@ -525,8 +540,8 @@ int GoldfarbIdnani::MostViolated(const QpView& qp) const {
   // first of them (bounds before rows, in the factors' order) on a tie.
   int p = -1;
   double worst = 0.0;
-  auto consider = [&](int c, double s) {
-    if (!is_active_[static_cast<size_t>(c)] && s < threshold_[c] && s < worst) {
+  auto consider = [&](int c, double s) {  // most constraints fail the first test
+    if (s < threshold_[c] && s < worst && !is_active_[static_cast<size_t>(c)]) {
       worst = s;
       p = c;
     }
@@ -603,23 +618,35 @@ void GoldfarbIdnani::FixedDualDirection(const QpView& qp, int p) {
   // columns over every variable, which vectorises: the cheaper of the two.
   auto gz = g_times_z_.head(n_);
   if (2 * nb_ < n_) {
-    for (int b = 0; b < nb_; ++b) {
-      const int v = fixed_[static_cast<size_t>(b)];
-      const auto g_v = qp.H.col(v);  // G's row v
-      double sum = 0.0;
-      for (int i = 0; i < nf_; ++i) sum += g_v[free_[static_cast<size_t>(i)]] * z_[i];
-      gz[v] = sum;
+    // Each fixed v's sum over i in order; free variable by free variable,
+    // so that the sums are independent chains.
+    for (int b = 0; b < nb_; ++b) gz[fixed_[static_cast<size_t>(b)]] = 0.0;
+    for (int i = 0; i < nf_; ++i) {
+      const auto g_f = qp.H.row(free_[static_cast<size_t>(i)]);  // G's column f, read across
+      const double z = z_[i];
+      for (int b = 0; b < nb_; ++b) {
+        const int v = fixed_[static_cast<size_t>(b)];
+        gz[v] += g_f[v] * z;
+      }
     }
   } else {
+    // Four columns a pass (gz loaded and stored once for four), each entry
+    // still summed in the column order of one axpy after another.
     gz.setZero();
-    for (int i = 0; i < nf_; ++i) gz += z_[i] * qp.H.col(free_[static_cast<size_t>(i)]);
+    const auto column = [&](int i) { return qp.H.col(free_[static_cast<size_t>(i)]); };
+    int i = 0;
+    for (; i + 4 <= nf_; i += 4)
+      gz = (((gz + z_[i] * column(i)) + z_[i + 1] * column(i + 1)) + z_[i + 2] * column(i + 2)) +
+           z_[i + 3] * column(i + 3);
+    for (; i < nf_; ++i) gz += z_[i] * column(i);
   }
+  auto sum = r_fixed_.head(nb_);
   for (int b = 0; b < nb_; ++b) {
     const int v = fixed_[static_cast<size_t>(b)];
-    double sum = NormalOn(qp, p, v) - gz[v];
-    for (int j = 0; j < q_; ++j) sum += r_[j] * qp.C(Row(active_[static_cast<size_t>(j)]), v);
-    r_fixed_[b] = side_[static_cast<size_t>(v)] < 0 ? sum : -sum;
+    sum[b] = NormalOn(qp, p, v) - gz[v];
   }
+  AddActiveRowsAtFixed(qp, r_, sum);
+  SignByBoundSide(sum);
 }
 
 GoldfarbIdnani::Blocking GoldfarbIdnani::PartialStep() const {

@@ -141,6 +141,10 @@ class GoldfarbIdnani {
   // Equality-constrained minimum on the current active set, and its multipliers.
   void MinimumOnActiveSet(const QpView& qp);
   void FixedMultipliers(const QpView& qp);  // u of the fixed bounds, from stationarity at x
+  // sum_b -= sum over active rows c of weights_j (n_c)_v at each fixed
+  // variable v = fixed_[b]; and values_b *= s_v, the sign of v's bound.
+  void AddActiveRowsAtFixed(const QpView& qp, const Eigen::VectorXd& weights, Eigen::Ref<Eigen::VectorXd> sum) const;
+  void SignByBoundSide(Eigen::Ref<Eigen::VectorXd> values) const;
   void FreeMinimum(const QpView& qp);       // x_base_: the minimum with only the fixed bounds active
 
   // The factors (goldfarb_idnani_factors.cpp).

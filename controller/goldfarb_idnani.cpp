@@ -45,6 +45,7 @@ GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOp
       threshold_(2 * max_variables + max_rows),
       g_times_z_(max_variables),
       gradient_(max_variables),
+      x_previous_(max_variables),
       gradient_free_(max_variables),
       equality_rhs_(max_variables),
       reduced_gradient_(max_variables),
@@ -193,6 +194,7 @@ void GoldfarbIdnani::RefineOnActiveSet(const QpView& qp) {
   auto gradient = gradient_.head(n_);
   gradient.noalias() = qp.H * x_.head(n_);
   gradient += qp.g;
+  gradient_of_previous_ = false;  // x_previous_ is not this x
   auto r_d = gradient_free_.head(nf_);
   for (int i = 0; i < nf_; ++i) {
     const int v = free_[static_cast<size_t>(i)];
@@ -224,6 +226,7 @@ bool GoldfarbIdnani::KeepsPromise(const QpView& qp, const QpSolution& out) {
   // whose row part only the active rows carry; feasibility and the
   // multipliers' signs hold by construction.
   auto residual = gradient_.head(n_);
+  gradient_of_previous_ = false;  // it holds the residual now
   residual = out.hz.head(n_) + qp.g - out.lambda_lower.head(n_) + out.lambda_upper.head(n_);
   for (int j = 0; j < q_; ++j) {
     const int r = Row(active_[static_cast<size_t>(j)]);
@@ -246,6 +249,7 @@ QpStatus GoldfarbIdnani::Start(const QpView& qp, QpSolution* out, const int* gue
   freed_ = 0;
   moved_ = 0;
   j_formed_ = false;
+  gradient_of_previous_ = false;
   out->iterations = 0;
   out->active_count = 0;
   const bool sizes_fit = n_ >= 1 && n_ <= max_n_ && m_ <= max_m_ && qp.H.rows() == n_ && qp.H.cols() == n_ &&
@@ -426,18 +430,38 @@ void GoldfarbIdnani::MinimumOnActiveSet(const QpView& qp) {
     auto dx = free_solution_.head(nf_);
     dx.noalias() = J1 * w;
     for (int i = 0; i < nf_; ++i) x_[free_[static_cast<size_t>(i)]] += dx[i];
-    gradient.noalias() = qp.H * x_.head(n_);
-    gradient += qp.g;
+    UpdateGradient(qp);
     auto gradient_free = gradient_free_.head(nf_);
     for (int i = 0; i < nf_; ++i) gradient_free[i] = gradient[free_[static_cast<size_t>(i)]];
     auto u = u_.head(q_);
     u.noalias() = J1.transpose() * gradient_free;
     R.solveInPlace(u);
   } else {
-    gradient.noalias() = qp.H * x_.head(n_);
-    gradient += qp.g;
+    UpdateGradient(qp);
   }
   FixedMultipliers(qp);
+}
+
+void GoldfarbIdnani::UpdateGradient(const QpView& qp) {
+  // G x + a in full on the warm start's first round; then updated by the
+  // columns of the variables that moved since the last (the free ones, and
+  // any moved to its other bound), most of the work saved when most
+  // variables stay fixed.
+  auto gradient = gradient_.head(n_);
+  const auto x = x_.head(n_);
+  auto previous = x_previous_.head(n_);
+  int moved = 0;
+  if (gradient_of_previous_)
+    for (int v = 0; v < n_; ++v) moved += x[v] != previous[v];
+  if (!gradient_of_previous_ || 2 * moved > n_) {
+    gradient.noalias() = qp.H * x;
+    gradient += qp.g;
+  } else {
+    for (int v = 0; v < n_; ++v)
+      if (x[v] != previous[v]) gradient += (x[v] - previous[v]) * qp.H.col(v);
+  }
+  previous = x;
+  gradient_of_previous_ = true;
 }
 
 void GoldfarbIdnani::FixedMultipliers(const QpView& qp) {

@@ -140,6 +140,7 @@ class GoldfarbIdnani {
 
   // Equality-constrained minimum on the current active set, and its multipliers.
   void MinimumOnActiveSet(const QpView& qp);
+  void UpdateGradient(const QpView& qp);    // gradient_ = G x + a, from the last round's where it pays
   void FixedMultipliers(const QpView& qp);  // u of the fixed bounds, from stationarity at x
   // sum_b -= sum over active rows c of weights_j (n_c)_v at each fixed
   // variable v = fixed_[b]; and values_b *= s_v, the sign of v's bound.
@@ -184,6 +185,8 @@ class GoldfarbIdnani {
   Eigen::VectorXd threshold_;  // per constraint: the normalised slack below which it is violated
   Eigen::VectorXd g_times_z_;  // G z, read at the fixed variables
   Eigen::VectorXd gradient_;   // G x + a (and the answer's stationarity residual)
+  Eigen::VectorXd x_previous_;  // the x of gradient_ in the warm start's rounds
+  bool gradient_of_previous_ = false;  // whether gradient_ = G x_previous_ + a
   Eigen::VectorXd gradient_free_;     // G x + a on the free variables
   Eigen::VectorXd equality_rhs_;      // w of the equality solve on the active set
   Eigen::VectorXd reduced_gradient_;  // a_F + G_FB x_B

@@ -4,7 +4,8 @@
 //                   [--duration S] [--out RUN_DIR] [--rt-priority N] [--cpu K] [--no-arm]
 // Exit status: 0 the run ended (duration, SIGINT or SIGTERM), 2 bad input,
 // 3 internal error, 4 the handshake refused to arm (or no board answered),
-// 5 the board went silent during the run.
+// 5 the board went silent during the run, 3 also when the socket cannot be
+// waited on (after a zero command and DISARM, with complete logs).
 
 #include <pthread.h>
 #include <signal.h>
@@ -12,6 +13,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <limits>
@@ -221,7 +223,8 @@ int RunController(const Args& a) {
         {"tripped_frames", c.tripped_frames}}},
       {"link_counters",
        {{"datagrams", l.datagrams}, {"accepted", l.accepted}, {"wrong_source", l.wrong_source},
-        {"rejected", l.rejected_total()}, {"frames_skipped", l.frames_skipped}, {"send_failures", l.send_failures}}},
+        {"rejected", l.rejected_total()}, {"frames_skipped", l.frames_skipped}, {"send_failures", l.send_failures},
+        {"wait_error", l.wait_error}}},
       {"ring", {{"capacity", ring.capacity()}, {"dropped", ring.dropped()}}},
       {"controller_counters",
        {{"fallbacks_to_shifted_plan", controller.counters().fallbacks_to_shifted_plan},
@@ -241,6 +244,11 @@ int RunController(const Args& a) {
   });
   fmt::print(stderr, "nmpc-controller: {} frames, {} commands, {} deadline misses, {} records dropped -> {}\n",
              c.frames, c.commands, deadline.late_commands + deadline.slow_commands, ring.dropped(), r.out_dir);
+  if (end == nmpc::LoopEnd::kLinkClosed) {
+    fmt::print(stderr, "nmpc-controller: cannot wait on the UDP socket ({}); zero command and DISARM sent, logs complete\n",
+               std::strerror(l.wait_error));
+    return nmpc::kExitInternalError;
+  }
   if (end == nmpc::LoopEnd::kBoardSilent) {
     fmt::print(stderr,
                "nmpc-controller: the board went silent: no frame for {} s (the last was seq {}); zero command and "
@@ -259,7 +267,8 @@ int main(int argc, char** argv) {
       "HELLO, check BOARD_INFO against the parameter file, ARM, then one COMMAND for every SENSOR_FRAME;\n"
       "SIGINT or SIGTERM: a zero COMMAND, DISARM, logs flushed, exit 0.\n"
       "Exit status: 0 the run ended, 2 bad input, 3 internal error, 4 refused to arm (mismatch, or no\n"
-      "board answered), 5 the board went silent during the run (logs complete)."};
+      "board answered), 5 the board went silent during the run (logs complete); 3 also when the socket\n"
+      "cannot be waited on (after a zero COMMAND and DISARM, logs complete)."};
   Args a;
   app.add_option("--device", a.device, "The board, udp://HOST:PORT")->required();
   app.add_option("--parameters", a.parameters, "Parameter file (docs/parameters.md): the model, the encoders")

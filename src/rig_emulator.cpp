@@ -3,7 +3,11 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <ctime>
+#include <stdexcept>
+
+#include <fmt/format.h>
 
 #include "plant/lumped_constants.hpp"
 #include "src/run_scenario.hpp"
@@ -232,7 +236,11 @@ RigEmulatorReport RigEmulator::Run(const std::atomic<bool>& stop) {
     double now = MonotonicSeconds();
     if (now < next) {
       // Datagrams until shortly before the deadline, then an absolute sleep.
-      const UdpSocket::Wait w = socket_.WaitReadable(next - options_.spin_margin_s);
+      const UdpSocket::Wait w = socket_.WaitReadable(next - options_.spin_margin_s, &stop);
+      if (w == UdpSocket::Wait::kError) {
+        throw std::runtime_error(
+            fmt::format("cannot wait on the UDP socket: {}", std::strerror(socket_.error())));
+      }
       if (w != UdpSocket::Wait::kTimeout) {
         ReadSocket(MonotonicSeconds());
         continue;

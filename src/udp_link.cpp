@@ -53,12 +53,13 @@ bool UdpDeviceLink::Drain(wire::Message& out) {
 ReceiveResult UdpDeviceLink::Receive(wire::Message& out, double deadline_s) {
   for (;;) {
     if (Drain(out)) return ReceiveResult::kMessage;
-    switch (socket_.WaitReadable(deadline_s)) {
+    switch (socket_.WaitReadable(deadline_s, interrupted_)) {
       case UdpSocket::Wait::kReadable: break;
       case UdpSocket::Wait::kTimeout: return ReceiveResult::kTimeout;
-      case UdpSocket::Wait::kInterrupted:
-        if (interrupted_ != nullptr && interrupted_->load(std::memory_order_relaxed)) return ReceiveResult::kTimeout;
-        break;
+      case UdpSocket::Wait::kInterrupted: return ReceiveResult::kTimeout;
+      case UdpSocket::Wait::kError:
+        counters_.wait_error = socket_.error();
+        return ReceiveResult::kClosed;
     }
   }
 }

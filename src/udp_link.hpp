@@ -24,13 +24,15 @@ struct UdpLinkCounters {
   std::array<std::uint64_t, wire::kDecodeStatusCount> rejected{};  // by DecodeStatus
   std::uint64_t frames_skipped = 0;  // older frames behind a newer one in the socket
   std::uint64_t send_failures = 0;
+  int wait_error = 0;  // errno when the socket could not be waited on (the link closed)
   std::uint64_t rejected_total() const;
 };
 
 class UdpDeviceLink final : public DeviceLink {
  public:
   // `interrupted` (optional): a signal that sets it ends a wait early, as a
-  // timeout; otherwise interrupted waits go on.
+  // timeout; otherwise interrupted waits go on. A socket that cannot be
+  // waited on closes the link (counters().wait_error says why).
   UdpDeviceLink(Endpoint board, Endpoint local = {0, 0}, const std::atomic<bool>* interrupted = nullptr);
 
   double Now() override { return MonotonicSeconds(); }

@@ -107,18 +107,33 @@ std::optional<std::size_t> UdpSocket::ReceiveFrom(std::span<std::uint8_t> buffer
   }
 }
 
-UdpSocket::Wait UdpSocket::WaitReadable(double deadline_s) {
-  const double remaining = deadline_s - MonotonicSeconds();
-  if (remaining <= 0.0) return Wait::kTimeout;
-  timespec ts{};
-  const double whole = std::floor(std::min(remaining, 1e6));
-  ts.tv_sec = static_cast<time_t>(whole);
-  ts.tv_nsec = static_cast<long>((std::min(remaining, 1e6) - whole) * 1e9);
-  pollfd p{fd_, POLLIN, 0};
-  const int r = ::ppoll(&p, 1, &ts, nullptr);
-  if (r > 0) return Wait::kReadable;
-  if (r < 0 && errno == EINTR) return Wait::kInterrupted;
-  return r == 0 ? Wait::kTimeout : Wait::kReadable;
+UdpSocket::Wait UdpSocket::WaitReadable(double deadline_s, const std::atomic<bool>* interrupted) {
+  for (;;) {
+    const double remaining = deadline_s - MonotonicSeconds();
+    if (remaining <= 0.0) return Wait::kTimeout;
+    timespec ts{};
+    const double capped = std::min(remaining, 1e6);
+    const double whole = std::floor(capped);
+    ts.tv_sec = static_cast<time_t>(whole);
+    ts.tv_nsec = static_cast<long>((capped - whole) * 1e9);
+    pollfd p{fd_, POLLIN, 0};
+    const int r = ::ppoll(&p, 1, &ts, nullptr);
+    if (r == 0) return Wait::kTimeout;
+    if (r > 0) {
+      // POLLERR is an earlier send's ICMP error, which the next receive
+      // takes and skips; POLLNVAL is a descriptor that is not open.
+      if ((p.revents & POLLNVAL) != 0) {
+        error_ = EBADF;
+        return Wait::kError;
+      }
+      return Wait::kReadable;
+    }
+    if (errno != EINTR) {
+      error_ = errno;
+      return Wait::kError;
+    }
+    if (interrupted != nullptr && interrupted->load(std::memory_order_relaxed)) return Wait::kInterrupted;
+  }
 }
 
 }  // namespace nmpc

@@ -15,23 +15,17 @@
 namespace nmpc {
 namespace {
 
-timespec ToTimespec(double t) {
-  timespec ts{};
-  const double whole = std::floor(t);
-  ts.tv_sec = static_cast<time_t>(whole);
-  ts.tv_nsec = static_cast<long>((t - whole) * 1e9);
-  if (ts.tv_nsec >= 1000000000L) {
-    ts.tv_sec += 1;
-    ts.tv_nsec -= 1000000000L;
+// Polls CLOCK_MONOTONIC until it reaches t (an absolute deadline); returns
+// the time it read last.
+double SpinUntil(double t) {
+  double now = MonotonicSeconds();
+  while (now < t) {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+    now = MonotonicSeconds();
   }
-  return ts;
-}
-
-// Sleeps until CLOCK_MONOTONIC reaches t (an absolute deadline).
-void SleepUntil(double t) {
-  const timespec ts = ToTimespec(t);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
+  return now;
 }
 
 template <class Q>
@@ -235,7 +229,8 @@ RigEmulatorReport RigEmulator::Run(const std::atomic<bool>& stop) {
     if (in != to_board_.end()) next = std::min(next, in->due);
     double now = MonotonicSeconds();
     if (now < next) {
-      // Datagrams until shortly before the deadline, then an absolute sleep.
+      // Datagrams until spin_margin_s before the deadline, then the clock
+      // polled up to it: the sleep's wake-up latency falls in the margin.
       const UdpSocket::Wait w = socket_.WaitReadable(next - options_.spin_margin_s, &stop);
       if (w == UdpSocket::Wait::kError) {
         throw std::runtime_error(
@@ -245,8 +240,7 @@ RigEmulatorReport RigEmulator::Run(const std::atomic<bool>& stop) {
         ReadSocket(MonotonicSeconds());
         continue;
       }
-      SleepUntil(next);
-      now = MonotonicSeconds();
+      now = SpinUntil(next);
     }
     // One thing, the earliest; at equal times a datagram before the tick.
     if (out != to_controller_.end() && out->due == next && (in == to_board_.end() || out->due <= in->due)) {

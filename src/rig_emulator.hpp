@@ -1,8 +1,9 @@
 #pragma once
 // rig-emulator's core: the board in software on the wall clock. The plant
 // of a scenario runs in real time behind BoardModel (the encoders, the end
-// switches, BoardState), ticking at absolute deadlines (clock_nanosleep on
-// CLOCK_MONOTONIC): a SENSOR_FRAME every tick to the board's peer. Both
+// switches, BoardState), ticking at absolute deadlines on CLOCK_MONOTONIC
+// (a wait in ppoll, then a busy wait for the last spin_margin_s): a
+// SENSOR_FRAME every tick to the board's peer. Both
 // directions pass through the scenario's seeded link model (latency,
 // jitter, loss, duplication, reordering, corrupted bytes) before they
 // reach the socket or the board.
@@ -32,7 +33,10 @@ struct RigEmulatorOptions {
   double duration_s = 10.0;       // of the run, from the first ARMED tick
   double grace_s = 2.0;           // ticking on after the run for the controller to stop
   double idle_timeout_s = 30.0;   // no ARM this long after start: give up
-  double spin_margin_s = 300e-6;  // the last stretch before a deadline is a clock_nanosleep
+  // The last stretch before each deadline is a busy wait on the clock, so
+  // that a late wake-up from the sleep before it still meets the deadline;
+  // it costs at most spin_margin_s / sample_s of a core. 0: sleep only.
+  double spin_margin_s = 300e-6;
 };
 
 struct RigEmulatorReport {

@@ -1,7 +1,7 @@
 // rig-emulator: the board in software (docs/protocol.md): a scenario's
 // plant in real time behind the board protocol, for nmpc-controller.
 //   rig-emulator --scenario FILE [--port P] [--bind ADDR] [--out DIR] [--duration S]
-//                [--set KEY=VALUE ...] [--rt-priority N] [--cpu K]
+//                [--set KEY=VALUE ...] [--rt-priority N] [--cpu K] [--spin-margin-us U]
 // Prints "rig-emulator: listening on ADDR:PORT" on stdout once it listens.
 // Exit status: 0 the run ended (DISARM, the grace time, SIGINT/SIGTERM),
 // 1 no controller armed it within --idle-timeout, 2 bad input, 3 internal
@@ -40,6 +40,7 @@ struct Args {
   std::vector<std::string> sets;
   int rt_priority = 80;
   int cpu = -1;
+  double spin_margin_us = nmpc::RigEmulatorOptions{}.spin_margin_s * 1e6;
 };
 
 int RunEmulator(const Args& a) {
@@ -59,6 +60,7 @@ int RunEmulator(const Args& a) {
   o.bind.port = static_cast<std::uint16_t>(a.port);
   o.duration_s = a.duration_s > 0.0 ? a.duration_s : sc.duration_s;
   o.idle_timeout_s = a.idle_timeout_s;
+  o.spin_margin_s = a.spin_margin_us * 1e-6;
   const std::string out = a.out.empty() ? (std::filesystem::path("runs") / (sc.name + "-emulator")).string() : a.out;
   std::filesystem::create_directories(out);
 
@@ -134,6 +136,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 99))
       ->capture_default_str();
   app.add_option("--cpu", a.cpu, "CPU to pin to (default: none)")->check(CLI::NonNegativeNumber);
+  app.add_option("--spin-margin-us", a.spin_margin_us,
+                 "Busy-wait this long before each deadline instead of sleeping (at most this over the period of "
+                 "a core); 0 sleeps only")
+      ->check(CLI::Range(0.0, 5000.0))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

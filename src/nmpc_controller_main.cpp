@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -153,12 +154,23 @@ int RunController(const Args& a) {
   // normal policy, and with the stop signals blocked, so that they reach
   // the real-time thread's wait.
   Writer writer(ring, csv, points);
+  if (std::isfinite(lo.duration_s)) {
+    // Room for every frame of the run and of the handshake and stop, so
+    // that the writer's vector does not grow (and reallocate) mid-run.
+    writer.records.reserve(static_cast<std::size_t>(lo.duration_s / sample_s) + 1024);
+  }
   sigset_t block, old;
   sigemptyset(&block);
   sigaddset(&block, SIGINT);
   sigaddset(&block, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &block, &old);
-  std::thread writer_thread([&] { writer.Run(); });
+  // Off the control thread's CPU, so that its file writes and allocations
+  // never hold that CPU in the kernel when a frame arrives.
+  std::thread writer_thread([&] {
+    const std::string w = nmpc::AvoidCpu(a.cpu);
+    if (!w.empty()) fmt::print(stderr, "nmpc-controller: warning: the log writer: {}\n", w);
+    writer.Run();
+  });
   pthread_sigmask(SIG_SETMASK, &old, nullptr);
 
   for (const std::string& w : {nmpc::LockAndPrefaultMemory(), nmpc::UseFifoScheduling(a.rt_priority),

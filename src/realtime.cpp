@@ -52,4 +52,16 @@ std::string PinToCpu(int cpu) {
   return "";
 }
 
+std::string AvoidCpu(int cpu) {
+  if (cpu < 0) return "";
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (pthread_getaffinity_np(pthread_self(), sizeof set, &set) != 0 || cpu >= CPU_SETSIZE) return "";
+  CPU_CLR(cpu, &set);
+  if (CPU_COUNT(&set) == 0) return "";
+  const int err = pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+  if (err != 0) return fmt::format("cannot keep off CPU {} ({}): running on any CPU", cpu, std::strerror(err));
+  return "";
+}
+
 }  // namespace nmpc

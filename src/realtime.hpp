@@ -15,5 +15,8 @@ std::string LockAndPrefaultMemory(std::size_t stack_bytes = 256 * 1024);
 std::string UseFifoScheduling(int priority);
 // The calling thread pinned to `cpu`; negative leaves it alone.
 std::string PinToCpu(int cpu);
+// The calling thread kept off `cpu` (the real-time thread's): every other
+// CPU it may use now. Negative, or no other CPU, leaves it alone.
+std::string AvoidCpu(int cpu);
 
 }  // namespace nmpc

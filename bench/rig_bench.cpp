@@ -1,20 +1,28 @@
 // The rig path's two figures (README, "Benchmarks"):
 //   rig_bench roundtrip [N]   loopback UDP round trip of a COMMAND-sized
 //                             datagram, echoed by a thread on the other core
-//   rig_bench run [SECONDS]   rig-emulator (core 0) and nmpc-controller
+//   rig_bench run [SECONDS [PROGRAM_DIR]]
+//                             rig-emulator (core 0) and nmpc-controller
 //                             (core 1) on tip_disturbance for SECONDS of real
 //                             time: frame-to-command latency against the
 //                             control step's own solve time, misses, and the
-//                             emulator's tick lateness
-// Each prints median, 99th percentile and max.
+//                             emulator's tick lateness; the programs of this
+//                             build, or those in PROGRAM_DIR (to compare two
+//                             builds in one window)
+//   rig_bench floor [SECONDS] the machine's own floor: a bare loop of 25 ms
+//                             absolute clock_nanosleeps at SCHED_FIFO 80 on
+//                             core 1, memory locked, and its wake-up lateness
+// Each prints median, 99th percentile and max, and the load average.
 
 #include <pthread.h>
 #include <sched.h>
+#include <sys/mman.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -43,6 +51,40 @@ void Report(const char* what, std::vector<double> us) {
   fmt::print("{:<44} median {:8.1f} us   p99 {:8.1f} us   max {:8.1f} us   (n = {})\n", what,
              nmpc::Percentile(us, 0.5), nmpc::Percentile(us, 0.99), *std::max_element(us.begin(), us.end()),
              us.size());
+}
+
+void PrintLoadAverage() {
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) == 3) fmt::print("load average {:.2f} {:.2f} {:.2f}\n", load[0], load[1], load[2]);
+}
+
+int Floor(double seconds) {
+  sched_param p{};
+  p.sched_priority = 80;
+  if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) != 0) fmt::print(stderr, "warning: no SCHED_FIFO\n");
+  Pin(1);
+  mlockall(MCL_CURRENT | MCL_FUTURE);
+  const long period_ns = 25'000'000;
+  const auto n = static_cast<size_t>(seconds * 1e9 / static_cast<double>(period_ns));
+  std::vector<double> late;
+  late.reserve(n);
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  for (size_t i = 0; i < n; ++i) {
+    t.tv_nsec += period_ns;
+    while (t.tv_nsec >= 1'000'000'000) {
+      t.tv_nsec -= 1'000'000'000;
+      ++t.tv_sec;
+    }
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) != 0) {
+    }
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    late.push_back(static_cast<double>(now.tv_sec - t.tv_sec) * 1e6 + static_cast<double>(now.tv_nsec - t.tv_nsec) / 1e3);
+  }
+  PrintLoadAverage();
+  Report("bare loop: 25 ms absolute sleep, FIFO 80, core 1", late);
+  return 0;
 }
 
 int RoundTrip(int n) {
@@ -74,8 +116,8 @@ int RoundTrip(int n) {
   return 0;
 }
 
-int Run(double seconds) {
-  const std::string bin = NMPC_PROGRAM_DIR, src = NMPC_SOURCE_DIR;
+int Run(double seconds, const std::string& bin) {
+  const std::string src = NMPC_SOURCE_DIR;
   const std::string dir = (std::filesystem::temp_directory_path() / fmt::format("rig-bench-{}", getpid())).string();
   std::filesystem::create_directories(dir);
   // The shipped scenario, re-arming after a trip (a stall of this machine
@@ -95,8 +137,9 @@ int Run(double seconds) {
       "--parameters {4}/scenarios/params/rig.yaml --config {1} --duration {3} --cpu 1 --no-figures --out {2}/run "
       "2> {2}/controller.log; wait",
       bin, scenario, dir, seconds, src);
-  fmt::print("running {} s of tip_disturbance over loopback (emulator on core 0, controller on core 1)...\n",
-             seconds);
+  fmt::print("running {} s of tip_disturbance over loopback (emulator on core 0, controller on core 1), {}...\n",
+             seconds, bin);
+  PrintLoadAverage();
   std::fflush(stdout);
   if (std::system(cmd.c_str()) != 0 || !std::filesystem::exists(dir + "/run/frames.csv")) {
     fmt::print(stderr, "the run failed; logs in {}\n", dir);
@@ -142,7 +185,8 @@ int Run(double seconds) {
 int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "";
   if (mode == "roundtrip") return RoundTrip(argc > 2 ? std::atoi(argv[2]) : 20000);
-  if (mode == "run") return Run(argc > 2 ? std::atof(argv[2]) : 60.0);
-  fmt::print(stderr, "usage: rig_bench roundtrip [N] | run [SECONDS]\n");
+  if (mode == "run") return Run(argc > 2 ? std::atof(argv[2]) : 60.0, argc > 3 ? argv[3] : NMPC_PROGRAM_DIR);
+  if (mode == "floor") return Floor(argc > 2 ? std::atof(argv[2]) : 20.0);
+  fmt::print(stderr, "usage: rig_bench roundtrip [N] | run [SECONDS [PROGRAM_DIR]] | floor [SECONDS]\n");
   return 2;
 }

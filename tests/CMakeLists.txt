@@ -51,6 +51,7 @@ nmpc_add_test(controller_loop_test SOURCES src/controller_loop_test.cpp src/allo
 nmpc_add_test(sim_link_test SOURCES src/sim_link_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(wire_protocol_test SOURCES src/wire_protocol_test.cpp src/allocation_counter.cpp LIBS wire LABELS unit)
 nmpc_add_test(udp_socket_test SOURCES src/udp_socket_test.cpp LIBS testbench_core LABELS udp)
+nmpc_add_test(udp_link_test SOURCES src/udp_link_test.cpp LIBS testbench_core LABELS udp)
 nmpc_add_test(board_state_test SOURCES src/board_state_test.cpp src/allocation_counter.cpp LIBS board_state LABELS unit)
 # Writes tests/fuzz/corpus/wire_decode (the decoder fuzzer's seeds; scripts/fuzz.sh).
 add_executable(write_wire_corpus fuzz/write_wire_corpus.cpp)

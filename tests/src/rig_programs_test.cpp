@@ -1,7 +1,8 @@
 // nmpc-controller and rig-emulator as programs, over loopback in real
 // time (label hil): the handshake's refusal, SIGTERM's zero command and
-// DISARM on the wire, a killed emulator, and a flood of garbage during a
-// live run. The fake board here is built from docs/protocol.md with the
+// DISARM on the wire, a killed emulator, a flood of garbage during a live
+// run, and the board's handling of what its link model duplicates,
+// reorders and corrupts and of commands from another port. The fake board here is built from docs/protocol.md with the
 // codec only; the checks are what goes over the wire and what the
 // programs' own logs count.
 
@@ -16,6 +17,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <regex>
 #include <string>
@@ -148,6 +150,156 @@ class FakeBoard {
  private:
   UdpSocket socket_;
 };
+
+// A controller made of a socket and the codec, against rig-emulator:
+// HELLO and ARM, repeated until the board answers and reports ARMED (so
+// that a link model that corrupts or drops them is ridden out), then a
+// COMMAND for every frame, with a PWM of its own for each, kept by the
+// COMMAND's seq. A second socket, `other`, may send too.
+class FakeController {
+ public:
+  FakeController() : socket_({0x7F000001u, 0}) {}
+  void set_board_port(std::uint16_t port) { board_ = {0x7F000001u, port}; }
+  void Send(const wire::Message& m) {
+    wire::DatagramBuffer b{};
+    const std::size_t n = wire::Encode(m, b);
+    socket_.SendTo({b.data(), n}, board_);
+  }
+  // Runs for `seconds`; each frame's COMMAND (and, when `foreign` is set, a
+  // newer COMMAND from `other` with PWM kForeignPwm) goes out at once.
+  void Run(double seconds, UdpSocket* foreign = nullptr) {
+    const double end = MonotonicSeconds() + seconds;
+    double next_try = 0.0;
+    while (MonotonicSeconds() < end) {
+      if (!armed && MonotonicSeconds() >= next_try) {
+        Send({seq_++, have_info ? wire::Payload{wire::Arm{}} : wire::Payload{wire::Hello{wire::kVersion, 25000}}});
+        next_try = MonotonicSeconds() + 0.1;
+      }
+      socket_.WaitReadable(std::min(end, armed ? end : next_try));
+      wire::DatagramBuffer b{};
+      Endpoint from;
+      while (const auto n = socket_.ReceiveFrom(b, from)) {
+        wire::Message m;
+        if (wire::Decode({b.data(), *n}, m) != wire::DecodeStatus::kOk) continue;
+        if (std::holds_alternative<wire::BoardInfo>(m.payload)) have_info = true;
+        const auto* f = std::get_if<wire::SensorFrame>(&m.payload);
+        if (f == nullptr) continue;
+        frames.push_back(*f);
+        armed = armed || (f->status & wire::kStatusArmed) != 0;
+        if ((f->status & wire::kStatusArmed) == 0) continue;
+        const std::int32_t pwm = 100 + static_cast<std::int32_t>(commands % 500);
+        pwm_by_seq[seq_] = pwm;
+        Send({seq_++, wire::Command{m.seq, pwm}});
+        ++commands;
+        if (foreign != nullptr) {
+          wire::DatagramBuffer fb{};
+          const std::size_t k = wire::Encode({seq_ + 1000000u, wire::Command{m.seq, kForeignPwm}}, fb);
+          foreign->SendTo({fb.data(), k}, board_);
+          ++foreign_commands;
+        }
+      }
+    }
+  }
+  // Silence past the watchdog (every held-back datagram delivered), then
+  // DISARM, five times over (a link model may corrupt some).
+  void Finish() {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    for (int i = 0; i < 5; ++i) {
+      Send({seq_++, wire::Disarm{}});
+      std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    }
+  }
+  static constexpr std::int32_t kForeignPwm = -7777;
+  std::vector<wire::SensorFrame> frames;
+  std::map<std::uint32_t, std::int32_t> pwm_by_seq;
+  long commands = 0, foreign_commands = 0;
+  bool have_info = false, armed = false;
+
+ private:
+  UdpSocket socket_;
+  Endpoint board_{0x7F000001u, 0};
+  std::uint32_t seq_ = 1;
+};
+
+// rig-emulator on tip_disturbance with `sets` (link impairments), driven by
+// a FakeController for 1.5 s; returns its emulator.json.
+nlohmann::json RunEmulatorAgainst(const std::string& name, const std::vector<std::string>& sets,
+                                  FakeController& controller, UdpSocket* foreign = nullptr) {
+  const fs::path dir = Scratch(name);
+  std::vector<std::string> argv = {kBin + "/rig-emulator", "--scenario", "scenarios/tip_disturbance.yaml", "--port",
+                                   "0", "--out", (dir / "emulator").string(), "--duration", "30", "--rt-priority", "0"};
+  for (const std::string& s : sets) {
+    argv.push_back("--set");
+    argv.push_back(s);
+  }
+  const Child e = Start(argv, dir / "emulator.log");
+  const std::string port = AwaitInLog(e, "listening on 127\\.0\\.0\\.1:([0-9]+)", 5.0);
+  EXPECT_FALSE(port.empty()) << Slurp(e.log);
+  if (port.empty()) return {};
+  controller.set_board_port(static_cast<std::uint16_t>(std::stoi(port)));
+  controller.Run(1.5, foreign);
+  controller.Finish();
+  EXPECT_EQ(Wait(e, 10.0), 0) << Slurp(e.log);
+  return nlohmann::json::parse(std::ifstream(dir / "emulator" / "emulator.json"));
+}
+
+// What the frames say the board applied: the COMMAND in force never goes
+// back to an older one, and its PWM is the one that COMMAND carried.
+void ExpectAppliedInOrderAsSent(const FakeController& c) {
+  std::uint32_t last = 0;
+  long applied_frames = 0;
+  for (const wire::SensorFrame& f : c.frames) {
+    if ((f.status & wire::kStatusArmed) == 0) continue;  // no command in force
+    EXPECT_GE(f.applied_command_seq, last);
+    last = std::max(last, f.applied_command_seq);
+    if (f.applied_command_seq == 0) continue;
+    const auto it = c.pwm_by_seq.find(f.applied_command_seq);
+    ASSERT_NE(it, c.pwm_by_seq.end()) << f.applied_command_seq;
+    EXPECT_EQ(f.pwm_applied, it->second);
+    ++applied_frames;
+  }
+  EXPECT_GT(applied_frames, 20);
+}
+
+TEST(RigEmulator, DuplicatedAndReorderedCommandsAreAppliedOnceAndNeverOutOfOrder) {
+  FakeController c;
+  const nlohmann::json emu = RunEmulatorAgainst(
+      "dup-reorder",
+      {"link.downlink.duplicate_probability=1", "link.downlink.reorder_probability=0.3",
+       "link.downlink.reorder_delay_s=0.06"},
+      c);
+  ASSERT_FALSE(emu.is_null());
+  ExpectAppliedInOrderAsSent(c);
+  EXPECT_GT(emu["link"]["held_back"].get<long>(), 0) << emu.dump(2);
+  EXPECT_GE(emu["link"]["duplicated"].get<long>(), c.commands);
+  // Every command reached the board twice: at most one copy applied, the
+  // other (and any overtaken original) dropped as stale.
+  EXPECT_LE(emu["board"]["applied"].get<long>(), c.commands + 1) << emu.dump(2);  // + the ARM
+  EXPECT_GE(emu["board"]["stale"].get<long>(), c.commands) << emu.dump(2);
+  EXPECT_EQ(emu["board"]["rejected"].get<long>(), 0);
+}
+
+TEST(RigEmulator, CorruptedDatagramsAreRejectedAndCounted) {
+  FakeController c;
+  const nlohmann::json emu = RunEmulatorAgainst("corrupt", {"link.downlink.corrupt_probability=0.1"}, c);
+  ASSERT_FALSE(emu.is_null());
+  ExpectAppliedInOrderAsSent(c);
+  EXPECT_GT(emu["link"]["corrupted"].get<long>(), 0) << emu.dump(2);
+  // Each datagram with a flipped bit, and only those, rejected.
+  EXPECT_EQ(emu["board"]["rejected"].get<long>(), emu["link"]["corrupted"].get<long>()) << emu.dump(2);
+  EXPECT_GT(emu["board"]["applied"].get<long>(), 20);
+}
+
+TEST(RigEmulator, CommandsFromAnotherSourcePortAreIgnored) {
+  FakeController c;
+  UdpSocket other({0x7F000001u, 0});
+  const nlohmann::json emu = RunEmulatorAgainst("foreign", {}, c, &other);
+  ASSERT_FALSE(emu.is_null());
+  ExpectAppliedInOrderAsSent(c);  // every PWM in force is the peer's
+  for (const wire::SensorFrame& f : c.frames) EXPECT_NE(f.pwm_applied, FakeController::kForeignPwm);
+  EXPECT_GT(c.foreign_commands, 20);
+  EXPECT_EQ(emu["board"]["wrong_source"].get<long>(), c.foreign_commands) << emu.dump(2);
+}
 
 TEST(RigPrograms, TheControllerRefusesABoardWhoseEncoderDisagrees) {
   const fs::path dir = Scratch("refused");

@@ -108,7 +108,7 @@ fs::path TemporaryBeside(const fs::path& target) {
 
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
                        const RunExtras& extras) {
-  if (sc.transport == Transport::kUdp) return RunScenarioOverUdp(sc, out_dir, extras);
+  if (sc.transport == Transport::kUdp) return RunScenarioOverUdp(sc, out_dir, extras, progress);
   NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
   std::unique_ptr<Plant> plant = MakeScenarioPlant(sc);
   plant->Reset(sc.initial_state);

@@ -7,10 +7,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <fstream>
 #include <random>
 #include <thread>
@@ -56,8 +60,9 @@ pid_t Spawn(std::vector<std::string> argv, const fs::path& log, int stdout_fd) {
 }
 
 // The exit status, waiting at most `timeout_s`; then SIGTERM, and SIGKILL
-// a second later. -1 when it had to be killed.
-int WaitFor(pid_t pid, double timeout_s) {
+// a second later. -1 when it had to be killed. `every_poll` (optional)
+// runs at each 10 ms poll.
+int WaitFor(pid_t pid, double timeout_s, const std::function<void()>& every_poll = {}) {
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   int status = 0;
   bool termed = false;
@@ -75,6 +80,7 @@ int WaitFor(pid_t pid, double timeout_s) {
       waitpid(pid, &status, 0);
       return -1;
     }
+    if (every_poll) every_poll();
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   if (termed) return -1;
@@ -96,9 +102,59 @@ std::string ReadListeningLine(int fd, double timeout_s) {
   return line.substr(0, line.find('\n'));
 }
 
+// The board time of a frames.csv row (its second field), if the row has one.
+std::optional<std::uint64_t> BoardTimeOfRow(const std::string& row) {
+  const size_t a = row.find(',');
+  if (a == std::string::npos) return std::nullopt;
+  const char* begin = row.c_str() + a + 1;
+  char* end = nullptr;
+  const unsigned long long v = std::strtoull(begin, &end, 10);
+  if (end == begin || *end != ',') return std::nullopt;
+  return static_cast<std::uint64_t>(v);
+}
+
+// How far the controller's run has got, from the frames.csv it writes as it
+// goes (its writer thread flushes it; this reads only the file's first row
+// and its tail, never the controller's memory): board time from the first
+// row to the last complete one, over the duration.
+class RunProgress {
+ public:
+  RunProgress(fs::path frames_csv, double duration_s) : path_(std::move(frames_csv)), duration_s_(duration_s) {}
+  std::optional<double> Read() {
+    std::ifstream in(path_, std::ios::binary);
+    if (!in) return std::nullopt;
+    if (!first_us_) {
+      std::string header, row;
+      if (!std::getline(in, header) || !std::getline(in, row) || in.eof()) return std::nullopt;
+      first_us_ = BoardTimeOfRow(row);
+      if (!first_us_) return std::nullopt;
+    }
+    in.clear();
+    in.seekg(0, std::ios::end);
+    const std::streamoff size = in.tellg();
+    const std::streamoff from = std::max<std::streamoff>(0, size - 4096);
+    in.seekg(from);
+    std::string tail(static_cast<size_t>(size - from), '\0');
+    in.read(tail.data(), static_cast<std::streamsize>(tail.size()));
+    const size_t last_end = tail.rfind('\n');
+    if (last_end == std::string::npos || last_end == 0) return std::nullopt;
+    const size_t last_begin = tail.rfind('\n', last_end - 1);
+    if (last_begin == std::string::npos) return std::nullopt;
+    const std::optional<std::uint64_t> t = BoardTimeOfRow(tail.substr(last_begin + 1, last_end - last_begin - 1));
+    if (!t || *t < *first_us_) return std::nullopt;
+    return std::min(1.0, static_cast<double>(*t - *first_us_) * 1e-6 / duration_s_);
+  }
+
+ private:
+  fs::path path_;
+  double duration_s_;
+  std::optional<std::uint64_t> first_us_;
+};
+
 }  // namespace
 
-RunOutcome RunScenarioOverUdp(const Scenario& sc, const std::string& out_dir, const RunExtras& extras) {
+RunOutcome RunScenarioOverUdp(const Scenario& sc, const std::string& out_dir, const RunExtras& extras,
+                              const ProgressFn& progress) {
   const fs::path target(out_dir);
   std::random_device rd;
   const fs::path work = (target.has_parent_path() ? target.parent_path() : fs::path(".")) /
@@ -148,13 +204,24 @@ RunOutcome RunScenarioOverUdp(const Scenario& sc, const std::string& out_dir, co
                                               duration, "--out", (work / "controller").string(), "--no-figures"};
   controller_args.insert(controller_args.end(), controller_cpu.begin(), controller_cpu.end());
   const pid_t controller = Spawn(controller_args, controller_log, -1);
-  const int controller_status = WaitFor(controller, sc.duration_s + 60.0);
+  RunProgress run_progress(work / "controller.frames.csv", sc.duration_s);
+  auto next_read = std::chrono::steady_clock::now();
+  double shown = -1.0;
+  const auto show_progress = [&] {
+    if (!progress || std::chrono::steady_clock::now() < next_read) return;
+    next_read += std::chrono::milliseconds(200);
+    const std::optional<double> f = run_progress.Read();
+    // Below 1 until the run folder is written: the bar ends there.
+    if (f && *f > shown && *f < 1.0) progress(shown = *f);
+  };
+  const int controller_status = WaitFor(controller, sc.duration_s + 60.0, show_progress);
   const int emulator_status = WaitFor(emulator, 5.0);
   if (controller_status != 0 || emulator_status != 0) {
     throw ToolError(fmt::format("the UDP run failed (nmpc-controller exit {}, rig-emulator exit {}):\n{}{}",
                                 controller_status, emulator_status, Slurp(controller_log), Slurp(emulator_log)));
   }
 
+  if (progress) progress(1.0);
   const std::vector<TruthRecord> truth = ReadTruthCsv((work / "emulator" / "truth.csv").string());
   const std::vector<FrameRecord> frames = ReadFramesCsv((work / "controller" / "frames.csv").string());
   const std::vector<LoopSample> rows = MergeRecords(truth, frames, sc.events);

@@ -15,8 +15,12 @@
 namespace nmpc {
 
 // Throws ToolError when a program cannot be started or fails (its log in
-// the message), and what WriteRunFolder throws.
-RunOutcome RunScenarioOverUdp(const Scenario& sc, const std::string& out_dir, const RunExtras& extras);
+// the message), and what WriteRunFolder throws. `progress` (optional) gets
+// the run's fraction done, read from the controller's frames.csv as it
+// grows (in testbench's own process, off the controller's path), and 1
+// when the controller has ended.
+RunOutcome RunScenarioOverUdp(const Scenario& sc, const std::string& out_dir, const RunExtras& extras,
+                              const ProgressFn& progress = {});
 
 // The folder of the running program (rig-emulator and nmpc-controller live
 // beside testbench).

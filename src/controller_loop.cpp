@@ -86,8 +86,14 @@ const wire::BoardInfo& ControllerLoop::Connect() {
 void ControllerLoop::Arm() { SendMessage(wire::Arm{}); }
 
 std::int32_t ControllerLoop::ToPwm(double u) const {
-  const double limit = info_.pwm_limit;
-  const double pwm = std::clamp(static_cast<double>(std::lround(u * info_.pwm_full_scale)), -limit, limit);
+  const double full_scale = info_.pwm_full_scale;
+  // The largest PWM whose duty is within u_max: rounding u_max * full scale
+  // to the nearest would step past u_max whenever it is not a whole number
+  // (0.5 * 32767 = 16383.5 -> 16384, a duty of 0.500015).
+  double bound = std::floor(controller_.config().u_max * full_scale);
+  if (bound / full_scale > controller_.config().u_max) bound -= 1.0;
+  const double limit = std::min<double>(info_.pwm_limit, bound);
+  const double pwm = std::clamp(static_cast<double>(std::lround(u * full_scale)), -limit, limit);
   return static_cast<std::int32_t>(pwm);
 }
 

@@ -106,7 +106,9 @@ class ControllerLoop {
 
   const ControllerLoopCounters& counters() const { return counters_; }
   const wire::BoardInfo& board_info() const { return info_; }
-  // The PWM for a command u: round(u * full scale), within the board's limit.
+  // The PWM for a command u: round(u * full scale), within the board's
+  // limit and within the largest PWM whose duty pwm / full scale is at most
+  // the controller's u_max.
   std::int32_t ToPwm(double u) const;
 
  private:

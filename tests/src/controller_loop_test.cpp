@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <deque>
 
 #include "plant/lumped_constants.hpp"
@@ -138,6 +139,25 @@ TEST(ControllerLoop, LossIsTheSeqGapAndDtTheBoardTimeDifference) {
   for (size_t i = 0; i < 4; ++i) {
     EXPECT_EQ(std::get<wire::Command>(commands[i].payload).answers_sensor_seq, answers[i]);
     EXPECT_GT(commands[i].seq, i == 0 ? arm_seq : commands[i - 1].seq);
+  }
+}
+
+TEST(ControllerLoop, ThePwmsDutyNeverExceedsUMaxAtAnyFullScale) {
+  // Full scales where u_max * full scale is and is not a whole number.
+  for (const std::uint32_t full_scale : {1000000u, 10000u, 32767u, 9999u, 12345u, 65535u, 3u}) {
+    Fixture f;
+    f.link.info.pwm_full_scale = full_scale;
+    f.link.info.pwm_limit = full_scale;
+    ControllerLoop loop(f.controller, f.link, f.options);
+    loop.Connect();
+    const double u_max = f.controller.config().u_max;
+    for (const double u : {u_max, -u_max, u_max - 1e-12, 0.25, -0.1, 0.0}) {
+      const std::int32_t pwm = loop.ToPwm(u);
+      const double duty = static_cast<double>(pwm) / full_scale;
+      EXPECT_LE(std::abs(duty), u_max) << full_scale << " " << u;
+      // Still the nearest PWM within the bound: never more than one step off u.
+      EXPECT_LE(std::abs(duty - u), 1.0 / full_scale) << full_scale << " " << u;
+    }
   }
 }
 

@@ -186,6 +186,11 @@ class FakeController {
         if (f == nullptr) continue;
         frames.push_back(*f);
         armed = armed || (f->status & wire::kStatusArmed) != 0;
+        if ((f->status & wire::kStatusTripped) != 0) {
+          // A stall of this process past the watchdog time: ARM again.
+          Send({seq_++, wire::Arm{}});
+          ++rearms;
+        }
         if ((f->status & wire::kStatusArmed) == 0) continue;
         const std::int32_t pwm = 100 + static_cast<std::int32_t>(commands % 500);
         pwm_by_seq[seq_] = pwm;
@@ -212,7 +217,7 @@ class FakeController {
   static constexpr std::int32_t kForeignPwm = -7777;
   std::vector<wire::SensorFrame> frames;
   std::map<std::uint32_t, std::int32_t> pwm_by_seq;
-  long commands = 0, foreign_commands = 0;
+  long commands = 0, foreign_commands = 0, rearms = 0;
   bool have_info = false, armed = false;
 
  private:
@@ -249,10 +254,10 @@ void ExpectAppliedInOrderAsSent(const FakeController& c) {
   std::uint32_t last = 0;
   long applied_frames = 0;
   for (const wire::SensorFrame& f : c.frames) {
-    if ((f.status & wire::kStatusArmed) == 0) continue;  // no command in force
+    // Only while armed, and once a command is in force (an ARM clears it).
+    if ((f.status & wire::kStatusArmed) == 0 || f.applied_command_seq == 0) continue;
     EXPECT_GE(f.applied_command_seq, last);
     last = std::max(last, f.applied_command_seq);
-    if (f.applied_command_seq == 0) continue;
     const auto it = c.pwm_by_seq.find(f.applied_command_seq);
     ASSERT_NE(it, c.pwm_by_seq.end()) << f.applied_command_seq;
     EXPECT_EQ(f.pwm_applied, it->second);
@@ -274,7 +279,7 @@ TEST(RigEmulator, DuplicatedAndReorderedCommandsAreAppliedOnceAndNeverOutOfOrder
   EXPECT_GE(emu["link"]["duplicated"].get<long>(), c.commands);
   // Every command reached the board twice: at most one copy applied, the
   // other (and any overtaken original) dropped as stale.
-  EXPECT_LE(emu["board"]["applied"].get<long>(), c.commands + 1) << emu.dump(2);  // + the ARM
+  EXPECT_LE(emu["board"]["applied"].get<long>(), c.commands + 1 + c.rearms) << emu.dump(2);  // + the ARMs
   EXPECT_GE(emu["board"]["stale"].get<long>(), c.commands) << emu.dump(2);
   EXPECT_EQ(emu["board"]["rejected"].get<long>(), 0);
 }

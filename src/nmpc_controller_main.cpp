@@ -4,14 +4,17 @@
 //                   [--duration S] [--out RUN_DIR] [--rt-priority N] [--cpu K] [--no-arm]
 // Exit status: 0 the run ended (duration, SIGINT or SIGTERM), 2 bad input,
 // 3 internal error, 4 the handshake refused to arm (or no board answered),
-// 5 the board went silent during the run.
+// 5 the board went silent during the run, 3 also when the socket cannot be
+// waited on (after a zero command and DISARM, with complete logs).
 
 #include <pthread.h>
 #include <signal.h>
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <limits>
@@ -151,12 +154,23 @@ int RunController(const Args& a) {
   // normal policy, and with the stop signals blocked, so that they reach
   // the real-time thread's wait.
   Writer writer(ring, csv, points);
+  if (std::isfinite(lo.duration_s)) {
+    // Room for every frame of the run and of the handshake and stop, so
+    // that the writer's vector does not grow (and reallocate) mid-run.
+    writer.records.reserve(static_cast<std::size_t>(lo.duration_s / sample_s) + 1024);
+  }
   sigset_t block, old;
   sigemptyset(&block);
   sigaddset(&block, SIGINT);
   sigaddset(&block, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &block, &old);
-  std::thread writer_thread([&] { writer.Run(); });
+  // Off the control thread's CPU, so that its file writes and allocations
+  // never hold that CPU in the kernel when a frame arrives.
+  std::thread writer_thread([&] {
+    const std::string w = nmpc::AvoidCpu(a.cpu);
+    if (!w.empty()) fmt::print(stderr, "nmpc-controller: warning: the log writer: {}\n", w);
+    writer.Run();
+  });
   pthread_sigmask(SIG_SETMASK, &old, nullptr);
 
   for (const std::string& w : {nmpc::LockAndPrefaultMemory(), nmpc::UseFifoScheduling(a.rt_priority),
@@ -221,7 +235,8 @@ int RunController(const Args& a) {
         {"tripped_frames", c.tripped_frames}}},
       {"link_counters",
        {{"datagrams", l.datagrams}, {"accepted", l.accepted}, {"wrong_source", l.wrong_source},
-        {"rejected", l.rejected_total()}, {"frames_skipped", l.frames_skipped}, {"send_failures", l.send_failures}}},
+        {"rejected", l.rejected_total()}, {"frames_skipped", l.frames_skipped}, {"send_failures", l.send_failures},
+        {"wait_error", l.wait_error}}},
       {"ring", {{"capacity", ring.capacity()}, {"dropped", ring.dropped()}}},
       {"controller_counters",
        {{"fallbacks_to_shifted_plan", controller.counters().fallbacks_to_shifted_plan},
@@ -241,6 +256,11 @@ int RunController(const Args& a) {
   });
   fmt::print(stderr, "nmpc-controller: {} frames, {} commands, {} deadline misses, {} records dropped -> {}\n",
              c.frames, c.commands, deadline.late_commands + deadline.slow_commands, ring.dropped(), r.out_dir);
+  if (end == nmpc::LoopEnd::kLinkClosed) {
+    fmt::print(stderr, "nmpc-controller: cannot wait on the UDP socket ({}); zero command and DISARM sent, logs complete\n",
+               std::strerror(l.wait_error));
+    return nmpc::kExitInternalError;
+  }
   if (end == nmpc::LoopEnd::kBoardSilent) {
     fmt::print(stderr,
                "nmpc-controller: the board went silent: no frame for {} s (the last was seq {}); zero command and "
@@ -259,7 +279,8 @@ int main(int argc, char** argv) {
       "HELLO, check BOARD_INFO against the parameter file, ARM, then one COMMAND for every SENSOR_FRAME;\n"
       "SIGINT or SIGTERM: a zero COMMAND, DISARM, logs flushed, exit 0.\n"
       "Exit status: 0 the run ended, 2 bad input, 3 internal error, 4 refused to arm (mismatch, or no\n"
-      "board answered), 5 the board went silent during the run (logs complete)."};
+      "board answered), 5 the board went silent during the run (logs complete); 3 also when the socket\n"
+      "cannot be waited on (after a zero COMMAND and DISARM, logs complete)."};
   Args a;
   app.add_option("--device", a.device, "The board, udp://HOST:PORT")->required();
   app.add_option("--parameters", a.parameters, "Parameter file (docs/parameters.md): the model, the encoders")

@@ -50,6 +50,11 @@ add_subdirectory(plant)
 add_subdirectory(controller)
 add_subdirectory(render)
 add_subdirectory(src)
+# The Ipopt references, for the tests and the studies only.
+if(NMPC_BUILD_TESTS)
+  pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+  add_subdirectory(reference)
+endif()
 
 if(NMPC_BUILD_TESTS)
   enable_testing()

@@ -1,5 +1,4 @@
 find_package(GTest REQUIRED)
-pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 include(GoogleTest)
 
 # One test program per source under test, named after it (tests mirror sources).
@@ -25,8 +24,7 @@ nmpc_add_test(angle_test SOURCES plant/angle_test.cpp LIBS plant_model LABELS un
 nmpc_add_test(bullet_plant_test SOURCES plant/bullet_plant_test.cpp LIBS plant LABELS bullet PREFIX bullet.)
 nmpc_add_test(all_finite_test SOURCES controller/all_finite_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(euler_model_test SOURCES controller/euler_model_test.cpp LIBS controller LABELS unit)
-nmpc_add_test(shooting_test SOURCES controller/shooting_test.cpp controller/dense_sensitivities.cpp
-  LIBS controller LABELS unit)
+nmpc_add_test(shooting_test SOURCES controller/shooting_test.cpp LIBS ipopt_reference LABELS unit)
 nmpc_add_test(terminal_cost_test SOURCES controller/terminal_cost_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(lq_step_test SOURCES controller/lq_step_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_test SOURCES controller/goldfarb_idnani_test.cpp controller/qp_test_support.cpp
@@ -37,8 +35,7 @@ nmpc_add_test(nmpc_qp_test SOURCES controller/nmpc_qp_test.cpp LIBS controller L
 nmpc_add_test(paired_rows_test SOURCES controller/paired_rows_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_sequence_test SOURCES controller/goldfarb_idnani_sequence_test.cpp
   controller/qp_test_support.cpp controller/nmpc_qp_support.cpp LIBS controller LABELS unit)
-nmpc_add_test(sqp_test SOURCES controller/sqp_test.cpp controller/ipopt_reference.cpp controller/dense_sensitivities.cpp
-              LIBS controller PkgConfig::IPOPT LABELS unit)
+nmpc_add_test(sqp_test SOURCES controller/sqp_test.cpp LIBS ipopt_reference LABELS unit)
 nmpc_add_test(state_estimator_test SOURCES controller/state_estimator_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(nmpc_controller_test SOURCES controller/nmpc_controller_test.cpp src/allocation_counter.cpp
   LIBS controller LABELS unit)

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "plant/physical_parameters.hpp"
-#include "tests/controller/dense_sensitivities.hpp"
+#include "reference/dense_sensitivities.hpp"
 
 namespace nmpc {
 namespace {

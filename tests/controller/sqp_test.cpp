@@ -8,7 +8,7 @@
 #include <limits>
 
 #include "plant/physical_parameters.hpp"
-#include "tests/controller/ipopt_reference.hpp"
+#include "reference/ipopt_reference.hpp"
 
 namespace nmpc {
 namespace {

@@ -1,4 +1,4 @@
-#include "tests/controller/dense_sensitivities.hpp"
+#include "reference/dense_sensitivities.hpp"
 
 namespace nmpc {
 

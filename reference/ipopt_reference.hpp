@@ -1,8 +1,10 @@
 #pragma once
 // An independent solution of the NMPC's NLP by Ipopt (interior point, exact
-// Hessian of the Lagrangian by differences), for tests only. Cost and constraints come from a plain rollout,
-// derivatives from the dense sensitivities, so it shares only the model (17)
-// and the Euler map with the SQP, not its condensing, QP or line search.
+// Hessian of the Lagrangian by differences), for the tests and the studies
+// (tools/); never linked into the controller or the programs of the loop.
+// Cost and constraints come from a plain rollout, derivatives from the
+// dense sensitivities, so it shares only the model (17) and the Euler map
+// with the SQP, not its condensing, QP or line search. Allocates freely.
 
 #include <Eigen/Core>
 

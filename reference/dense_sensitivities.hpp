@@ -1,6 +1,6 @@
 #pragma once
 // The full sensitivity matrix of a rollout, for tests and reference
-// solvers (tests/controller/ipopt_reference.cpp): the controller never
+// solvers (reference/ipopt_reference.cpp): the controller never
 // forms it (shooting.hpp condenses without it).
 
 #include <Eigen/Core>

@@ -1,4 +1,4 @@
-#include "tests/controller/ipopt_reference.hpp"
+#include "reference/ipopt_reference.hpp"
 
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "controller/shooting.hpp"
-#include "tests/controller/dense_sensitivities.hpp"
+#include "reference/dense_sensitivities.hpp"
 
 namespace nmpc {
 namespace {

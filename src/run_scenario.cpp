@@ -106,10 +106,7 @@ fs::path TemporaryBeside(const fs::path& target) {
 
 }  // namespace
 
-RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
-                       const RunExtras& extras) {
-  if (sc.transport == Transport::kUdp) return RunScenarioOverUdp(sc, out_dir, extras);
-  NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
+std::vector<LoopSample> RunScenarioLoop(const Scenario& sc, NmpcController& controller, const ProgressFn& progress) {
   std::unique_ptr<Plant> plant = MakeScenarioPlant(sc);
   plant->Reset(sc.initial_state);
   EncoderPair encoders{QuadratureEncoder(sc.plant_parameters.encoders.cart_counts_per_rev,
@@ -131,7 +128,14 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
   options.events = sc.events;
   options.sensor_noise_p_counts = sc.sensor_noise ? sc.p_noise_counts : 0.0;
   options.sensor_noise_theta_counts = sc.sensor_noise ? sc.theta_noise_counts : 0.0;
-  const std::vector<LoopSample> log = RunClosedLoop(*plant, encoders, controller, options, progress);
+  return RunClosedLoop(*plant, encoders, controller, options, progress);
+}
+
+RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
+                       const RunExtras& extras) {
+  if (sc.transport == Transport::kUdp) return RunScenarioOverUdp(sc, out_dir, extras);
+  NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
+  const std::vector<LoopSample> log = RunScenarioLoop(sc, controller, progress);
   const nlohmann::json extra = {
       {"controller_counters",
        {{"fallbacks_to_shifted_plan", controller.counters().fallbacks_to_shifted_plan},

@@ -41,6 +41,12 @@ struct RunExtras {
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
                        const RunExtras& extras = {});
 
+// The scenario's closed loop in virtual time with `controller` (configured
+// from sc.controller and reset), as RunScenario runs it, without a run
+// folder: the plant, its encoders and the loop's options from the scenario.
+std::vector<LoopSample> RunScenarioLoop(const Scenario& sc, NmpcController& controller,
+                                        const ProgressFn& progress = {});
+
 // Writes a run folder for the rows of a run (from any transport): log.csv,
 // timing.csv, horizon.csv, scenario.yaml, parameters.yaml, summary.json
 // (with `extra` merged into it), the figures; then `write_more` with the

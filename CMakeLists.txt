@@ -14,6 +14,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(NMPC_WERROR "Treat warnings as errors" OFF)
 option(NMPC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(NMPC_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(NMPC_BUILD_TOOLS "Build the study programs of tools/ (Ipopt)" ON)
 
 # Warnings are part of the build, not an afterthought: one interface target
 # that every project target links.
@@ -51,9 +52,12 @@ add_subdirectory(controller)
 add_subdirectory(render)
 add_subdirectory(src)
 # The Ipopt references, for the tests and the studies only.
-if(NMPC_BUILD_TESTS)
+if(NMPC_BUILD_TESTS OR NMPC_BUILD_TOOLS)
   pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
   add_subdirectory(reference)
+endif()
+if(NMPC_BUILD_TOOLS)
+  add_subdirectory(tools)
 endif()
 
 if(NMPC_BUILD_TESTS)

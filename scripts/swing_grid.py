@@ -17,7 +17,8 @@ torque constant x0.85-1.15) or taken at its corners.
     scripts/swing_grid.py --runs 40 [--set controller.max_sqp_iterations=10] [--jobs 2]
 
 Prints the success rate by plant and the failed runs; --json FILE writes
-every run's outcome, --write DIR keeps the scenario files.
+every run's outcome, --write DIR keeps the scenario files, --write-only DIR
+writes them without running (for tools/iterations_study.cpp).
 """
 
 import argparse
@@ -171,9 +172,16 @@ def main():
     ap.add_argument("--write", help="keep the scenario files in this folder")
     ap.add_argument("--label", default="", help="printed with the figures")
     ap.add_argument("--keep-runs", help="write the run folders here instead of a temporary folder")
+    ap.add_argument("--write-only", help="write the scenario files into this folder and exit, without running")
     args = ap.parse_args()
 
     runs = draw_runs(args.runs, args.seed, args.mismatch)
+    if args.write_only:
+        os.makedirs(args.write_only, exist_ok=True)
+        for run in runs:
+            with open(os.path.join(args.write_only, f"grid_{run['index']:03d}.yaml"), "w") as f:
+                f.write(scenario_text(run, os.path.relpath(PARAMS, args.write_only), {}, args.noise_counts))
+        return 0
     with tempfile.TemporaryDirectory(prefix="swing_grid_") as scratch:
         folder = args.keep_runs or scratch
         os.makedirs(folder, exist_ok=True)

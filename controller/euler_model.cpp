@@ -137,7 +137,15 @@ void EulerModel::StepTogether(int count, State* x, const double* u, double* cons
   // this with one state, so each result is Step's to the bit.
   static constexpr decltype(&StepSideBySide<1>) kInstances[] = {StepSideBySide<1>, StepSideBySide<2>,
                                                                  StepSideBySide<3>, StepSideBySide<4>};
-  if (const auto step = ForCount(kInstances, count)) step(constants_, delta_, substeps_, x, u, entering, angle);
+  const auto step = ForCount(kInstances, count);
+  if (!step) return;
+  if (input_offset_ == 0.0) {
+    step(constants_, delta_, substeps_, x, u, entering, angle);
+    return;
+  }
+  double inputs[kMaxTogether];
+  for (int b = 0; b < count; ++b) inputs[b] = Input(u[b]);
+  step(constants_, delta_, substeps_, x, inputs, entering, angle);
 }
 
 namespace {
@@ -266,10 +274,19 @@ void EulerModel::JacobiansAlongTogether(int count, const double* const* entering
   static constexpr decltype(&JacobiansOfOne) kInstances[] = {JacobiansOfOne, JacobiansInLanes<Eigen::Array2d, 2>,
                                                              JacobiansInLanes<Eigen::Array4d, 3>,
                                                              JacobiansInLanes<Eigen::Array4d, 4>};
-  if (const auto jacobians = ForCount(kInstances, count)) jacobians(constants_, delta_, substeps_, entering, u, A, B);
+  const auto jacobians = ForCount(kInstances, count);
+  if (!jacobians) return;
+  if (input_offset_ == 0.0) {
+    jacobians(constants_, delta_, substeps_, entering, u, A, B);
+    return;
+  }
+  double inputs[kMaxTogether];
+  for (int b = 0; b < count; ++b) inputs[b] = Input(u[b]);
+  jacobians(constants_, delta_, substeps_, entering, inputs, A, B);
 }
 
-void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateMatrix* A, State* B) const {
+void EulerModel::StepWithJacobians(const State& x, double u_command, State* next, StateMatrix* A, State* B) const {
+  const double u = Input(u_command);
   // x_{i+1} = x_i + delta g(x_i, u): the chain rule through the substeps gives
   // [A B] <- (I + delta G_x) [A B] + [0 delta G_u].
   SubstepChain chain;
@@ -283,8 +300,9 @@ void EulerModel::StepWithJacobians(const State& x, double u, State* next, StateM
   chain.Write(A, B);
 }
 
-State EulerModel::Advance(const State& x, double u, double duration_s) const {
+State EulerModel::Advance(const State& x, double u_command, double duration_s) const {
   if (!(duration_s > 0.0)) return x;
+  const double u = Input(u_command);
   const int steps = static_cast<int>(std::ceil(duration_s / delta_));
   const double h = duration_s / steps;
   State xi = x;

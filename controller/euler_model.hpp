@@ -66,6 +66,13 @@ class EulerModel {
   // last bits. A duration of zero returns x.
   State Advance(const State& x, double u, double duration_s) const;
 
+  // The model's input is u + offset wherever it is stepped or linearised:
+  // an estimated input disturbance (EkfEstimator's force bias, in PWM
+  // units), so that a plan of commands u compensates it. Zero by default;
+  // with zero the arithmetic is that of u alone, to the bit.
+  void set_input_offset(double offset) { input_offset_ = offset; }
+  double input_offset() const { return input_offset_; }
+
   const LumpedConstants& constants() const { return constants_; }
   double sample_s() const { return sample_s_; }
   int substeps() const { return substeps_; }
@@ -75,6 +82,11 @@ class EulerModel {
   double sample_s_;
   int substeps_;
   double delta_;
+  double input_offset_ = 0.0;
+
+  // u + input_offset_, and u itself (not u + 0.0, which would turn -0.0
+  // into +0.0) when there is no offset.
+  double Input(double u) const { return input_offset_ == 0.0 ? u : u + input_offset_; }
 };
 
 }  // namespace nmpc

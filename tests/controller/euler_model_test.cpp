@@ -177,6 +177,46 @@ TEST(EulerModel, JacobiansAlongTogetherAreEachAlonesToTheBit) {
   }
 }
 
+TEST(EulerModel, AnInputOffsetIsTheInputShiftedToTheBit) {
+  // Every entry point drives the model by u + offset: the same numbers as
+  // a model without offset given u + offset.
+  const LumpedConstants c = DeriveLumpedConstants(PhysicalParameters{});
+  const EulerModel plain(c, 0.025, 10);
+  EulerModel offset(c, 0.025, 10);
+  const double d = 0.0731;
+  offset.set_input_offset(d);
+  const State states[4] = {State(0.1, 2.5, 1.1, -4.0), State(-0.3, 0.2, -0.5, 2.0), State(0.0, std::numbers::pi, 0.0, 0.0),
+                           State(0.6, -1.0, 2.0, 9.0)};
+  const double u[4] = {-0.35, 0.5, 0.0, -0.5};
+  double shifted[4];
+  for (int b = 0; b < 4; ++b) shifted[b] = u[b] + d;
+  for (int b = 0; b < 4; ++b) {
+    EXPECT_TRUE(offset.Step(states[b], u[b]) == plain.Step(states[b], shifted[b])) << b;
+    EXPECT_TRUE(offset.Advance(states[b], u[b], 0.013) == plain.Advance(states[b], shifted[b], 0.013)) << b;
+    State n1, n2, b1, b2;
+    StateMatrix a1, a2;
+    offset.StepWithJacobians(states[b], u[b], &n1, &a1, &b1);
+    plain.StepWithJacobians(states[b], shifted[b], &n2, &a2, &b2);
+    EXPECT_TRUE(n1 == n2 && a1 == a2 && b1 == b2) << b;
+    Eigen::Matrix<double, EulerModel::kRecord, 10> record;
+    offset.Step(states[b], u[b], record.data());
+    offset.JacobiansAlong(record.data(), u[b], &a1, &b1);
+    plain.JacobiansAlong(record.data(), shifted[b], &a2, &b2);
+    EXPECT_TRUE(a1 == a2 && b1 == b2) << b;
+  }
+  State together[4], alone[4];
+  for (int b = 0; b < 4; ++b) together[b] = alone[b] = states[b];
+  offset.StepTogether(4, together, u, nullptr);
+  plain.StepTogether(4, alone, shifted, nullptr);
+  for (int b = 0; b < 4; ++b) EXPECT_TRUE(together[b] == alone[b]) << b;
+  // A zero offset leaves the input as it is, the sign of a zero included.
+  offset.set_input_offset(0.0);
+  const State x(0.0, std::numbers::pi, 0.0, 0.0);
+  const State a = offset.Step(x, -0.0), b = plain.Step(x, -0.0);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(std::signbit(a[i]), std::signbit(b[i]));
+  EXPECT_TRUE(a == b);
+}
+
 // x advanced over t by classical Runge-Kutta in n steps: the truth that
 // Advance's first-order steps converge to.
 State Rk4(const LumpedConstants& c, State x, double u, double t, int n) {

@@ -12,6 +12,7 @@ add_library(controller
   nmpc_qp.cpp
   sqp.cpp
   state_estimator.cpp
+  ekf_estimator.cpp
   nmpc_controller.cpp)
 target_include_directories(controller PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(controller

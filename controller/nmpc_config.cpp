@@ -23,6 +23,7 @@ void ApplyProfile(NmpcConfig* c) {
   c->q_energy = 0.0;
   c->lqr_guess = false;
   c->terminal_cost = TerminalCost::kNone;
+  c->estimator = Estimator::kFiniteDifference;
 }
 
 std::string ValidateNmpcConfig(const NmpcConfig& c) {
@@ -50,6 +51,16 @@ std::string ValidateNmpcConfig(const NmpcConfig& c) {
     return fmt::format("max_line_search_steps outside [1, {}]", kMaxLineSearchSteps);
   if (!(c.armijo_c1 > 0.0 && c.armijo_c1 < kMaxArmijoC1))
     return fmt::format("armijo_c1 must lie in (0, {})", kMaxArmijoC1);
+  if (c.estimator == Estimator::kEkf) {
+    const EkfSettings& e = c.ekf;
+    if (!finite_pos(e.position_std_m) || !finite_pos(e.angle_std_rad))
+      return "the EKF's measurement standard deviations must be positive";
+    if (!finite_pos(e.velocity_noise) || !finite_pos(e.angular_velocity_noise))
+      return "the EKF's velocity process noises must be positive";
+    if (!(std::isfinite(e.bias_noise) && e.bias_noise >= 0.0)) return "the EKF's bias_noise must be finite and >= 0";
+    if (!(std::isfinite(e.bias_max) && e.bias_max >= 0.0 && e.bias_max < c.u_max))
+      return "the EKF's bias_max outside [0, u_max)";
+  }
   return {};
 }
 

@@ -42,6 +42,25 @@ enum class TerminalCost { kNone, kLqr };
 // warm start), which reproduces its logs to the bit.
 enum class Profile { kDefault, kPaper };
 
+// Where the NMPC's x_0 comes from. kFiniteDifference is the paper's (19)
+// (state_estimator.hpp). kEkf is an extended Kalman filter on the Euler
+// model with an input-disturbance state, whose estimate the plan
+// compensates (ekf_estimator.hpp, docs/controller.md "Estimation").
+enum class Estimator { kFiniteDifference, kEkf };
+
+// The EKF's noise model and limits. Measurement standard deviations are
+// per sample; the process noises are random walks, standard deviations
+// per square root of a second (their variance grows by std^2 Delta a
+// sample).
+struct EkfSettings {
+  double position_std_m = 5e-5;      // ~1 count of the cart encoder (4.6e-5 m)
+  double angle_std_rad = 1.5e-3;     // ~1 count of the pendulum encoder (1.53e-3 rad)
+  double velocity_noise = 0.5;       // m/s per sqrt(s): what the model misses of the cart's acceleration
+  double angular_velocity_noise = 2.0;  // rad/s per sqrt(s)
+  double bias_noise = 0.05;          // PWM per sqrt(s): how fast the input disturbance may drift
+  double bias_max = 0.15;            // PWM: the estimate is kept within +-bias_max
+};
+
 struct NmpcConfig {
   int horizon = 60;            // N
   double sample_s = 0.025;     // Delta
@@ -82,13 +101,16 @@ struct NmpcConfig {
   double q_energy = 20.0;
   TerminalCost terminal_cost = TerminalCost::kNone;
   Profile profile = Profile::kDefault;  // the formulation ApplyProfile sets
+  Estimator estimator = Estimator::kFiniteDifference;
+  EkfSettings ekf;
 
   int num_variables() const { return horizon + 1; }          // u_1..u_N, s
   int num_constraints() const { return 4 * horizon + 1; }     // 2N input, 2N position, s >= 0
 };
 
 // Sets the formulation of c.profile: for kPaper theta_cost, q_energy,
-// lqr_guess and terminal_cost take the paper's values; kDefault leaves them.
+// lqr_guess, terminal_cost and the estimator take the paper's values;
+// kDefault leaves them.
 void ApplyProfile(NmpcConfig* c);
 
 // Returns an empty string when the configuration is usable, else what is wrong.

@@ -40,6 +40,7 @@ nmpc_add_test(goldfarb_idnani_sequence_test SOURCES controller/goldfarb_idnani_s
 nmpc_add_test(sqp_test SOURCES controller/sqp_test.cpp controller/ipopt_reference.cpp controller/dense_sensitivities.cpp
               LIBS controller PkgConfig::IPOPT LABELS unit)
 nmpc_add_test(state_estimator_test SOURCES controller/state_estimator_test.cpp LIBS controller LABELS unit)
+nmpc_add_test(ekf_estimator_test SOURCES controller/ekf_estimator_test.cpp LIBS controller plant LABELS unit)
 nmpc_add_test(nmpc_controller_test SOURCES controller/nmpc_controller_test.cpp src/allocation_counter.cpp
   LIBS controller LABELS unit)
 nmpc_add_test(closed_loop_test SOURCES src/closed_loop_test.cpp LIBS testbench_core LABELS closed_loop)

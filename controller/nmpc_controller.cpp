@@ -38,6 +38,8 @@ NmpcController::NmpcController(const LumpedConstants& model_constants, const Nmp
       shifted_(Eigen::VectorXd::Zero(config.horizon + 1)),
       gains_(static_cast<size_t>(config.horizon), Eigen::RowVector4d::Zero()),
       planned_(Trajectory::Zero(4, config.horizon + 1)) {
+  if (config_.estimator == Estimator::kEkf)
+    ekf_.emplace(model_constants, config_.sample_s, config_.euler_substeps, config_.ekf);
   if (config_.lqr_guess) {
     guess_sqp_.emplace(model_, config_);
     const StateMatrix p = weights_.has_terminal ? StateMatrix(weights_.terminal + StateMatrix(weights_.q.asDiagonal()))
@@ -55,6 +57,8 @@ NmpcController::NmpcController(const LumpedConstants& model_constants, const Nmp
 
 void NmpcController::Reset() {
   estimator_.Reset();
+  if (ekf_) ekf_->Reset();
+  SetInputOffset(0.0);
   plan_.setZero();
   shifted_.setZero();
   has_plan_ = false;
@@ -63,6 +67,7 @@ void NmpcController::Reset() {
   if (guess_sqp_) guess_sqp_->ResetWarmStart();
   kept_guess_ = false;
   last_u_ = 0.0;
+  previous_u_ = 0.0;
   record_ = ControlRecord{};
   counters_ = ControllerCounters{};
 }
@@ -73,8 +78,9 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
   record_ = ControlRecord{};
   ++counters_.steps;
 
-  // Estimate: x_0 by the finite differences (19), theta wrapped.
-  const State measured = estimator_.Update(p_measured, theta_measured, dt);
+  // Estimate: x_0 by the finite differences (19) or the EKF, theta wrapped;
+  // the EKF's input disturbance goes into the model the plan is made on.
+  const State measured = Estimate(p_measured, theta_measured, dt);
   // Predict over the delay: x_0 as it will be when the command reaches the motor.
   const State x0 = PredictOverDelay(measured);
   record_.estimate = x0;
@@ -88,11 +94,31 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
   const double u = ChooseCommand(usable);
   // Bound it: within [-u_max, u_max]; it stays on the motor until the next step.
   record_.u = std::clamp(u, -config_.u_max, config_.u_max);
+  previous_u_ = last_u_;
   last_u_ = record_.u;
 
   record_.solve_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return record_;
+}
+
+State NmpcController::Estimate(double p_measured, double theta_measured, double dt) noexcept {
+  if (!ekf_) return estimator_.Update(p_measured, theta_measured, dt);
+  // The input on the motor since the last sample, averaged over the
+  // sample: the command before last for the first delay_compensation_s
+  // (it was still on its way), then the last one.
+  const double lag = config_.delay_compensation_s / config_.sample_s;
+  const double u_held = has_plan_ ? lag * previous_u_ + (1.0 - lag) * last_u_ : 0.0;
+  const State x = ekf_->Update(p_measured, theta_measured, dt, u_held);
+  SetInputOffset(ekf_->bias());
+  record_.input_bias = ekf_->bias();
+  return x;
+}
+
+void NmpcController::SetInputOffset(double offset) noexcept {
+  model_.set_input_offset(offset);
+  sqp_.set_input_offset(offset);
+  if (guess_sqp_) guess_sqp_->set_input_offset(offset);
 }
 
 State NmpcController::PredictOverDelay(const State& x0) const noexcept {

@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include "controller/ekf_estimator.hpp"
 #include "controller/nmpc_config.hpp"
 #include "controller/sqp.hpp"
 #include "controller/state_estimator.hpp"
@@ -35,6 +36,7 @@ struct ControlRecord {
   double cost = 0.0;              // objective of the returned plan
   double max_violation = 0.0;     // largest constraint violation of the plan
   double kkt_residual = 0.0;
+  double input_bias = 0.0;        // the estimated input disturbance the plan compensates (EKF; else 0)
 };
 
 struct ControllerCounters {
@@ -79,7 +81,9 @@ class NmpcController {
 
  private:
   // Step's phases, in the order it calls them.
+  State Estimate(double p_measured, double theta_measured, double dt) noexcept;
   State PredictOverDelay(const State& x0) const noexcept;
+  void SetInputOffset(double offset) noexcept;  // the models' (EulerModel::set_input_offset)
   int SamplesElapsed(double dt) const noexcept;  // the warm start's shift, in [1, N]
   void PrepareWarmStart(const State& x0, double dt) noexcept;
   bool SolvePlan(const State& x0) noexcept;
@@ -104,6 +108,7 @@ class NmpcController {
   CostWeights weights_;
   bool kept_guess_ = false;
   StateEstimator estimator_;
+  std::optional<EkfEstimator> ekf_;  // with Estimator::kEkf
   Eigen::VectorXd plan_;
   Eigen::VectorXd shifted_;
   std::vector<Eigen::RowVector4d> gains_;  // along the last plan
@@ -111,6 +116,7 @@ class NmpcController {
   bool has_plan_ = false;
   bool has_gains_ = false;
   double last_u_ = 0.0;
+  double previous_u_ = 0.0;  // the command before last_u_
   ControlRecord record_;
   ControllerCounters counters_;
 };

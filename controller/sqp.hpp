@@ -78,6 +78,9 @@ class Sqp {
   int num_variables() const { return n_ + 1; }
   int num_constraints() const { return 2 * n_ + 1 + 2 * n_; }
   void set_set_point(double p_ref) { weights_.reference[kP] = p_ref; }
+  // The model's input offset (EulerModel::set_input_offset): the plan's
+  // inputs are commands, the model is driven by command + offset.
+  void set_input_offset(double offset) { model_.set_input_offset(offset); }
   // The QP warm start: the last QP's active set, shifted by `samples` when
   // the plan is (constraints on u_k and p_k move to k - samples), or forgotten.
   void ShiftWarmStart(int samples);

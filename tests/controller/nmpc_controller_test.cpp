@@ -18,15 +18,27 @@ namespace {
 
 LumpedConstants Model() { return DeriveLumpedConstants(PhysicalParameters{}); }
 
-TEST(NmpcController, ControlStepAllocatesNothing) {
-  NmpcController ctl(Model(), NmpcConfig{});
+NmpcConfig WithEstimator(Estimator e) {
+  NmpcConfig c;
+  c.estimator = e;
+  return c;
+}
+
+constexpr Estimator kEstimators[] = {Estimator::kFiniteDifference, Estimator::kEkf};
+
+class EachEstimator : public ::testing::TestWithParam<Estimator> {};
+INSTANTIATE_TEST_SUITE_P(NmpcController, EachEstimator, ::testing::ValuesIn(kEstimators),
+                         [](const auto& param_info) { return param_info.param == Estimator::kEkf ? "ekf" : "finite_difference"; });
+
+TEST_P(EachEstimator, ControlStepAllocatesNothing) {
+  NmpcController ctl(Model(), WithEstimator(GetParam()));
   ctl.Reset();
   // Measurements along a plausible swing, plus bad ones.
   const double samples[][2] = {{0.0, std::numbers::pi},  {0.01, 3.1}, {0.05, 2.9}, {0.1, 2.5},
                                {0.3, 1.5},   {0.6, 0.4},  {0.69, 0.1}, {0.5, 0.02},
                                {NAN, 0.0},   {0.2, INFINITY}, {0.1, 0.0}};
   long total = 0;
-  int corrected = 0, warm = 0, unconstrained = 0, paired = 0;
+  int corrected = 0, warm = 0, unconstrained = 0, paired = 0, biased = 0;
   auto step = [&](double p, double th) {
     const long before = testing::AllocationCount();
     const ControlRecord& r = ctl.Step(p, th);
@@ -39,6 +51,7 @@ TEST(NmpcController, ControlStepAllocatesNothing) {
       paired += it.step_length > 0.0 && it.step_length < 1.0;  // a backtrack: rollouts in pairs
     }
     warm += r.sqp_iterations > 1;
+    biased += r.input_bias != 0.0;
     return r.u;
   };
   for (const auto& s : samples) step(s[0], s[1]);
@@ -56,8 +69,15 @@ TEST(NmpcController, ControlStepAllocatesNothing) {
   EXPECT_EQ(total, 0) << "heap allocations inside Step()";
   // The paths that only some steps take were taken: the second-order
   // correction, the Riccati step, paired rollouts, and warm-started QPs
-  // (every iteration after the first).
-  EXPECT_GT(corrected, 0);
+  // (every iteration after the first). The EKF sees the same frames
+  // filtered, and its x_0 reach the second-order correction only in some
+  // runs; what it adds, the models driven by a non-zero input offset, was
+  // taken.
+  if (GetParam() == Estimator::kFiniteDifference) {
+    EXPECT_GT(corrected, 0);
+  } else {
+    EXPECT_GT(biased, 0) << "no step planned with an input offset";
+  }
   EXPECT_GT(unconstrained, 0) << "no QP went by the Riccati step";
   EXPECT_GT(paired, 0) << "no line search backtracked";
   EXPECT_GT(warm, 0);
@@ -101,11 +121,12 @@ TEST(NmpcController, PaperProfileStepAllocatesNothingAndKeepsOneSqp) {
   }
 }
 
-TEST(NmpcController, ControlStepAllocatesNothingOnItsOtherPaths) {
+TEST_P(EachEstimator, ControlStepAllocatesNothingOnItsOtherPaths) {
   // The phases the test above does not reach: the prediction over a loop
   // delay, lost frames (the warm start shifted by two samples), and the
-  // fallback to zero when there is no plan to shift.
-  NmpcConfig c;
+  // fallback to zero when there is no plan to shift. (The EKF predicts
+  // over a bad measurement instead of falling back to the shifted plan.)
+  NmpcConfig c = WithEstimator(GetParam());
   c.delay_compensation_s = 0.009;
   NmpcController ctl(Model(), c);
   const EulerModel model(Model(), c.sample_s, c.euler_substeps);
@@ -136,12 +157,12 @@ TEST(NmpcController, ControlStepAllocatesNothingOnItsOtherPaths) {
   step(0.1, NAN, 0.0);  // a plan to shift
   EXPECT_EQ(total, 0) << "heap allocations inside Step()";
   EXPECT_EQ(zero, 1);
-  EXPECT_EQ(shifted, 1);
+  EXPECT_EQ(shifted, GetParam() == Estimator::kEkf ? 0 : 1);
   EXPECT_GT(lost, 0);
 }
 
-TEST(NmpcController, CommandIsFiniteAndBoundedWhateverTheInput) {
-  NmpcConfig c;
+TEST_P(EachEstimator, CommandIsFiniteAndBoundedWhateverTheInput) {
+  NmpcConfig c = WithEstimator(GetParam());
   NmpcController ctl(Model(), c);
   const double nasty[] = {0.0, 1e300, -1e300, NAN, INFINITY, -INFINITY, 0.7, -5.0, 1e-300};
   for (double p : nasty) {
@@ -154,7 +175,7 @@ TEST(NmpcController, CommandIsFiniteAndBoundedWhateverTheInput) {
 }
 
 TEST(NmpcController, FallsBackToTheShiftedPlanThenToZero) {
-  NmpcConfig c;
+  NmpcConfig c = WithEstimator(Estimator::kFiniteDifference);
   NmpcController ctl(Model(), c);
   // No plan yet and a bad measurement: zero.
   const ControlRecord& first = ctl.Step(NAN, 0.0);
@@ -214,14 +235,14 @@ TEST(NmpcController, FeedbackWarmStartFollowsThePreviousPlan) {
   EXPECT_GT(open, 10.0 * feedback) << "open " << open << " feedback " << feedback;
 }
 
-TEST(NmpcController, ResetLeavesNothingOfEarlierSteps) {
+TEST_P(EachEstimator, ResetLeavesNothingOfEarlierSteps) {
   // What the constructor's warm-up relies on: after Reset, a controller that
   // has run a swing and a balance commands exactly what a new one does.
   const double frames[][2] = {{0.0, std::numbers::pi}, {0.01, 3.0}, {0.03, 2.7}, {0.1, 0.2}, {0.12, 0.18}};
-  NmpcController used(Model(), NmpcConfig{});
+  NmpcController used(Model(), WithEstimator(GetParam()));
   for (const auto& f : frames) used.Step(f[0], f[1]);
   used.Reset();
-  NmpcController fresh(Model(), NmpcConfig{});
+  NmpcController fresh(Model(), WithEstimator(GetParam()));
   for (const auto& f : frames) {
     const ControlRecord a = used.Step(f[0], f[1]);
     const ControlRecord b = fresh.Step(f[0], f[1]);
@@ -232,6 +253,57 @@ TEST(NmpcController, ResetLeavesNothingOfEarlierSteps) {
   }
 }
 
+// The mean cart position and estimated bias over the last 2 s of 8 s of
+// balancing on the controller's own model driven by u + bias (the truth:
+// an input disturbance the controller is not told of), from a small tilt.
+struct Balance {
+  double mean_p = 0.0, mean_bias = 0.0, max_theta = 0.0;
+};
+Balance BalanceUnderBias(Estimator e, double bias) {
+  const NmpcConfig c = WithEstimator(e);
+  NmpcController ctl(Model(), c);
+  EulerModel plant(Model(), c.sample_s, c.euler_substeps);
+  plant.set_input_offset(bias);
+  State x;
+  x << 0.0, 0.03, 0.0, 0.0;
+  Balance b;
+  const int steps = 320, averaged = 80;
+  for (int k = 0; k < steps; ++k) {
+    const ControlRecord& r = ctl.Step(x[kP], x[kTheta]);
+    EXPECT_LE(std::abs(r.u), c.u_max);
+    x = plant.Step(x, r.u);
+    if (k >= steps - averaged) {
+      b.mean_p += x[kP] / averaged;
+      b.mean_bias += r.input_bias / averaged;
+      b.max_theta = std::max(b.max_theta, std::abs(x[kTheta]));
+    }
+  }
+  return b;
+}
+
+TEST(NmpcController, TheEkfRemovesTheSteadyOffsetOfAnInputBias) {
+  // A constant input disturbance: the paper's estimate (19) knows nothing
+  // of it, and the closed loop settles where the plan's first input cancels
+  // it, off the set-point; with the EKF the plan compensates the estimated
+  // bias and the cart returns to the set-point.
+  for (double bias : {0.08, -0.05}) {
+    const Balance fd = BalanceUnderBias(Estimator::kFiniteDifference, bias);
+    const Balance ekf = BalanceUnderBias(Estimator::kEkf, bias);
+    EXPECT_GT(std::abs(fd.mean_p), 0.01) << "bias " << bias;
+    EXPECT_LT(std::abs(ekf.mean_p), 1e-3) << "bias " << bias;
+    EXPECT_NEAR(ekf.mean_bias, bias, 1e-3);
+    EXPECT_EQ(fd.mean_bias, 0.0);
+    EXPECT_LT(ekf.max_theta, 0.01);
+  }
+}
+
+TEST(NmpcController, ThePaperProfileKeepsTheFiniteDifferences) {
+  NmpcConfig c = WithEstimator(Estimator::kEkf);
+  c.profile = Profile::kPaper;
+  ApplyProfile(&c);
+  EXPECT_EQ(c.estimator, Estimator::kFiniteDifference);
+}
+
 TEST(NmpcController, RejectsUnusableConfiguration) {
   NmpcConfig c;
   c.r = 0.0;
@@ -239,6 +311,12 @@ TEST(NmpcController, RejectsUnusableConfiguration) {
   NmpcConfig d;
   d.feedback_angle_rad = 0.0;
   EXPECT_THROW(NmpcController(Model(), d), std::invalid_argument);
+  NmpcConfig e = WithEstimator(Estimator::kEkf);
+  e.ekf.bias_max = e.u_max;  // the bias could use up the whole actuator range
+  EXPECT_THROW(NmpcController(Model(), e), std::invalid_argument);
+  e.ekf.bias_max = 0.1;
+  e.ekf.angle_std_rad = 0.0;
+  EXPECT_THROW(NmpcController(Model(), e), std::invalid_argument);
 }
 
 }  // namespace

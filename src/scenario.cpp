@@ -92,6 +92,18 @@ const std::vector<Named<Profile>>& Profiles() {
   return names;
 }
 
+const std::vector<Named<Estimator>>& Estimators() {
+  static const std::vector<Named<Estimator>> names = {
+      {Estimator::kFiniteDifference, "finite_difference", "the paper's (19)"},
+      {Estimator::kEkf, "ekf", "extended Kalman filter with an input-disturbance state, which the plan compensates"}};
+  return names;
+}
+
+// A key of the EKF's settings (NmpcConfig::ekf).
+auto Ekf(double EkfSettings::*at) {
+  return [at](auto& c) -> auto& { return c.ekf.*at; };
+}
+
 const std::vector<Named<DelayMode>>& DelayModes() {
   static const std::vector<Named<DelayMode>> names = {
       {DelayMode::kFixed, "fixed", "bit-reproducible"},
@@ -323,9 +335,25 @@ const Fields<NmpcConfig>& ControllerFields() {
                                "weight on the squared pendulum energy above upright rest (units of m_p l_c g)"));
     v.push_back(FlagField<C>("lqr_guess", &C::lqr_guess,
                              "also solve from the upright LQR's rollout; keep the plan of lower merit"));
+    v.push_back(ChoiceField<C>("estimator", &C::estimator, Estimators(), "x_0's source; see docs/controller.md"));
+    v.push_back(NumberField<C>("ekf_position_std_m", Ekf(&EkfSettings::position_std_m), Range::Positive(), "m",
+                               "EKF: the cart encoder's noise"));
+    v.push_back(NumberField<C>("ekf_angle_std_rad", Ekf(&EkfSettings::angle_std_rad), Range::Positive(), "rad",
+                               "EKF: the pendulum encoder's noise"));
+    v.push_back(NumberField<C>("ekf_velocity_noise", Ekf(&EkfSettings::velocity_noise), Range::Positive(),
+                               "m/s/√s", "EKF: random-walk process noise on v"));
+    v.push_back(NumberField<C>("ekf_angular_velocity_noise", Ekf(&EkfSettings::angular_velocity_noise),
+                               Range::Positive(), "rad/s/√s", "EKF: random-walk process noise on ω"));
+    v.push_back(NumberField<C>("ekf_bias_noise", Ekf(&EkfSettings::bias_noise), Range::NonNegative(), "PWM/√s",
+                               "EKF: random-walk process noise on the input disturbance"));
+    v.push_back(NumberField<C>(
+        "ekf_bias_max", Ekf(&EkfSettings::bias_max),
+        NumberSpec{Range{}, [](const Scenario& sc) { return Range{0.0, sc.controller.u_max, false, true}; },
+                   "[0, u_max)"},
+        "PWM", "EKF: the input disturbance's estimate is kept within ±ekf_bias_max"));
     Field<C> profile = ChoiceField<C>("profile", &C::profile, Profiles(),
-                                      "`paper` sets theta_cost, q_energy, lqr_guess and terminal_cost to the paper's "
-                                      "formulation, whatever they say; see docs/controller.md");
+                                      "`paper` sets theta_cost, q_energy, lqr_guess, terminal_cost and estimator to "
+                                      "the paper's formulation, whatever they say; see docs/controller.md");
     profile.load = [load = profile.load](MapReader& r, C& k, const Scenario& sc) {
       load(r, k, sc);
       ApplyProfile(&k);

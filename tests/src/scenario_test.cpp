@@ -150,6 +150,7 @@ TEST(Scenario, ControllerRangesAgreeWithTheController) {
     auto number = [](std::string t) {
       if (t == "π") return fmt::format("{:.17g}", std::numbers::pi);
       if (t == "sample_s") return std::string("0.025");
+      if (t == "u_max") return std::string("0.5");
       return t;
     };
     auto check = [&](const std::string& value, bool open) {

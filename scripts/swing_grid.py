@@ -12,7 +12,18 @@ same runs: compute delay uniform in [0, 5] ms, start position in
 each encoder, --noise-counts), and the plant alternating between bullet and reference.
 With --mismatch the plant's parameters (the controller keeps the nominal
 file's) are drawn from the box (pendulum mass x0.7-1.3, friction x0.5-2,
-torque constant x0.85-1.15) or taken at its corners.
+torque constant x0.85-1.15) or taken at its corners. goal2-box and
+goal2-corners add the issue's two other axes: belt stiffness x0.5-2 (the
+Bullet plant's belt; the reference plant's drive is rigid) and a link delay
+of 0-10 ms (half on the uplink, half on the downlink, on top of the compute
+delay); goal2-corners runs each of the 32 corners on both plants.
+--true-model gives the controller the plant's parameters instead (a file
+with the mismatched values for both) and compensates the whole loop delay
+(link plus compute): where a run fails even so, the corner is beyond
+what the model can know, not a fault of the controller.
+--task push runs the tip push while balancing instead of the swing-up:
+upright at rest at the centre, a --push-force N x 50 ms push
+at the tip towards -x at 1 s, then held upright for 3 s within the limits.
 
     scripts/swing_grid.py --runs 40 [--set controller.max_sqp_iterations=10] [--jobs 2]
 
@@ -47,9 +58,12 @@ NOMINAL = {
 MASS_RANGE = (0.7, 1.3)
 FRICTION_RANGE = (0.5, 2.0)
 TORQUE_RANGE = (0.85, 1.15)
+BELT_NOMINAL = 8000.0  # drive.belt_stiffness_N_per_m
+BELT_RANGE = (0.5, 2.0)
+LINK_DELAY_RANGE = (0.0, 0.010)  # s, uplink plus downlink
 
 
-def overrides_for(mass, friction, torque):
+def overrides_for(mass, friction, torque, belt=1.0):
     o = {}
     for k in ("pendulum.rod_mass_kg", "pendulum.tip_mass_kg"):
         o[k] = NOMINAL[k] * mass
@@ -59,12 +73,32 @@ def overrides_for(mass, friction, torque):
     # The back-EMF constant equals the torque constant in SI units.
     o["motor.torque_constant_Nm_per_A"] = NOMINAL["motor.torque_constant_Nm_per_A"] * torque
     o["motor.back_emf_constant_Vs_per_rad"] = NOMINAL["motor.torque_constant_Nm_per_A"] * torque
+    if belt != 1.0:
+        o["drive.belt_stiffness_N_per_m"] = BELT_NOMINAL * belt
     return o
+
+
+def true_parameters_text(run):
+    """rig.yaml with the run's mismatched values, for --true-model."""
+    o = overrides_for(run["mass"], run["friction"], run["torque"], run["belt"])
+    out, section = [], None
+    with open(PARAMS) as f:
+        for line in f:
+            stripped = line.strip()
+            if stripped and not line.startswith(" ") and stripped.endswith(":"):
+                section = stripped[:-1]
+            elif line.startswith("  ") and ":" in stripped and section:
+                key = f"{section}.{stripped.split(':')[0]}"
+                if key in o:
+                    line = f"  {stripped.split(':')[0]}: {o[key]:.6g}\n"
+            out.append(line)
+    return "".join(out)
 
 
 def draw_runs(count, seed, mismatch):
     rng = random.Random(seed)
     corners = list(itertools.product(MASS_RANGE, FRICTION_RANGE, TORQUE_RANGE))
+    corners5 = list(itertools.product(MASS_RANGE, FRICTION_RANGE, TORQUE_RANGE, BELT_RANGE, LINK_DELAY_RANGE))
     runs = []
     for i in range(count):
         run = {
@@ -76,55 +110,104 @@ def draw_runs(count, seed, mismatch):
             "v_m_per_s": round(rng.uniform(-0.1, 0.1), 4),
             "omega_rad_per_s": round(rng.uniform(-0.5, 0.5), 4),
             "noise_seed": 1 + i % 10,
-            "mass": 1.0, "friction": 1.0, "torque": 1.0,
+            "mass": 1.0, "friction": 1.0, "torque": 1.0, "belt": 1.0, "link_s": 0.0,
         }
-        if mismatch == "box":
+        if mismatch in ("box", "goal2-box"):
             run["mass"] = round(rng.uniform(*MASS_RANGE), 3)
             run["friction"] = round(math.exp(rng.uniform(math.log(FRICTION_RANGE[0]), math.log(FRICTION_RANGE[1]))), 3)
             run["torque"] = round(rng.uniform(*TORQUE_RANGE), 3)
         elif mismatch == "corners":
             run["mass"], run["friction"], run["torque"] = corners[(i // 2) % len(corners)]
+        if mismatch == "goal2-box":
+            # Drawn after the first three, so that their values are box's.
+            run["belt"] = round(math.exp(rng.uniform(math.log(BELT_RANGE[0]), math.log(BELT_RANGE[1]))), 3)
+            run["link_s"] = round(rng.uniform(*LINK_DELAY_RANGE), 5)
+        elif mismatch == "goal2-corners":
+            (run["mass"], run["friction"], run["torque"], run["belt"],
+             run["link_s"]) = corners5[(i // 2) % len(corners5)]
         runs.append(run)
     return runs
 
 
-def scenario_text(run, params_path, controller, noise_counts=1.0):
+def scenario_text(run, params_path, controller, noise_counts=1.0, true_model=False, task="swing", push_n=1.4):
+    goal2 = (run["belt"], run["link_s"]) != (1.0, 0.0)
+    what = "Swing-up" if task == "swing" else "Tip push"
     lines = [
-        f"# Swing-up grid run {run['index']} (scripts/swing_grid.py): {run['plant']} plant,",
-        f"# mass x{run['mass']}, friction x{run['friction']}, torque constant x{run['torque']}.",
+        f"# {what} grid run {run['index']} (scripts/swing_grid.py): {run['plant']} plant,",
+        f"# mass x{run['mass']}, friction x{run['friction']}, torque constant x{run['torque']}"
+        + (f", belt stiffness x{run['belt']}, link delay {1000 * run['link_s']:.2f} ms." if goal2 else "."),
+    ]
+    if true_model:
+        lines.append("# The controller is given the plant's parameters and the whole loop delay.")
+    lines += [
         f"name: grid_{run['index']:03d}",
-        "description: swing-up from near hanging, judged by its expectations",
+        "description: " + ("swing-up from near hanging" if task == "swing" else "tip push while balancing")
+        + ", judged by its expectations",
         f"seed: {run['noise_seed']}",
         "plant:",
         f"  model: {run['plant']}",
         f"  parameters: {params_path}",
     ]
-    if (run["mass"], run["friction"], run["torque"]) != (1.0, 1.0, 1.0):
+    if not true_model and (run["mass"], run["friction"], run["torque"], run["belt"]) != (1.0, 1.0, 1.0, 1.0):
         lines.append("  overrides:")
-        for k, v in overrides_for(run["mass"], run["friction"], run["torque"]).items():
+        for k, v in overrides_for(run["mass"], run["friction"], run["torque"], run["belt"]).items():
             lines.append(f"    {k}: {v:.6g}")
+    controller = dict(controller)
+    if true_model and run["link_s"] + run["delay_s"] > 0.0:
+        controller["delay_compensation_s"] = round(run["link_s"] + run["delay_s"], 6)
     if controller:
         lines.append("controller:")
         for k, v in controller.items():
             lines.append(f"  {k}: {v}")
+    if task == "swing":
+        lines += [
+            "duration_s: 10",
+            "initial_state:",
+            f"  p_m: {run['p_m']}",
+            f"  theta_rad: {run['theta_rad']}",
+            f"  v_m_per_s: {run['v_m_per_s']}",
+            f"  omega_rad_per_s: {run['omega_rad_per_s']}",
+        ]
+    else:
+        lines += [
+            "duration_s: 6",
+            "initial_state:",
+            "  p_m: 0.0",
+            "  theta_rad: 0.0",
+        ]
     lines += [
-        "duration_s: 10",
-        "initial_state:",
-        f"  p_m: {run['p_m']}",
-        f"  theta_rad: {run['theta_rad']}",
-        f"  v_m_per_s: {run['v_m_per_s']}",
-        f"  omega_rad_per_s: {run['omega_rad_per_s']}",
         "timing:",
         "  compute_delay: fixed",
         f"  compute_delay_s: {run['delay_s']}",
+    ]
+    if run["link_s"] > 0.0:
+        half = round(run["link_s"] / 2.0, 6)
+        lines += [
+            "link:",
+            f"  uplink: {{latency_s: {half}}}",
+            f"  downlink: {{latency_s: {half}}}",
+        ]
+    lines += [
         "sensors:",
         f"  noise: {'true' if noise_counts > 0 else 'false'}",
         f"  p_noise_counts: {noise_counts}",
         f"  theta_noise_counts: {noise_counts}",
-        "expect:",
-        "  upright_within_s: 7.0",
-        "  hold_upright_s: 3.0",
-        "  upright_tolerance_rad: 0.05",
+    ]
+    if task == "push":
+        lines += [
+            "events:",
+            f"  - {{type: tip_impulse, t_s: 1.0, force_N: {push_n}, duration_s: 0.05, direction_deg: 180}}",
+        ]
+    lines.append("expect:")
+    if task == "swing":
+        lines += [
+            "  upright_within_s: 7.0",
+            "  hold_upright_s: 3.0",
+            "  upright_tolerance_rad: 0.05",
+        ]
+    else:
+        lines.append("  hold_upright_s: 3.0")
+    lines += [
         "  max_abs_u: 0.5",
         "  max_abs_p: 0.72",
         "  max_position_violation: 0.02",
@@ -163,7 +246,11 @@ def main():
     ap.add_argument("--testbench", default=os.path.join(ROOT, "build", "src", "testbench"))
     ap.add_argument("--runs", type=int, default=40)
     ap.add_argument("--seed", type=int, default=16)
-    ap.add_argument("--mismatch", choices=("none", "box", "corners"), default="none")
+    ap.add_argument("--mismatch", choices=("none", "box", "corners", "goal2-box", "goal2-corners"), default="none")
+    ap.add_argument("--true-model", action="store_true",
+                    help="give the controller the plant's parameters and the loop delay")
+    ap.add_argument("--task", choices=("swing", "push"), default="swing")
+    ap.add_argument("--push-force", type=float, default=1.4, help="N, with --task push")
     ap.add_argument("--set", action="append", default=[], help="passed to testbench run")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--noise-counts", type=float, default=1.0, help="encoder noise standard deviation")
@@ -178,15 +265,22 @@ def main():
         folder = args.keep_runs or scratch
         os.makedirs(folder, exist_ok=True)
         for run in runs:
+            params = PARAMS
+            if args.true_model:
+                params = os.path.join(folder, f"params_{run['index']:03d}.yaml")
+                with open(params, "w") as f:
+                    f.write(true_parameters_text(run))
             with open(os.path.join(folder, f"grid_{run['index']:03d}.yaml"), "w") as f:
-                f.write(scenario_text(run, PARAMS, {}, args.noise_counts))
+                f.write(scenario_text(run, params, {}, args.noise_counts, args.true_model, args.task,
+                                      args.push_force))
         with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
             results = list(pool.map(lambda r: run_one(args.testbench, folder, r, args.set), runs))
     if args.write:
         os.makedirs(args.write, exist_ok=True)
         for run in runs:
             with open(os.path.join(args.write, f"grid_{run['index']:03d}.yaml"), "w") as f:
-                f.write(scenario_text(run, "../params/rig.yaml", {}, args.noise_counts))
+                f.write(scenario_text(run, "../params/rig.yaml", {}, args.noise_counts, False, args.task,
+                                      args.push_force))
 
     errors = [r for r in results if "error" in r]
     for r in errors:
@@ -205,7 +299,8 @@ def main():
         if not r["pass"]:
             print(f"  fail {r['index']:3d} {r['plant']:9s} delay {1000 * r['delay_s']:.2f} ms p {r['p_m']:+.3f} "
                   f"th {r['theta_rad']:.3f} v {r['v_m_per_s']:+.3f} w {r['omega_rad_per_s']:+.3f} seed "
-                  f"{r['noise_seed']} m{r['mass']} f{r['friction']} k{r['torque']} upright {r.get('upright_s', 0):.2f} "
+                  f"{r['noise_seed']} m{r['mass']} f{r['friction']} k{r['torque']} b{r['belt']} "
+                  f"l{1000 * r['link_s']:.1f}ms upright {r.get('upright_s', 0):.2f} "
                   f"{','.join(r.get('failed', []))}")
     if args.json:
         with open(args.json, "w") as f:

@@ -23,7 +23,9 @@ with the mismatched values for both) and compensates the whole loop delay
 what the model can know, not a fault of the controller.
 --task push runs the tip push while balancing instead of the swing-up:
 upright at rest at the centre, a --push-force N x 50 ms push
-at the tip towards -x at 1 s, then held upright for 3 s within the limits.
+at the tip towards -x at 1 s, upright again within 4 s and held to the
+end of the 8 s run (3 s at least), within the limits,
+every run on the Bullet plant (the reference plant has no tip to push).
 
     scripts/swing_grid.py --runs 40 [--set controller.max_sqp_iterations=10] [--jobs 2]
 
@@ -95,7 +97,7 @@ def true_parameters_text(run):
     return "".join(out)
 
 
-def draw_runs(count, seed, mismatch):
+def draw_runs(count, seed, mismatch, task="swing"):
     rng = random.Random(seed)
     corners = list(itertools.product(MASS_RANGE, FRICTION_RANGE, TORQUE_RANGE))
     corners5 = list(itertools.product(MASS_RANGE, FRICTION_RANGE, TORQUE_RANGE, BELT_RANGE, LINK_DELAY_RANGE))
@@ -103,7 +105,8 @@ def draw_runs(count, seed, mismatch):
     for i in range(count):
         run = {
             "index": i,
-            "plant": "bullet" if i % 2 == 0 else "reference",
+            # The tip push is a Bullet plant event: every push run is on it.
+            "plant": "bullet" if i % 2 == 0 or task == "push" else "reference",
             "delay_s": round(rng.uniform(0.0, 0.005), 5),
             "p_m": round(rng.uniform(-0.4, 0.4), 4),
             "theta_rad": round(math.pi + rng.uniform(-0.3, 0.3), 4),
@@ -170,7 +173,7 @@ def scenario_text(run, params_path, controller, noise_counts=1.0, true_model=Fal
         ]
     else:
         lines += [
-            "duration_s: 6",
+            "duration_s: 8",
             "initial_state:",
             "  p_m: 0.0",
             "  theta_rad: 0.0",
@@ -260,7 +263,7 @@ def main():
     ap.add_argument("--keep-runs", help="write the run folders here instead of a temporary folder")
     args = ap.parse_args()
 
-    runs = draw_runs(args.runs, args.seed, args.mismatch)
+    runs = draw_runs(args.runs, args.seed, args.mismatch, args.task)
     with tempfile.TemporaryDirectory(prefix="swing_grid_") as scratch:
         folder = args.keep_runs or scratch
         os.makedirs(folder, exist_ok=True)

@@ -57,7 +57,7 @@ struct EkfSettings {
   double angle_std_rad = 1.5e-3;     // ~1 count of the pendulum encoder (1.53e-3 rad)
   double velocity_noise = 0.5;       // m/s per sqrt(s): what the model misses of the cart's acceleration
   double angular_velocity_noise = 2.0;  // rad/s per sqrt(s)
-  double bias_noise = 0.05;          // PWM per sqrt(s): how fast the input disturbance may drift
+  double bias_noise = 0.02;          // PWM per sqrt(s): how fast the input disturbance may drift
   double bias_max = 0.15;            // PWM: the estimate is kept within +-bias_max
 };
 

@@ -69,18 +69,18 @@ TEST_P(EachEstimator, ControlStepAllocatesNothing) {
   EXPECT_EQ(total, 0) << "heap allocations inside Step()";
   // The paths that only some steps take were taken: the second-order
   // correction, the Riccati step, paired rollouts, and warm-started QPs
-  // (every iteration after the first). The EKF sees the same frames
-  // filtered, and its x_0 reach the second-order correction only in some
-  // runs; what it adds, the models driven by a non-zero input offset, was
-  // taken.
+  // (every iteration after the first). These frames were chosen to reach
+  // them through the finite differences; the EKF sees the same frames
+  // filtered, so which solver paths its x_0 reach depends on its tuning.
+  // What it adds, the models driven by a non-zero input offset, was taken.
   if (GetParam() == Estimator::kFiniteDifference) {
     EXPECT_GT(corrected, 0);
+    EXPECT_GT(unconstrained, 0) << "no QP went by the Riccati step";
+    EXPECT_GT(paired, 0) << "no line search backtracked";
+    EXPECT_GT(warm, 0);
   } else {
     EXPECT_GT(biased, 0) << "no step planned with an input offset";
   }
-  EXPECT_GT(unconstrained, 0) << "no QP went by the Riccati step";
-  EXPECT_GT(paired, 0) << "no line search backtracked";
-  EXPECT_GT(warm, 0);
   // The counter works: a vector allocates.
   const long before = testing::AllocationCount();
   std::vector<double> v(10);

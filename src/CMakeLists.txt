@@ -28,6 +28,7 @@ add_library(testbench_core
   simulated_board.cpp
   closed_loop.cpp
   rig_records.cpp
+  output_file.cpp
   udp_socket.cpp
   udp_link.cpp
   udp_run.cpp

@@ -15,6 +15,7 @@
 #include <ctime>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -28,6 +29,7 @@
 #include "src/controller_loop.hpp"
 #include "src/exit_status.hpp"
 #include "src/frame_ring.hpp"
+#include "src/output_file.hpp"
 #include "src/realtime.hpp"
 #include "src/rig_records.hpp"
 #include "src/run_scenario.hpp"
@@ -64,10 +66,12 @@ struct Args {
 };
 
 // Drains the ring into frames.csv and memory until told to stop, then once
-// more: the real-time thread never waits for it.
+// more: the real-time thread never waits for it. When frames.csv cannot be
+// written (a full disk), the writer says so once, keeps the records in
+// memory and writes no more; the run goes on and error() has the reason.
 class Writer {
  public:
-  Writer(nmpc::FrameRing& ring, std::FILE* csv, std::size_t horizon_points)
+  Writer(nmpc::FrameRing& ring, nmpc::OutputFile& csv, std::size_t horizon_points)
       : ring_(ring), csv_(csv), scratch_() {
     scratch_.predicted_p.assign(horizon_points, 0.0);
     scratch_.predicted_theta.assign(horizon_points, 0.0);
@@ -80,6 +84,8 @@ class Writer {
     DrainOnce();
   }
   void Finish() { done_.store(true, std::memory_order_release); }
+  // Set when frames.csv could not be written; read after the thread ends.
+  const std::optional<nmpc::WriteError>& error() const { return error_; }
   std::vector<nmpc::FrameRecord> records;
   std::uint32_t first_tripped_seq = 0;
   bool saw_trip = false;
@@ -87,7 +93,7 @@ class Writer {
  private:
   void DrainOnce() {
     while (ring_.Pop(scratch_)) {
-      nmpc::WriteFramesCsvRow(csv_, scratch_);
+      Append([&] { nmpc::WriteFramesCsvRow(csv_, scratch_); });
       if (!saw_trip && (scratch_.status & nmpc::wire::kStatusTripped) != 0) {
         saw_trip = true;
         first_tripped_seq = scratch_.seq;
@@ -96,12 +102,24 @@ class Writer {
       }
       records.push_back(scratch_);
     }
-    std::fflush(csv_);
+    Append([&] { csv_.Flush(); });
+  }
+  template <typename F>
+  void Append(F&& write) {
+    if (error_) return;
+    try {
+      write();
+    } catch (const nmpc::WriteError& e) {
+      error_ = e;
+      fmt::print(stderr, "nmpc-controller: error: {}; the run goes on, its run folder will not be written\n",
+                 e.what());
+    }
   }
   nmpc::FrameRing& ring_;
-  std::FILE* csv_;
+  nmpc::OutputFile& csv_;
   nmpc::FrameRecord scratch_;
   std::atomic<bool> done_{false};
+  std::optional<nmpc::WriteError> error_;
 };
 
 int RunController(const Args& a) {
@@ -138,14 +156,22 @@ int RunController(const Args& a) {
   const std::size_t points = static_cast<std::size_t>(sc.controller.horizon) + 1;
   nmpc::FrameRing ring(a.ring, points);
 
-  // frames.csv grows as the run goes, beside the run folder until the end.
-  std::filesystem::create_directories(std::filesystem::path(out).has_parent_path()
-                                          ? std::filesystem::path(out).parent_path()
-                                          : std::filesystem::path("."));
-  const std::string frames_path = out + ".frames.csv";
-  std::FILE* csv = std::fopen(frames_path.c_str(), "wb");
-  if (csv == nullptr) throw nmpc::InputError({frames_path, 0, 0}, "cannot write");
+  // frames.csv grows as the run goes beside the run folder, as
+  // .RUN.frames.csv.part until the run ends, then RUN.frames.csv until the
+  // run folder holds it. Opened before the handshake, so that a folder that
+  // cannot be written stops the program before it arms the board.
+  const std::filesystem::path parent = std::filesystem::path(out).has_parent_path()
+                                           ? std::filesystem::path(out).parent_path()
+                                           : std::filesystem::path(".");
+  try {
+    std::filesystem::create_directories(parent);
+  } catch (const std::filesystem::filesystem_error& e) {
+    throw nmpc::InputError({out, 0, 0}, "cannot create the run folder: " + e.code().message());
+  }
+  nmpc::StagedFile frames_file(out + ".frames.csv");
+  nmpc::OutputFile& csv = frames_file.file();
   nmpc::WriteFramesCsvHeader(csv);
+  csv.Flush();
 
   // The writer starts before the real-time settings, so that it keeps the
   // normal policy, and with the stop signals blocked, so that they reach
@@ -168,7 +194,6 @@ int RunController(const Args& a) {
   const auto finish_writer = [&] {
     writer.Finish();
     writer_thread.join();
-    std::fclose(csv);
   };
   fmt::print(stderr, "nmpc-controller: HELLO to {} from {} (protocol {}, {} us)\n", nmpc::ToString(board),
              nmpc::ToString(link.local()), nmpc::wire::kVersion, lo.sample_period_us);
@@ -180,8 +205,7 @@ int RunController(const Args& a) {
                info.firmware_id, info.sample_period_us, info.watchdog_us, info.cart_counts_per_rev,
                info.pendulum_counts_per_rev, info.pwm_full_scale, info.pwm_limit);
   } catch (const nmpc::HandshakeError& e) {
-    finish_writer();
-    std::filesystem::remove(frames_path);
+    finish_writer();  // frames_file, uncommitted, is removed
     fmt::print(stderr, "nmpc-controller: {} (board {}, parameter file {})\n", e.what(), nmpc::ToString(board),
                sc.parameters_file);
     return kExitRefused;
@@ -195,6 +219,8 @@ int RunController(const Args& a) {
   const nmpc::LoopEnd end = loop.Run(ring, &g_stop);
   loop.Stop();  // a zero command, then DISARM
   finish_writer();
+  if (writer.error()) throw *writer.error();
+  frames_file.Commit();
 
   // The run folder: the controller's view only (no plant here).
   std::vector<nmpc::FrameRecord>& frames = writer.records;
@@ -235,10 +261,20 @@ int RunController(const Args& a) {
   }
   nmpc::RunExtras extras;
   extras.figures = !a.no_figures;
-  const nmpc::RunOutcome r = nmpc::WriteRunFolder(sc, log, extra, out, extras, [&](const std::string& dir) {
-    std::filesystem::rename(frames_path, std::filesystem::path(dir) / "frames.csv");
-    nmpc::WriteDeadlineCsv((std::filesystem::path(dir) / "deadline.csv").string(), frames, sample_s);
-  });
+  // The run folder takes frames.csv as a second name (no copy on a full
+  // disk); the file beside it goes only once the folder is complete, and
+  // stays, complete, when the folder cannot be written.
+  nmpc::RunOutcome r;
+  try {
+    r = nmpc::WriteRunFolder(sc, log, extra, out, extras, [&](const std::string& dir) {
+      std::filesystem::create_hard_link(frames_file.path(), std::filesystem::path(dir) / "frames.csv");
+      nmpc::WriteDeadlineCsv((std::filesystem::path(dir) / "deadline.csv").string(), frames, sample_s);
+    });
+  } catch (const nmpc::InputError&) {
+    fmt::print(stderr, "nmpc-controller: the frames as they came are in {}\n", frames_file.path());
+    throw;
+  }
+  std::filesystem::remove(frames_file.path());
   fmt::print(stderr, "nmpc-controller: {} frames, {} commands, {} deadline misses, {} records dropped -> {}\n",
              c.frames, c.commands, deadline.late_commands + deadline.slow_commands, ring.dropped(), r.out_dir);
   if (end == nmpc::LoopEnd::kBoardSilent) {

@@ -12,7 +12,6 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -22,6 +21,7 @@
 
 #include "plant/input_error.hpp"
 #include "src/exit_status.hpp"
+#include "src/output_file.hpp"
 #include "src/realtime.hpp"
 #include "src/rig_emulator.hpp"
 #include "src/rig_records.hpp"
@@ -60,7 +60,16 @@ int RunEmulator(const Args& a) {
   o.duration_s = a.duration_s > 0.0 ? a.duration_s : sc.duration_s;
   o.idle_timeout_s = a.idle_timeout_s;
   const std::string out = a.out.empty() ? (std::filesystem::path("runs") / (sc.name + "-emulator")).string() : a.out;
-  std::filesystem::create_directories(out);
+  // Both files are opened here, under temporary names, so that a folder
+  // that cannot be written stops the program before it listens; they take
+  // their names only once complete.
+  try {
+    std::filesystem::create_directories(out);
+  } catch (const std::filesystem::filesystem_error& e) {
+    throw nmpc::InputError({out, 0, 0}, "cannot create the folder: " + e.code().message());
+  }
+  nmpc::StagedFile truth_file((std::filesystem::path(out) / "truth.csv").string());
+  nmpc::StagedFile report_file((std::filesystem::path(out) / "emulator.json").string());
 
   struct sigaction sa {};
   sa.sa_handler = OnStopSignal;
@@ -79,7 +88,7 @@ int RunEmulator(const Args& a) {
              sc.plant_model, std::llround(sc.controller.sample_s * 1e6), o.duration_s);
   const nmpc::RigEmulatorReport r = emulator.Run(g_stop);
 
-  nmpc::WriteTruthCsv((std::filesystem::path(out) / "truth.csv").string(), r.truth, r.tick_late_s);
+  nmpc::WriteTruthCsv(truth_file.file(), r.truth, r.tick_late_s);
   std::vector<double> late_us;
   for (double l : r.all_tick_late_s) late_us.push_back(l * 1e6);
   const nmpc::BoardCounters& b = r.board;
@@ -99,7 +108,9 @@ int RunEmulator(const Args& a) {
        {{"datagrams_in", r.datagrams_in}, {"datagrams_out", r.datagrams_out}, {"dropped_in", r.dropped_in},
         {"dropped_out", r.dropped_out}, {"duplicated", r.duplicated}, {"corrupted", r.corrupted},
         {"held_back", r.held_back}}}};
-  std::ofstream(std::filesystem::path(out) / "emulator.json") << report.dump(2) << "\n";
+  report_file.file().Write(report.dump(2) + "\n");
+  truth_file.Commit();
+  report_file.Commit();
   fmt::print(stderr,
              "rig-emulator: {}: {} ticks of run, tick lateness p50 {:.0f} us p99 {:.0f} us max {:.0f} us; {} commands "
              "applied, {} ignored, {} rejected -> {}\n",

@@ -1,23 +1,19 @@
 #include "src/rig_records.hpp"
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
 #include <fmt/format.h>
 
 #include "plant/input_error.hpp"
+#include "src/output_file.hpp"
 #include "src/wire_protocol.hpp"
 
 namespace nmpc {
 namespace {
-
-[[noreturn]] void CannotWrite(const std::string& path) {
-  throw InputError({path, 0, 0}, fmt::format("cannot write ({})", std::strerror(errno)));
-}
 
 // The comma-separated fields of each data line, with the header checked.
 std::vector<std::vector<std::string>> ReadCsv(const std::string& path, const std::string& header) {
@@ -80,18 +76,17 @@ double Percentile(std::vector<double> v, double q) {
   return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
 }
 
-void WriteFramesCsvHeader(std::FILE* f) { fmt::print(f, "{}\n", kFramesHeader); }
+void WriteFramesCsvHeader(OutputFile& f) { f.Print("{}\n", kFramesHeader); }
 
-void WriteFramesCsvRow(std::FILE* f, const FrameRecord& r) {
+void WriteFramesCsvRow(OutputFile& f, const FrameRecord& r) {
   const ControlRecord& c = r.control;
-  fmt::print(f,
-             "{},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
-             "{:.9g},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.9g},{},{},{},{},{:.17g},{:.9g}\n",
-             r.seq, r.board_time_us, r.cart_count, r.pendulum_count, r.status, r.pwm_reported, r.applied_sensor_seq,
-             r.frames_missed, r.dt_s, r.p_measured, r.theta_measured, r.set_point_m, c.estimate[0], c.estimate[1],
-             c.estimate[2], c.estimate[3], c.u, c.solve_time_s, c.sqp_iterations, c.qp_iterations, ToString(c.status),
-             ToString(c.fallback), c.cost, c.max_violation, c.kkt_residual, r.cost_eval_time_s, r.command_sent ? 1 : 0,
-             r.rearmed ? 1 : 0, r.pwm, r.command_seq, r.received_s, r.latency_s);
+  f.Print("{},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
+          "{:.9g},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.9g},{},{},{},{},{:.17g},{:.9g}\n",
+          r.seq, r.board_time_us, r.cart_count, r.pendulum_count, r.status, r.pwm_reported, r.applied_sensor_seq,
+          r.frames_missed, r.dt_s, r.p_measured, r.theta_measured, r.set_point_m, c.estimate[0], c.estimate[1],
+          c.estimate[2], c.estimate[3], c.u, c.solve_time_s, c.sqp_iterations, c.qp_iterations, ToString(c.status),
+          ToString(c.fallback), c.cost, c.max_violation, c.kkt_residual, r.cost_eval_time_s, r.command_sent ? 1 : 0,
+          r.rearmed ? 1 : 0, r.pwm, r.command_seq, r.received_s, r.latency_s);
 }
 
 std::vector<FrameRecord> ReadFramesCsv(const std::string& path) {
@@ -133,22 +128,16 @@ std::vector<FrameRecord> ReadFramesCsv(const std::string& path) {
   return out;
 }
 
-void WriteTruthCsv(const std::string& path, const std::vector<TruthRecord>& truth,
-                   const std::vector<double>& tick_late_s) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) CannotWrite(path);
-  fmt::print(f, "{}\n", kTruthHeader);
+void WriteTruthCsv(OutputFile& f, const std::vector<TruthRecord>& truth, const std::vector<double>& tick_late_s) {
+  f.Print("{}\n", kTruthHeader);
   for (size_t i = 0; i < truth.size(); ++i) {
     const TruthRecord& r = truth[i];
-    fmt::print(f,
-               "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{:.17g},{:.17g},{:.17g},{},{},{},{:.17g},{:.17g},{},"
-               "{:.9g}\n",
-               r.seq, r.t, r.x[0], r.x[1], r.x[2], r.x[3], r.cart_count, r.pendulum_count, r.p_measured,
-               r.theta_measured, r.u_applied, r.tripped ? 1 : 0, r.frame_lost ? 1 : 0, r.command_lost ? 1 : 0,
-               r.compute_delay_s, r.loop_delay_s, r.deadline_miss ? 1 : 0,
-               i < tick_late_s.size() ? tick_late_s[i] : 0.0);
+    f.Print("{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{:.17g},{:.17g},{:.17g},{},{},{},{:.17g},{:.17g},{},"
+            "{:.9g}\n",
+            r.seq, r.t, r.x[0], r.x[1], r.x[2], r.x[3], r.cart_count, r.pendulum_count, r.p_measured,
+            r.theta_measured, r.u_applied, r.tripped ? 1 : 0, r.frame_lost ? 1 : 0, r.command_lost ? 1 : 0,
+            r.compute_delay_s, r.loop_delay_s, r.deadline_miss ? 1 : 0, i < tick_late_s.size() ? tick_late_s[i] : 0.0);
   }
-  if (std::fclose(f) != 0) CannotWrite(path);
 }
 
 std::vector<TruthRecord> ReadTruthCsv(const std::string& path) {
@@ -244,19 +233,18 @@ DeadlineStats ComputeDeadlineStats(const std::vector<FrameRecord>& frames, doubl
 }
 
 void WriteDeadlineCsv(const std::string& path, const std::vector<FrameRecord>& frames, double sample_s) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) CannotWrite(path);
-  fmt::print(f, "seq,received_s,period_s,latency_s,late\n");
+  OutputFile f(path);
+  f.Print("seq,received_s,period_s,latency_s,late\n");
   for (size_t i = 0; i < frames.size(); ++i) {
     const FrameRecord& r = frames[i];
     const bool next_in_sequence = i + 1 < frames.size() && frames[i + 1].seq == r.seq + 1;
     const bool late = r.command_sent && ((next_in_sequence && frames[i + 1].applied_sensor_seq != r.seq) ||
                                          r.latency_s > sample_s);
     const double period = i > 0 && frames[i - 1].seq + 1 == r.seq ? r.received_s - frames[i - 1].received_s : 0.0;
-    fmt::print(f, "{},{:.9f},{:.9g},{:.9g},{}\n", r.seq, r.received_s, period, r.command_sent ? r.latency_s : 0.0,
-               late ? 1 : 0);
+    f.Print("{},{:.9f},{:.9g},{:.9g},{}\n", r.seq, r.received_s, period, r.command_sent ? r.latency_s : 0.0,
+            late ? 1 : 0);
   }
-  if (std::fclose(f) != 0) CannotWrite(path);
+  f.Close();
 }
 
 }  // namespace nmpc

@@ -7,24 +7,26 @@
 // Formats: docs/run-folder.md.
 
 #include <cstdint>
-#include <cstdio>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "src/loop_records.hpp"
+#include "src/output_file.hpp"
 
 namespace nmpc {
 
-void WriteFramesCsvHeader(std::FILE* f);
-void WriteFramesCsvRow(std::FILE* f, const FrameRecord& r);
+// The writers throw WriteError (src/output_file.hpp) when the file cannot
+// be written.
+void WriteFramesCsvHeader(OutputFile& f);
+void WriteFramesCsvRow(OutputFile& f, const FrameRecord& r);
 // The predicted horizon is not in frames.csv (horizon.csv has it).
 // Throws InputError naming the file and line when it cannot be read.
 std::vector<FrameRecord> ReadFramesCsv(const std::string& path);
 
-void WriteTruthCsv(const std::string& path, const std::vector<TruthRecord>& truth,
-                   const std::vector<double>& tick_late_s);
+// Writes the rows; the caller closes `f` (or commits its StagedFile).
+void WriteTruthCsv(OutputFile& f, const std::vector<TruthRecord>& truth, const std::vector<double>& tick_late_s);
 std::vector<TruthRecord> ReadTruthCsv(const std::string& path);
 
 // A run without a plant (the real rig): each handled frame's row holds

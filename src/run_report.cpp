@@ -1,28 +1,16 @@
 #include "src/run_report.hpp"
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstdio>
-#include <cstring>
 
 #include <fmt/format.h>
 
 #include "controller/state_estimator.hpp"
-#include "plant/input_error.hpp"
 #include "src/build_commit.hpp"
+#include "src/output_file.hpp"
 #include "src/rig_records.hpp"  // Percentile
 
 namespace nmpc {
-namespace {
-
-// The run folder's files are where --out puts them: failing to write one is
-// the user's to put right (a full disk, a folder without permission).
-[[noreturn]] void CannotWrite(const std::string& path) {
-  throw InputError({path, 0, 0}, fmt::format("cannot write ({})", std::strerror(errno)));
-}
-
-}  // namespace
 
 RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc) {
   RunMetrics m;
@@ -128,57 +116,52 @@ nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass) 
 }
 
 void WriteLogCsv(const std::string& path, const std::vector<LoopSample>& log) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) CannotWrite(path);
-  fmt::print(f,
-             "t,p,theta,v,omega,p_meas,theta_meas,p_est,theta_est,v_est,omega_est,u,u_applied,"
-             "set_point,compute_delay_s,loop_delay_s,frame_lost,command_lost,watchdog,"
-             "sqp_iterations,qp_iterations,status,fallback,cost,max_violation\n");
+  OutputFile f(path);
+  f.Print("t,p,theta,v,omega,p_meas,theta_meas,p_est,theta_est,v_est,omega_est,u,u_applied,"
+          "set_point,compute_delay_s,loop_delay_s,frame_lost,command_lost,watchdog,"
+          "sqp_iterations,qp_iterations,status,fallback,cost,max_violation\n");
   for (const LoopSample& s : log) {
     const ControlRecord& c = s.control;
     // 17 significant digits: the text round-trips to the same doubles.
-    fmt::print(f,
-               "{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
-               "{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{},{},{},{},{},{:.17g},{:.17g}\n",
-               s.t, s.x_true[0], s.x_true[1], s.x_true[2], s.x_true[3], s.p_measured,
-               s.theta_measured, c.estimate[0], c.estimate[1], c.estimate[2], c.estimate[3],
-               c.u, s.u_applied, s.set_point_m, s.compute_delay_s, s.loop_delay_s,
-               s.frame_lost ? 1 : 0, s.command_lost ? 1 : 0, s.watchdog ? 1 : 0,
-               c.sqp_iterations, c.qp_iterations, s.controlled ? ToString(c.status) : "no_frame",
-               ToString(c.fallback), c.cost, c.max_violation);
+    f.Print("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
+            "{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{},{},{},{},{},{:.17g},{:.17g}\n",
+            s.t, s.x_true[0], s.x_true[1], s.x_true[2], s.x_true[3], s.p_measured,
+            s.theta_measured, c.estimate[0], c.estimate[1], c.estimate[2], c.estimate[3],
+            c.u, s.u_applied, s.set_point_m, s.compute_delay_s, s.loop_delay_s,
+            s.frame_lost ? 1 : 0, s.command_lost ? 1 : 0, s.watchdog ? 1 : 0,
+            c.sqp_iterations, c.qp_iterations, s.controlled ? ToString(c.status) : "no_frame",
+            ToString(c.fallback), c.cost, c.max_violation);
   }
-  if (std::fclose(f) != 0) CannotWrite(path);
+  f.Close();
 }
 
 void WriteTimingCsv(const std::string& path, const std::vector<LoopSample>& log) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) CannotWrite(path);
-  fmt::print(f, "t,solve_time_s,cost_eval_time_s,sqp_iterations,deadline_miss\n");
+  OutputFile f(path);
+  f.Print("t,solve_time_s,cost_eval_time_s,sqp_iterations,deadline_miss\n");
   for (const LoopSample& s : log) {
     if (!s.controlled) continue;
-    fmt::print(f, "{:.17g},{:.9g},{:.9g},{},{}\n", s.t, s.control.solve_time_s, s.cost_eval_time_s,
+    f.Print("{:.17g},{:.9g},{:.9g},{},{}\n", s.t, s.control.solve_time_s, s.cost_eval_time_s,
                s.control.sqp_iterations, s.deadline_miss ? 1 : 0);
   }
-  if (std::fclose(f) != 0) CannotWrite(path);
+  f.Close();
 }
 
 void WriteHorizonCsv(const std::string& path, const std::vector<LoopSample>& log) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) CannotWrite(path);
+  OutputFile f(path);
   size_t n = 0;
   for (const LoopSample& s : log) n = std::max(n, s.predicted_p.size());
-  fmt::print(f, "t");
-  for (size_t i = 0; i < n; ++i) fmt::print(f, ",p{}", i);
-  for (size_t i = 0; i < n; ++i) fmt::print(f, ",theta{}", i);
-  fmt::print(f, "\n");
+  f.Print("t");
+  for (size_t i = 0; i < n; ++i) f.Print(",p{}", i);
+  for (size_t i = 0; i < n; ++i) f.Print(",theta{}", i);
+  f.Print("\n");
   for (const LoopSample& s : log) {
     if (s.predicted_p.size() != n) continue;
-    fmt::print(f, "{:.17g}", s.t);
-    for (double v : s.predicted_p) fmt::print(f, ",{:.9g}", v);
-    for (double v : s.predicted_theta) fmt::print(f, ",{:.9g}", v);
-    fmt::print(f, "\n");
+    f.Print("{:.17g}", s.t);
+    for (double v : s.predicted_p) f.Print(",{:.9g}", v);
+    for (double v : s.predicted_theta) f.Print(",{:.9g}", v);
+    f.Print("\n");
   }
-  if (std::fclose(f) != 0) CannotWrite(path);
+  f.Close();
 }
 
 }  // namespace nmpc

@@ -36,7 +36,8 @@ RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc
 // Evaluates the expectations; returns the summary document.
 nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass);
 
-// Each throws InputError naming the file when it cannot be written.
+// Each throws WriteError (src/output_file.hpp) naming the file and the
+// system's reason when it cannot be written.
 void WriteLogCsv(const std::string& path, const std::vector<LoopSample>& log);
 void WriteTimingCsv(const std::string& path, const std::vector<LoopSample>& log);
 // The predicted p and theta over the horizon at every controlled sample.

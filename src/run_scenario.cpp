@@ -17,6 +17,7 @@
 #include "plant/bullet_plant.hpp"
 #include "plant/lumped_constants.hpp"
 #include "plant/reference_plant.hpp"
+#include "src/output_file.hpp"
 #include "src/run_report.hpp"
 #include "src/scenario_events.hpp"
 #include "src/udp_run.hpp"
@@ -98,10 +99,31 @@ void DrawFigures(const fs::path& dir) {
   throw ToolError(fmt::format("figures failed (scripts/plot_run.py, {}):\n{}", how, Slurp(log)));
 }
 
-fs::path TemporaryBeside(const fs::path& target) {
+fs::path TemporaryBeside(const fs::path& target, const char* kind) {
   std::random_device rd;
   const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  return parent / fmt::format(".{}.tmp-{:08x}", target.filename().string(), rd());
+  return parent / fmt::format(".{}.{}-{:08x}", target.filename().string(), kind, rd());
+}
+
+// Puts the complete folder `from` at `to`: a folder already at `to` is
+// moved aside first and removed only once `from` has taken its place (put
+// back if that fails), so that `to` never holds a mixture of the two.
+void ReplaceFolder(const fs::path& from, const fs::path& to) {
+  fs::path old;
+  if (fs::exists(fs::symlink_status(to))) {
+    old = TemporaryBeside(to, "old");
+    fs::rename(to, old);
+  }
+  try {
+    fs::rename(from, to);
+  } catch (...) {
+    std::error_code ec;
+    if (!old.empty()) fs::rename(old, to, ec);
+    throw;
+  }
+  std::error_code ec;
+  if (!old.empty()) fs::remove_all(old, ec);
+  SyncFolder(to.has_parent_path() ? to.parent_path().string() : std::string("."));
 }
 
 }  // namespace
@@ -149,31 +171,40 @@ RunOutcome WriteRunFolder(const Scenario& sc, const std::vector<LoopSample>& log
   outcome.summary = MakeSummary(sc, metrics, &outcome.pass);
   for (const auto& [key, value] : extra.items()) outcome.summary[key] = value;
   // A folder that cannot be made or written is the user's to put right
-  // (--out names it): InputError, located at the folder.
+  // (--out names it): InputError, located at the folder. Its files go into
+  // a temporary folder beside it, which becomes the run folder by a rename
+  // once every file is complete; a run folder there before is replaced
+  // only then.
   const fs::path target(out_dir);
-  const fs::path tmp = TemporaryBeside(target);
+  const fs::path tmp = TemporaryBeside(target, "tmp");
   try {
     if (target.has_parent_path()) fs::create_directories(target.parent_path());
     fs::create_directories(tmp);
   } catch (const fs::filesystem_error& e) {
     throw InputError({out_dir, 0, 0}, "cannot create the run folder: " + e.code().message());
   }
+  const auto cannot_write = [&](const fs::path& file, const std::string& reason) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    const std::string name = file.parent_path() == tmp ? file.filename().string() : file.string();
+    return InputError({out_dir, 0, 0}, fmt::format("cannot write the run folder: {}: {}", name, reason));
+  };
   try {
     WriteLogCsv((tmp / "log.csv").string(), log);
     WriteTimingCsv((tmp / "timing.csv").string(), log);
     WriteHorizonCsv((tmp / "horizon.csv").string(), log);
-    std::ofstream(tmp / "scenario.yaml") << ResolvedScenarioYaml(sc);
+    WriteTextFile((tmp / "scenario.yaml").string(), ResolvedScenarioYaml(sc));
     fs::copy_file(sc.parameters_file, tmp / "parameters.yaml");
     if (write_more) write_more(tmp.string());
-    std::ofstream(tmp / "summary.json") << outcome.summary.dump(2) << "\n";
+    WriteTextFile((tmp / "summary.json").string(), outcome.summary.dump(2) + "\n");
     if (extras.figures) DrawFigures(tmp);
     if (extras.after_write) extras.after_write(tmp.string(), outcome);
-    if (fs::exists(target)) fs::remove_all(target);
-    fs::rename(tmp, target);
+    SyncFolder(tmp.string());
+    ReplaceFolder(tmp, target);
+  } catch (const WriteError& e) {
+    throw cannot_write(e.path(), e.reason());
   } catch (const fs::filesystem_error& e) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw InputError({out_dir, 0, 0}, "cannot write the run folder: " + e.code().message());
+    throw cannot_write(e.path2().empty() ? e.path1() : e.path2(), e.code().message());
   } catch (...) {
     std::error_code ec;
     fs::remove_all(tmp, ec);

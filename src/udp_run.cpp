@@ -17,6 +17,7 @@
 
 #include <fmt/format.h>
 
+#include "src/output_file.hpp"
 #include "src/rig_records.hpp"
 
 namespace nmpc {
@@ -103,7 +104,11 @@ RunOutcome RunScenarioOverUdp(const Scenario& sc, const std::string& out_dir, co
   std::random_device rd;
   const fs::path work = (target.has_parent_path() ? target.parent_path() : fs::path(".")) /
                         fmt::format(".{}.udp-{:08x}", target.filename().string(), rd());
-  fs::create_directories(work);
+  try {
+    fs::create_directories(work);
+  } catch (const fs::filesystem_error& e) {
+    throw InputError({out_dir, 0, 0}, "cannot create the run folder: " + e.code().message());
+  }
   struct Cleanup {
     fs::path dir;
     ~Cleanup() {
@@ -113,7 +118,11 @@ RunOutcome RunScenarioOverUdp(const Scenario& sc, const std::string& out_dir, co
   } cleanup{work};
   // Both programs read the resolved scenario: --set overrides included.
   const fs::path scenario = work / "scenario.yaml";
-  std::ofstream(scenario) << ResolvedScenarioYaml(sc);
+  try {
+    WriteTextFile(scenario.string(), ResolvedScenarioYaml(sc));
+  } catch (const WriteError& e) {
+    throw InputError({out_dir, 0, 0}, "cannot write the run folder: scenario.yaml: " + e.reason());
+  }
   const std::string bin = ProgramFolder();
   const std::string duration = fmt::format("{}", sc.duration_s);
   // One core each when there are two: the emulator's ticks and the

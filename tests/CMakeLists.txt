@@ -56,7 +56,8 @@ nmpc_add_test(board_state_test SOURCES src/board_state_test.cpp src/allocation_c
 add_executable(write_wire_corpus fuzz/write_wire_corpus.cpp)
 target_link_libraries(write_wire_corpus PRIVATE wire nmpc_warnings)
 nmpc_add_test(testbench_cli_test SOURCES src/testbench_cli_test.cpp LIBS testbench_cli LABELS cli)
-target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
+target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>"
+                           NMPC_PROGRAM_DIR="$<TARGET_FILE_DIR:nmpc-controller>")
 add_dependencies(testbench_cli_test testbench)
 
 # The rig path's programs over loopback in real time (docs/protocol.md).

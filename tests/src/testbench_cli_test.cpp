@@ -1,19 +1,31 @@
 // The testbench program as a user meets it: exit status 0/1/2/3, precise
 // messages for bad files (each file in tests/scenarios/bad/ states the
 // message it must produce on its first line), no run folder on bad input,
-// and byte-identical logs for the same scenario and seed.
+// and byte-identical logs for the same scenario and seed. Under pressure
+// (a file-size limit, a full or read-only file system, a folder that cannot
+// be made) testbench, nmpc-controller and rig-emulator say so, exit 2 and
+// leave nothing that looks like a complete run.
 
 #include <gtest/gtest.h>
 
+#include <sched.h>
+#include <sys/mount.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <csignal>
+
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <new>
 #include <stdexcept>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "plant/input_error.hpp"
 #include "render/gl_context.hpp"
@@ -213,6 +225,197 @@ TEST(TestbenchCli, FiguresAreDrawnWhateverTheFolderIsCalled) {
   EXPECT_EQ(Slurp(dir / "run" / "response.png").substr(1, 3), "PNG") << r.output;
   EXPECT_EQ(Slurp(dir / "run" / "timing.png").substr(1, 3), "PNG") << r.output;
   EXPECT_FALSE(fs::exists(dir / "run" / "plot.log"));
+}
+
+// Runs `argv` with its output (stdout and stderr) captured, SIGXFSZ
+// ignored and, when given, a limit on the size of any file it writes
+// (RLIMIT_FSIZE, bytes).
+Result RunProgram(const std::vector<std::string>& argv, std::optional<rlim_t> file_size_limit = std::nullopt) {
+  int fds[2];
+  if (pipe(fds) != 0) return {};
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fds[0]);
+    dup2(fds[1], STDOUT_FILENO);
+    dup2(fds[1], STDERR_FILENO);
+    std::signal(SIGXFSZ, SIG_IGN);  // stays ignored across exec: writes fail with EFBIG instead
+    if (file_size_limit) {
+      const rlimit limit{*file_size_limit, *file_size_limit};
+      if (setrlimit(RLIMIT_FSIZE, &limit) != 0) _exit(120);
+    }
+    std::vector<char*> args;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    _exit(121);
+  }
+  close(fds[1]);
+  Result r;
+  char buf[4096];
+  ssize_t n;
+  while ((n = read(fds[0], buf, sizeof buf)) > 0) r.output.append(buf, static_cast<size_t>(n));
+  close(fds[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::vector<std::string> Entries(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::vector<std::string> TestbenchRun(const fs::path& out) {
+  return {TESTBENCH_BINARY, "run", "scenarios/swing_up.yaml", "--no-figures", "--set", "duration_s=0.5",
+          "--out", out.string()};
+}
+
+// Every limit below the largest file's size fails that run with exit 2, a
+// message naming the folder and the reason, and nothing left behind; the
+// largest file's size itself is enough, and gives the same log.csv.
+TEST(TestbenchCli, FileSizeLimitIsReportedAndLeavesNothing) {
+  const fs::path dir = Scratch("size_limit");
+  const Result free_run = RunProgram(TestbenchRun(dir / "free"));
+  ASSERT_LE(free_run.code, 1) << free_run.output;
+  rlim_t largest = 0;
+  for (const auto& e : fs::directory_iterator(dir / "free")) largest = std::max<rlim_t>(largest, fs::file_size(e));
+  ASSERT_GT(largest, 10000u);
+  const fs::path out = dir / "run";
+  for (const rlim_t limit : {rlim_t{0}, rlim_t{1000}, largest / 2, largest - 1}) {
+    const Result r = RunProgram(TestbenchRun(out), limit);
+    EXPECT_EQ(r.code, 2) << "limit " << limit << "\n" << r.output;
+    EXPECT_NE(r.output.find(out.string() + ": cannot write the run folder: "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(": File too large"), std::string::npos) << r.output;
+    EXPECT_EQ(Entries(dir), std::vector<std::string>{"free"}) << "limit " << limit;
+  }
+  const Result enough = RunProgram(TestbenchRun(out), largest);
+  ASSERT_EQ(enough.code, free_run.code) << enough.output;
+  EXPECT_TRUE(Slurp(out / "log.csv") == Slurp(dir / "free" / "log.csv"));
+  EXPECT_EQ(Entries(dir), (std::vector<std::string>{"free", "run"}));
+}
+
+// A run folder already there is replaced only by a complete one: a run
+// that cannot be written leaves the old one as it was.
+TEST(TestbenchCli, FailedRunLeavesTheEarlierRunFolderAlone) {
+  const fs::path dir = Scratch("keep_old");
+  const fs::path out = dir / "run";
+  ASSERT_LE(RunProgram(TestbenchRun(out)).code, 1);
+  const std::string before = Slurp(out / "log.csv");
+  const Result r = RunProgram(TestbenchRun(out), 2000);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_TRUE(Slurp(out / "log.csv") == before);
+  EXPECT_EQ(Entries(dir), std::vector<std::string>{"run"});
+}
+
+// In a mount namespace of its own, with a tmpfs mounted on `dir` with
+// `options` (flags and data), runs `argv` and reports its exit status,
+// output and what it left in `dir`: "code\noutput\n--\nentries". Empty
+// when this process may not make the namespace or the mount (not root, or
+// no CAP_SYS_ADMIN): the caller skips.
+std::string RunOnTmpfs(const fs::path& dir, unsigned long flags, const char* data,
+                       const std::vector<std::string>& argv) {
+  int fds[2];
+  if (pipe(fds) != 0) return "";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fds[0]);
+    std::string report;
+    if (unshare(CLONE_NEWNS) == 0 && mount(nullptr, "/", nullptr, MS_REC | MS_PRIVATE, nullptr) == 0 &&
+        mount("tmpfs", dir.c_str(), "tmpfs", flags, data) == 0) {
+      const Result r = RunProgram(argv);
+      report = std::to_string(r.code) + "\n" + r.output + "\n--\n";
+      for (const std::string& e : Entries(dir)) report += e + "\n";
+    }
+    if (!report.empty() && write(fds[1], report.data(), report.size()) < 0) _exit(1);
+    _exit(0);
+  }
+  close(fds[1]);
+  std::string out;
+  char buf[4096];
+  ssize_t n;
+  while ((n = read(fds[0], buf, sizeof buf)) > 0) out.append(buf, static_cast<size_t>(n));
+  close(fds[0]);
+  waitpid(pid, nullptr, 0);
+  return out;
+}
+
+TEST(TestbenchCli, FullDiskIsReportedAndLeavesNothing) {
+  const fs::path dir = Scratch("full_disk");
+  const fs::path out = dir / "run";
+  const std::string report = RunOnTmpfs(dir, 0, "size=16k", TestbenchRun(out));
+  if (report.empty()) GTEST_SKIP() << "cannot mount a tmpfs here (needs CAP_SYS_ADMIN)";
+  EXPECT_EQ(report.substr(0, 2), "2\n") << report;
+  EXPECT_NE(report.find(out.string() + ": cannot write the run folder: "), std::string::npos) << report;
+  EXPECT_NE(report.find(": No space left on device"), std::string::npos) << report;
+  EXPECT_EQ(report.substr(report.find("\n--\n")), "\n--\n") << "left behind: " << report;
+}
+
+TEST(TestbenchCli, ReadOnlyFolderIsReportedAndLeavesNothing) {
+  const fs::path dir = Scratch("read_only");
+  const fs::path out = dir / "run";
+  const std::string report = RunOnTmpfs(dir, MS_RDONLY, "size=1m", TestbenchRun(out));
+  if (report.empty()) GTEST_SKIP() << "cannot mount a tmpfs here (needs CAP_SYS_ADMIN)";
+  EXPECT_EQ(report.substr(0, 2), "2\n") << report;
+  EXPECT_NE(report.find(out.string() + ": cannot create the run folder: Read-only file system"), std::string::npos)
+      << report;
+  EXPECT_EQ(report.substr(report.find("\n--\n")), "\n--\n") << "left behind: " << report;
+}
+
+// nmpc-controller opens its frames log before the handshake: a folder it
+// cannot write stops it before it sends anything to the board (here no
+// board listens: it would wait for answers to HELLO).
+TEST(TestbenchCli, ControllerStopsBeforeTheHandshakeWhenItCannotWrite) {
+  const fs::path dir = Scratch("controller_unwritable");
+  std::ofstream(dir / "file") << "not a folder\n";
+  const std::string controller = std::string(NMPC_PROGRAM_DIR) + "/nmpc-controller";
+  const auto args = [&](const fs::path& out) {
+    return std::vector<std::string>{controller, "--device", "udp://127.0.0.1:9", "--parameters",
+                                    "scenarios/params/rig.yaml", "--out", out.string()};
+  };
+  const fs::path under_file = dir / "file" / "run";
+  const Result r = RunProgram(args(under_file));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find(under_file.string() + ": cannot create the run folder: Not a directory"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("HELLO"), std::string::npos) << r.output;
+
+  const fs::path out = dir / "run";
+  const Result limited = RunProgram(args(out), 100);  // frames.csv's header is longer
+  EXPECT_EQ(limited.code, 2) << limited.output;
+  EXPECT_NE(limited.output.find("cannot write (File too large)"), std::string::npos) << limited.output;
+  EXPECT_EQ(limited.output.find("HELLO"), std::string::npos) << limited.output;
+  EXPECT_EQ(Entries(dir), std::vector<std::string>{"file"});
+}
+
+// rig-emulator opens truth.csv and emulator.json (under temporary names)
+// before it listens, and gives them their names only once complete.
+TEST(TestbenchCli, EmulatorWritesCompleteFilesOrNone) {
+  const fs::path dir = Scratch("emulator_unwritable");
+  std::ofstream(dir / "file") << "not a folder\n";
+  const std::string emulator = std::string(NMPC_PROGRAM_DIR) + "/rig-emulator";
+  const auto args = [&](const fs::path& out) {
+    return std::vector<std::string>{emulator, "--scenario", "scenarios/tip_disturbance.yaml", "--port", "0",
+                                    "--idle-timeout", "0.2", "--rt-priority", "0", "--out", out.string()};
+  };
+  const fs::path under_file = dir / "file" / "emu";
+  const Result r = RunProgram(args(under_file));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find(under_file.string() + ": cannot create the folder: Not a directory"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("listening"), std::string::npos) << r.output;
+
+  // Nobody arms it: exit 1 after the idle timeout, with both files written.
+  const Result idle = RunProgram(args(dir / "idle"));
+  EXPECT_EQ(idle.code, 1) << idle.output;
+  EXPECT_EQ(Entries(dir / "idle"), (std::vector<std::string>{"emulator.json", "truth.csv"}));
+  // The same under a limit below truth.csv's header: exit 2, neither file.
+  const Result limited = RunProgram(args(dir / "limited"), 100);
+  EXPECT_EQ(limited.code, 2) << limited.output;
+  EXPECT_NE(limited.output.find("truth.csv: cannot write (File too large)"), std::string::npos) << limited.output;
+  EXPECT_TRUE(fs::is_empty(dir / "limited")) << Entries(dir / "limited").front();
 }
 
 }  // namespace

@@ -601,6 +601,10 @@ Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& s
   return LoadScenarioFrom(LoadYamlFile(path), path, sets);
 }
 
+Scenario ParseScenario(const std::string& yaml_text, const std::string& name, const std::vector<SetOverride>& sets) {
+  return LoadScenarioFrom(LoadYamlString(yaml_text, name), name, sets);
+}
+
 Scenario LoadControllerConfig(const std::string& config_path, const std::string& parameters_file) {
   YAML::Node root = config_path.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(config_path);
   if (!fs::is_regular_file(parameters_file)) {

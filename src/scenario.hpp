@@ -102,6 +102,10 @@ struct SetOverride {
 // Throws InputError (FILE:LINE:COL, or "--set ..." for an override) for
 // anything wrong in the file, in the parameter file it names, or in `sets`.
 Scenario LoadScenario(const std::string& path, const std::vector<SetOverride>& sets = {});
+// The same from text: `name` stands in for the file, in messages and as
+// the folder that a relative plant.parameters is found from.
+Scenario ParseScenario(const std::string& yaml_text, const std::string& name,
+                       const std::vector<SetOverride>& sets = {});
 
 // nmpc-controller's configuration: a scenario file whose controller,
 // timing, link (rearm_after_frames), initial_state (the pose at count 0)

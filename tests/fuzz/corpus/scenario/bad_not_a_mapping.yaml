@@ -1,0 +1,3 @@
+# expect: not_a_mapping.yaml:2:1: 'document' must be a mapping of keys to values
+- just
+- a list

@@ -38,6 +38,22 @@ double ParseNumber(const std::string& s, const std::string& file, int line) {
   return v;
 }
 
+// A number that must be finite: a time, a state, a PWM.
+double ParseFinite(const std::string& s, const std::string& file, int line) {
+  const double v = ParseNumber(s, file, line);
+  if (!std::isfinite(v)) throw RenderError(fmt::format("{}:{}: '{}' is not a finite number", file, line, s));
+  return v;
+}
+
+int ParseCount(const std::string& s, const std::string& file, int line) {
+  int v = 0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec != std::errc() || r.ptr != s.data() + s.size() || v < 0) {
+    throw RenderError(fmt::format("{}:{}: '{}' is not a count", file, line, s));
+  }
+  return v;
+}
+
 struct Csv {
   std::map<std::string, size_t> columns;
   std::vector<std::vector<std::string>> rows;
@@ -114,11 +130,11 @@ RunRecording LoadRunRecording(const std::string& dir) {
   for (size_t i = 0; i < log.rows.size(); ++i) {
     const auto& row = log.rows[i];
     RecordedSample s;
-    s.t = ParseNumber(row[ct], log_path, log.lines[i]);
-    s.p = ParseNumber(row[cp], log_path, log.lines[i]);
-    s.theta = ParseNumber(row[cth], log_path, log.lines[i]);
-    s.u = ParseNumber(row[cu], log_path, log.lines[i]);
-    s.sqp_iterations = static_cast<int>(ParseNumber(row[cit], log_path, log.lines[i]));
+    s.t = ParseFinite(row[ct], log_path, log.lines[i]);
+    s.p = ParseFinite(row[cp], log_path, log.lines[i]);
+    s.theta = ParseFinite(row[cth], log_path, log.lines[i]);
+    s.u = ParseFinite(row[cu], log_path, log.lines[i]);
+    s.sqp_iterations = ParseCount(row[cit], log_path, log.lines[i]);
     if (!r.samples.empty() && !(s.t > r.samples.back().t)) {
       throw RenderError(fmt::format("{}:{}: time does not increase", log_path, log.lines[i]));
     }
@@ -126,6 +142,10 @@ RunRecording LoadRunRecording(const std::string& dir) {
   }
   if (r.samples.size() < 2) throw RenderError(log_path + ": fewer than two samples");
   r.sample_s = r.samples[1].t - r.samples[0].t;
+  // Every difference of two times the renderer forms lies within this span.
+  if (!std::isfinite(r.samples.back().t - r.samples.front().t + r.sample_s) || !std::isfinite(r.duration_s())) {
+    throw RenderError(log_path + ": the times span more than a double can hold");
+  }
 
   // Solve times (wall clock) and horizons are optional extras.
   std::map<double, size_t> index;

@@ -233,6 +233,36 @@ TEST(RunRecording, MalformedLogNamesFileAndLine) {
   }
 }
 
+// What the run-folder fuzzer found (tests/fuzz/run_folder_fuzz.cpp): an
+// iteration count beyond int (a float-to-int conversion out of range,
+// undefined), and times, states or PWM that are not finite or that span
+// more than a double holds, which a video cannot be drawn from.
+TEST(RunRecording, NumbersTheRendererCannotUseAreRefusedWithFileAndLine) {
+  const std::string dir = ::testing::TempDir() + "/render_bad_numbers";
+  std::filesystem::create_directories(dir);
+  const std::string header = "t,p,theta,u_applied,sqp_iterations\n";
+  const struct {
+    const char* rows;
+    const char* message;
+  } cases[] = {
+      {"0,0,0,0,1e300\n0.025,0,0,0,1\n", "log.csv:2: '1e300' is not a count"},
+      {"0,0,0,0,1\n0.025,0,0,0,-1\n", "log.csv:3: '-1' is not a count"},
+      {"0,0,0,0,1\ninf,0,0,0,1\n", "log.csv:3: 'inf' is not a finite number"},
+      {"0,nan,0,0,1\n0.025,0,0,0,1\n", "log.csv:2: 'nan' is not a finite number"},
+      {"0,0,0,-inf,1\n0.025,0,0,0,1\n", "log.csv:2: '-inf' is not a finite number"},
+      {"-1e308,0,0,0,1\n1e308,0,0,0,1\n", "log.csv: the times span more than a double can hold"},
+  };
+  for (const auto& c : cases) {
+    std::ofstream(dir + "/log.csv") << header << c.rows;
+    try {
+      LoadRunRecording(dir);
+      ADD_FAILURE() << "accepted " << c.rows;
+    } catch (const RenderError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << e.what();
+    }
+  }
+}
+
 // The renderer's disturbance windows from a run folder's scenario.yaml: a
 // tip push's angle from direction_deg, a cart push's sign from 'towards'
 // (or, as the scenario accepts it, from direction_deg's cosine).

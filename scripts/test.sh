@@ -1,18 +1,59 @@
 #!/usr/bin/env bash
-# Installs what is missing, runs the wire decoder's fuzzer (clang-14, ASan,
-# UBSan) for 10^6 executions, builds (Release) and runs every test with
-# ctest. The hil label (rig-emulator and nmpc-controller in real time over
-# loopback) runs first and is reported but does not decide the exit status:
-# on a shared machine its deadline expectations depend on the machine's
-# scheduling, not on the code. Everything else decides, and its summary is
-# the last thing printed.
+# Installs what is missing, then, in order:
+#   1. the libFuzzer targets (clang-14, ASan, UBSan; scripts/fuzz.sh): the
+#      wire decoder for 10^6 executions, the parameter-file and scenario
+#      loaders, --set overrides and the run-folder reader for 10^5
+#      executions or 60 s each;
+#   2. the Release build and every test with ctest. The hil label
+#      (rig-emulator and nmpc-controller in real time over loopback) runs
+#      first and is reported but does not decide the exit status: on a
+#      shared machine its deadline expectations depend on the machine's
+#      scheduling, not on the code;
+#   3. the unit, closed_loop and scenario labels again under ASan and UBSan
+#      (Debug, Eigen's assertions on; scripts/sanitize.sh, build-asan/).
+# Every step runs whatever the one before found; the last lines are each
+# step's verdict and the total, and the exit status is 0 only when the
+# fuzzers, the Release tests and the sanitizer tests all passed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+started=$(date +%s)
+elapsed() { local s=$(( $(date +%s) - $1 )); printf '%d min %02d s' $((s / 60)) $((s % 60)); }
+
 ./scripts/install-deps.sh
-./scripts/fuzz.sh 1000000
+
+step=$(date +%s)
+fuzz=0
+./scripts/fuzz.sh 1000000 wire_decode || fuzz=1
+FUZZ_MAX_SECONDS=60 ./scripts/fuzz.sh 100000 parameters scenario set_override run_folder || fuzz=1
+fuzz_time=$(elapsed "$step")
+
+step=$(date +%s)
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNMPC_WERROR=ON
 cmake --build build -j"$(nproc)"
-if ! ctest --test-dir build --output-on-failure -L hil; then
-  echo "test.sh: the hil label failed (real time on this machine; not gating, see README 'Tests')"
+hil=0
+ctest --test-dir build --output-on-failure -L hil || hil=1
+release=0
+ctest --test-dir build --output-on-failure -j"$(nproc)" -LE hil || release=1
+release_time=$(elapsed "$step")
+
+step=$(date +%s)
+sanitizers=0
+./scripts/sanitize.sh || sanitizers=1
+sanitizer_time=$(elapsed "$step")
+
+verdict() { if [ "$1" -eq 0 ]; then echo passed; else echo FAILED; fi; }
+echo
+echo "test.sh: fuzzers (5 targets, ASan+UBSan):              $(verdict $fuzz) ($fuzz_time)"
+if [ "$hil" -eq 0 ]; then
+  echo "test.sh: hil label (real time, not gating):             passed"
+else
+  echo "test.sh: hil label (real time, not gating):             failed (see README 'Tests')"
 fi
-ctest --test-dir build --output-on-failure -j"$(nproc)" -LE hil
+echo "test.sh: Release build and tests (ctest -LE hil):       $(verdict $release) ($release_time)"
+echo "test.sh: ASan+UBSan tests (unit|closed_loop|scenario):  $(verdict $sanitizers) ($sanitizer_time)"
+if [ $((fuzz + release + sanitizers)) -eq 0 ]; then
+  echo "test.sh: PASS in $(elapsed "$started")"
+else
+  echo "test.sh: FAIL in $(elapsed "$started")"
+  exit 1
+fi

@@ -13,6 +13,9 @@ function(nmpc_add_test name)
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
     PROPERTIES LABELS "${ARG_LABELS}"
     DISCOVERY_TIMEOUT 60)
+  foreach(label ${ARG_LABELS})
+    set_property(GLOBAL APPEND PROPERTY NMPC_TESTS_${label} ${name})
+  endforeach()
 endfunction()
 
 nmpc_add_test(lumped_constants_test SOURCES plant/lumped_constants_test.cpp LIBS plant LABELS unit)
@@ -114,3 +117,12 @@ endforeach()
 
 nmpc_add_test(render_video_test SOURCES render/render_video_test.cpp render/video_probe.cpp
               LIBS render testbench_core PkgConfig::LIBAV LABELS render)
+
+# tests_unit, tests_closed_loop, tests_scenario: what each label's tests
+# run, and nothing else (scripts/sanitize.sh builds only these).
+set_property(GLOBAL APPEND PROPERTY NMPC_TESTS_scenario testbench)
+foreach(label unit closed_loop scenario)
+  get_property(targets GLOBAL PROPERTY NMPC_TESTS_${label})
+  add_custom_target(tests_${label})
+  add_dependencies(tests_${label} ${targets})
+endforeach()

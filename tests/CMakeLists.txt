@@ -12,6 +12,9 @@ function(nmpc_add_test name)
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
     PROPERTIES LABELS "${ARG_LABELS}"
     DISCOVERY_TIMEOUT 60)
+  foreach(label ${ARG_LABELS})
+    set_property(GLOBAL APPEND PROPERTY NMPC_TESTS_${label} ${name})
+  endforeach()
 endfunction()
 
 nmpc_add_test(lumped_constants_test SOURCES plant/lumped_constants_test.cpp LIBS plant LABELS unit)
@@ -47,6 +50,7 @@ nmpc_add_test(scenario_test SOURCES src/scenario_test.cpp LIBS testbench_core LA
 nmpc_add_test(controller_loop_test SOURCES src/controller_loop_test.cpp src/allocation_counter.cpp LIBS testbench_core
               LABELS unit)
 nmpc_add_test(sim_link_test SOURCES src/sim_link_test.cpp LIBS testbench_core LABELS unit)
+nmpc_add_test(output_file_test SOURCES src/output_file_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(wire_protocol_test SOURCES src/wire_protocol_test.cpp src/allocation_counter.cpp LIBS wire LABELS unit)
 nmpc_add_test(udp_socket_test SOURCES src/udp_socket_test.cpp LIBS testbench_core LABELS udp)
 nmpc_add_test(udp_link_test SOURCES src/udp_link_test.cpp LIBS testbench_core LABELS udp)
@@ -55,7 +59,8 @@ nmpc_add_test(board_state_test SOURCES src/board_state_test.cpp src/allocation_c
 add_executable(write_wire_corpus fuzz/write_wire_corpus.cpp)
 target_link_libraries(write_wire_corpus PRIVATE wire nmpc_warnings)
 nmpc_add_test(testbench_cli_test SOURCES src/testbench_cli_test.cpp LIBS testbench_cli LABELS cli)
-target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
+target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>"
+                           NMPC_PROGRAM_DIR="$<TARGET_FILE_DIR:nmpc-controller>")
 add_dependencies(testbench_cli_test testbench)
 
 # The rig path's programs over loopback in real time (docs/protocol.md).
@@ -112,3 +117,12 @@ endforeach()
 
 nmpc_add_test(render_video_test SOURCES render/render_video_test.cpp render/video_probe.cpp
               LIBS render testbench_core PkgConfig::LIBAV LABELS render)
+
+# tests_unit, tests_closed_loop, tests_scenario: what each label's tests
+# run, and nothing else (scripts/sanitize.sh builds only these).
+set_property(GLOBAL APPEND PROPERTY NMPC_TESTS_scenario testbench)
+foreach(label unit closed_loop scenario)
+  get_property(targets GLOBAL PROPERTY NMPC_TESTS_${label})
+  add_custom_target(tests_${label})
+  add_dependencies(tests_${label} ${targets})
+endforeach()

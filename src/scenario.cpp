@@ -346,11 +346,12 @@ const Fields<NmpcConfig>& ControllerFields() {
                                Range::Positive(), "rad/s/√s", "EKF: random-walk process noise on ω"));
     v.push_back(NumberField<C>("ekf_bias_noise", Ekf(&EkfSettings::bias_noise), Range::NonNegative(), "PWM/√s",
                                "EKF: random-walk process noise on the input disturbance"));
-    v.push_back(NumberField<C>(
-        "ekf_bias_max", Ekf(&EkfSettings::bias_max),
-        NumberSpec{Range{}, [](const Scenario& sc) { return Range{0.0, sc.controller.u_max, false, true}; },
-                   "[0, u_max)"},
-        "PWM", "EKF: the input disturbance's estimate is kept within ±ekf_bias_max"));
+    // Below u_max only where it matters, with the EKF (ValidateNmpcConfig):
+    // a range tied to u_max here would refuse the default, written out in
+    // the run folder's scenario.yaml, of a run with a small u_max.
+    v.push_back(NumberField<C>("ekf_bias_max", Ekf(&EkfSettings::bias_max), Range::NonNegative(), "PWM",
+                               "EKF: the input disturbance's estimate is kept within ±ekf_bias_max, "
+                               "which must be below u_max when the EKF is used"));
     Field<C> profile = ChoiceField<C>("profile", &C::profile, Profiles(),
                                       "`paper` sets theta_cost, q_energy, lqr_guess, terminal_cost and estimator to "
                                       "the paper's formulation, whatever they say; see docs/controller.md");

@@ -100,6 +100,24 @@ TEST(Scenario, CartPushTakesTowardsOrTheSignOfDirectionDeg) {
   EXPECT_NE(ErrorOf(bad).find("'events[0].towards' = 'up' is not one of: +x, -x"), std::string::npos) << ErrorOf(bad);
 }
 
+// A small u_max with the EKF's default bias bound: what the loader accepts,
+// its resolved scenario.yaml (every key written out) loads again; the bound
+// is refused only where it is used, with the EKF. (Found by the scenario
+// fuzzer: the bound's range was tied to u_max, so the resolved file of an
+// accepted scenario was refused.)
+TEST(Scenario, ResolvedFileOfASmallUMaxLoadsAgain) {
+  TempDir d;
+  d.Write("p.yaml", kParams);
+  const Scenario sc = LoadScenario(d.Write("s.yaml", "plant: {model: bullet, parameters: p.yaml}\n"
+                                                      "controller:\n  u_max: 0.1\n"));
+  const std::string resolved = ResolvedScenarioYaml(sc);
+  EXPECT_EQ(ResolvedScenarioYaml(LoadScenario(d.Write("r.yaml", resolved))), resolved);
+  const std::string ekf = d.Write("s.yaml", "plant: {model: bullet, parameters: p.yaml}\n"
+                                            "controller:\n  u_max: 0.1\n  estimator: ekf\n");
+  EXPECT_NE(ErrorOf(ekf).find("s.yaml:3:3: "), std::string::npos) << ErrorOf(ekf);  // the controller section
+  EXPECT_NE(ErrorOf(ekf).find("bias_max outside [0, u_max)"), std::string::npos) << ErrorOf(ekf);
+}
+
 // scenarios/README.md's key reference is the loader's own: the text between
 // the markers is what ScenarioKeyReference prints (`testbench keys`).
 TEST(Scenario, ReadmeKeyReferenceIsTheLoadersTables) {

@@ -24,6 +24,10 @@ target_compile_options(nmpc_warnings INTERFACE
   -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual
   $<$<BOOL:${NMPC_WERROR}>:-Werror>)
 
+# A violated contract (plant/contract.hpp) aborts with its message in Debug
+# builds, the sanitizer build among them, and throws in the others.
+add_compile_definitions($<$<CONFIG:Debug>:NMPC_CONTRACTS_ABORT>)
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)

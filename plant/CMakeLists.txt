@@ -1,3 +1,8 @@
+# contract: NMPC_DEMAND, the checks at every library's entry points.
+add_library(contract contract.cpp)
+target_include_directories(contract PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(contract PUBLIC fmt::fmt PRIVATE nmpc_warnings)
+
 # plant_model: what the controller needs of the physics (parameters, the
 # lumped-constant derivation, eq. (17)); nothing heavier, so that the
 # controller links no simulator.
@@ -9,7 +14,7 @@ add_library(plant_model
   cartpole_ode.cpp)
 target_include_directories(plant_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(plant_model
-  PUBLIC Eigen3::Eigen yaml-cpp fmt::fmt
+  PUBLIC contract Eigen3::Eigen yaml-cpp fmt::fmt
   PRIVATE nmpc_warnings)
 
 # plant: the simulated rigs and their sensors.

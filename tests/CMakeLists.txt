@@ -6,7 +6,7 @@ function(nmpc_add_test name)
   cmake_parse_arguments(ARG "" "PREFIX" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main nmpc_warnings)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gmock GTest::gtest GTest::gtest_main nmpc_warnings)
   gtest_discover_tests(${name}
     TEST_PREFIX "${ARG_PREFIX}"
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
@@ -23,6 +23,7 @@ nmpc_add_test(cartpole_ode_test SOURCES plant/cartpole_ode_test.cpp LIBS plant L
 nmpc_add_test(reference_plant_test SOURCES plant/reference_plant_test.cpp LIBS plant LABELS unit)
 nmpc_add_test(encoder_test SOURCES plant/encoder_test.cpp LIBS plant LABELS unit)
 nmpc_add_test(angle_test SOURCES plant/angle_test.cpp LIBS plant_model LABELS unit)
+nmpc_add_test(contract_test SOURCES plant/contract_test.cpp LIBS contract LABELS unit)
 # The Bullet plant's tests carry the prefix "bullet." so that `ctest -R bullet` selects them.
 nmpc_add_test(bullet_plant_test SOURCES plant/bullet_plant_test.cpp LIBS plant LABELS bullet PREFIX bullet.)
 nmpc_add_test(all_finite_test SOURCES controller/all_finite_test.cpp LIBS controller LABELS unit)
@@ -54,7 +55,7 @@ nmpc_add_test(output_file_test SOURCES src/output_file_test.cpp LIBS testbench_c
 nmpc_add_test(wire_protocol_test SOURCES src/wire_protocol_test.cpp src/allocation_counter.cpp LIBS wire LABELS unit)
 nmpc_add_test(udp_socket_test SOURCES src/udp_socket_test.cpp LIBS testbench_core LABELS udp)
 nmpc_add_test(udp_link_test SOURCES src/udp_link_test.cpp LIBS testbench_core LABELS udp)
-nmpc_add_test(board_state_test SOURCES src/board_state_test.cpp src/allocation_counter.cpp LIBS board_state LABELS unit)
+nmpc_add_test(board_state_test SOURCES src/board_state_test.cpp src/allocation_counter.cpp LIBS board_state contract LABELS unit)
 # Writes tests/fuzz/corpus/wire_decode (the decoder fuzzer's seeds; scripts/fuzz.sh).
 add_executable(write_wire_corpus fuzz/write_wire_corpus.cpp)
 target_link_libraries(write_wire_corpus PRIVATE wire nmpc_warnings)

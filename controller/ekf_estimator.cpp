@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
 #include <string>
 
 #include <Eigen/LU>  // the 2 x 2 inverse
 
 #include "plant/angle.hpp"
+#include "plant/contract.hpp"
 
 namespace nmpc {
 namespace {
@@ -32,7 +32,7 @@ const EkfSettings& Checked(const EkfSettings& s, double sample_s, int substeps) 
     why = "the velocity process noises must be positive";
   if (!(std::isfinite(s.bias_noise) && s.bias_noise >= 0.0)) why = "bias_noise must be finite and >= 0";
   if (!(std::isfinite(s.bias_max) && s.bias_max >= 0.0)) why = "bias_max must be finite and >= 0";
-  if (!why.empty()) throw std::invalid_argument("EKF: " + why);
+  NMPC_DEMAND(why.empty(), "EKF: {}", why);
   return s;
 }
 }  // namespace

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstddef>
 
+#include "plant/contract.hpp"
+
 namespace nmpc {
 namespace {
 // The angle increment h = delta omega up to which AdvanceAngle's series
@@ -54,7 +56,11 @@ void Record(double* out, const State& x, double s, double c) {
 }  // namespace
 
 EulerModel::EulerModel(const LumpedConstants& constants, double sample_s, int substeps)
-    : constants_(constants), sample_s_(sample_s), substeps_(substeps), delta_(sample_s / substeps) {}
+    : constants_(constants), sample_s_(sample_s), substeps_(substeps), delta_(sample_s / substeps) {
+  NMPC_DEMAND(std::isfinite(sample_s) && sample_s > 0.0, "EulerModel: sample_s = {} s, must be finite and > 0",
+              sample_s);
+  NMPC_DEMAND(substeps >= 1, "EulerModel: substeps = {}, must be >= 1", substeps);
+}
 
 namespace {
 // One substep of x (s, c: sin and cos of its theta), recorded first when

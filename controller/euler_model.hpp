@@ -18,6 +18,7 @@ namespace nmpc {
 
 class EulerModel {
  public:
+  // sample_s finite and > 0, substeps >= 1 (a contract).
   EulerModel(const LumpedConstants& constants, double sample_s, int substeps);
 
   // What Step records of each substep: the entering state and sin, cos of

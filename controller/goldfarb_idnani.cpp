@@ -9,6 +9,7 @@
 
 #include "controller/all_finite.hpp"
 #include "controller/tolerances.hpp"
+#include "plant/contract.hpp"
 
 namespace nmpc {
 
@@ -24,10 +25,21 @@ const char* ToString(QpStatus s) {
   return "unknown";
 }
 
+namespace {
+const GoldfarbIdnaniOptions& Checked(const GoldfarbIdnaniOptions& o) {
+  NMPC_DEMAND(o.max_iterations >= 0 && std::isfinite(o.feasibility_tol) && o.feasibility_tol >= 0.0 &&
+                  std::isfinite(o.kkt_tolerance) && o.kkt_tolerance > 0.0,
+              "GoldfarbIdnani: max_iterations {} (>= 0), feasibility_tol {} (finite, >= 0), kkt_tolerance {} "
+              "(finite, > 0)",
+              o.max_iterations, o.feasibility_tol, o.kkt_tolerance);
+  return o;
+}
+}  // namespace
+
 GoldfarbIdnani::GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOptions options)
-    : max_n_(max_variables),
-      max_m_(max_rows),
-      options_(options),
+    : max_n_(NMPC_DEMAND_SIZE(max_variables, 1, "GoldfarbIdnani: max_variables")),
+      max_m_(NMPC_DEMAND_SIZE(max_rows, 0, "GoldfarbIdnani: max_rows")),
+      options_(Checked(options)),
       L_(max_variables, max_variables),
       L_inverse_(max_variables, max_variables),
       J_(max_variables, max_variables),

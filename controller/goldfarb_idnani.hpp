@@ -66,6 +66,8 @@ struct GoldfarbIdnaniOptions {
 
 class GoldfarbIdnani {
  public:
+  // max_variables >= 1, max_rows >= 0, and options within their ranges (a
+  // contract).
   GoldfarbIdnani(int max_variables, int max_rows, GoldfarbIdnaniOptions options = {});
 
   // `guess` (optional): constraints believed active, e.g. the previous QP's,
@@ -83,7 +85,7 @@ class GoldfarbIdnani {
   QpStatus Resolve(const QpView& qp, QpSolution* out, const int* guess = nullptr, int guess_count = 0);
 
   const GoldfarbIdnaniOptions& options() const { return options_; }
-  void set_max_iterations(int n) { options_.max_iterations = n; }
+  void set_max_iterations(int n) { options_.max_iterations = n < 0 ? 0 : n; }
 
   // Of the last Solve: variables fixed by the guess, how many of them had to
   // be freed on the way (0 when the guess's bounds were right), and how many

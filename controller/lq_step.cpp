@@ -2,10 +2,12 @@
 
 #include <cmath>
 
+#include "plant/contract.hpp"
+
 namespace nmpc {
 
 LqStep::LqStep(int horizon)
-    : n_(horizon), gain_(static_cast<size_t>(horizon)), feedforward_(horizon) {}
+    : n_(NMPC_DEMAND_SIZE(horizon, 1, "LqStep: horizon")), gain_(static_cast<size_t>(horizon)), feedforward_(horizon) {}
 
 bool LqStep::Solve(const ShootingWorkspace& ws, const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u,
                    Eigen::VectorXd* du, Eigen::VectorXd* dp) {

@@ -3,10 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <stdexcept>
-
 #include "controller/terminal_cost.hpp"
 #include "plant/angle.hpp"
+#include "plant/contract.hpp"
 
 namespace nmpc {
 
@@ -22,7 +21,7 @@ const char* ToString(Fallback f) {
 namespace {
 const NmpcConfig& Validated(const NmpcConfig& c) {
   const std::string why = ValidateNmpcConfig(c);
-  if (!why.empty()) throw std::invalid_argument("NMPC configuration: " + why);
+  NMPC_DEMAND(why.empty(), "NMPC configuration: {}", why);
   return c;
 }
 }  // namespace
@@ -169,7 +168,7 @@ bool NmpcController::SolvePlan(const State& x0) noexcept {
   // A failed QP after accepted steps still leaves a plan better than the
   // warm start; only a plan the solver never improved counts as a fallback.
   auto usable = [](const SqpResult& res, const Eigen::VectorXd& plan) {
-    const bool failed = res.status == SqpStatus::kNonFinite ||
+    const bool failed = res.status == SqpStatus::kNonFinite || res.status == SqpStatus::kInvalidInput ||
                         (res.status == SqpStatus::kQpFailed && res.accepted_steps == 0);
     return !failed && plan.allFinite() && std::isfinite(res.objective);
   };

@@ -2,12 +2,13 @@
 
 #include <limits>
 
+#include "plant/contract.hpp"
 
 namespace nmpc {
 
 NmpcQp::NmpcQp(const NmpcConfig& config)
     : config_(config),
-      n_(config.horizon),
+      n_(NMPC_DEMAND_SIZE(config.horizon, 1, "NmpcQp: horizon")),
       qp_(config.horizon + 1, 2 * config.horizon),
       d_linearised_(2 * config.horizon) {
   const int n = n_;

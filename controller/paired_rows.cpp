@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include "plant/contract.hpp"
+
 namespace nmpc {
 
 PairedRows::PairedRows(int max_rows, int max_variables)
-    : opposite_(static_cast<size_t>(max_variables)),
+    : opposite_(static_cast<size_t>(NMPC_DEMAND_SIZE(max_variables, 1, "PairedRows: max_variables"))),
       first_(static_cast<size_t>(max_variables)),
-      a_(max_rows / 2),
+      a_(NMPC_DEMAND_SIZE(max_rows, 0, "PairedRows: max_rows") / 2),
       e_(max_rows / 2) {}
 
 bool PairedRows::Detect(const MatrixRef& C, Eigen::Ref<Eigen::VectorXd> squared_norms) {

@@ -2,6 +2,7 @@
 
 #include "controller/terminal_cost.hpp"
 #include "plant/angle.hpp"
+#include "plant/contract.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -107,9 +108,9 @@ double TerminalCost(const CostWeights& w, const State& x) {
 }
 
 ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
-    : horizon(n),
+    : horizon(NMPC_DEMAND_SIZE(n, 1, "ShootingWorkspace: horizon")),
       x(4, n + 1),
-      substeps(EulerModel::kRecord, n * substeps_per_sample),
+      substeps(EulerModel::kRecord, n * NMPC_DEMAND_SIZE(substeps_per_sample, 1, "ShootingWorkspace: substeps")),
       A(static_cast<size_t>(n)),
       B(static_cast<size_t>(n)),
       P(static_cast<size_t>(n) + 1),

@@ -4,7 +4,9 @@
 #include <chrono>
 #include <cmath>
 
+#include "controller/all_finite.hpp"
 #include "controller/tolerances.hpp"
+#include "plant/contract.hpp"
 
 namespace nmpc {
 
@@ -15,13 +17,25 @@ const char* ToString(SqpStatus s) {
     case SqpStatus::kLineSearchStalled: return "line_search_stalled";
     case SqpStatus::kQpFailed: return "qp_failed";
     case SqpStatus::kNonFinite: return "non_finite";
+    case SqpStatus::kInvalidInput: return "invalid_input";
   }
   return "unknown";
 }
 
+namespace {
+const NmpcConfig& Validated(const EulerModel& model, const NmpcConfig& config) {
+  const std::string why = ValidateNmpcConfig(config);
+  NMPC_DEMAND(why.empty(), "Sqp: the configuration: {}", why);
+  NMPC_DEMAND(model.sample_s() == config.sample_s && model.substeps() == config.euler_substeps,
+              "Sqp: the model's sample time {} s and {} substeps differ from the configuration's {} s and {}",
+              model.sample_s(), model.substeps(), config.sample_s, config.euler_substeps);
+  return config;
+}
+}  // namespace
+
 Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
     : model_(model),
-      config_(config),
+      config_(Validated(model, config)),
       weights_(CostWeightsOf(config, model)),
       n_(config.horizon),
       shooting_(config.horizon, config.euler_substeps),
@@ -44,6 +58,11 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
   SqpResult result;
   cost_eval_time_s_ = 0.0;
   cost_evals_ = 0;
+  if (z.size() != num_variables() || !AllFinite(z) || !AllFinite(x0)) {
+    result.status = SqpStatus::kInvalidInput;
+    start_rolled_out_ = false;
+    return result;
+  }
   ClipToBounds(&z);
   start_ = z;
   // shooting_ holds z's rollout when FeedbackStart rolled out this start.

@@ -33,6 +33,7 @@ enum class SqpStatus {
   kLineSearchStalled,  // no step decreased the merit function
   kQpFailed,           // a QP subproblem did not return a solution
   kNonFinite,          // a non-finite value appeared; the plan was restored
+  kInvalidInput,       // z's size or a non-finite x0 or guess: nothing solved, z untouched
 };
 
 const char* ToString(SqpStatus s);
@@ -62,10 +63,14 @@ struct SqpResult {
 
 class Sqp {
  public:
+  // A valid config (ValidateNmpcConfig) whose sample time and substeps are
+  // the model's.
   Sqp(const EulerModel& model, const NmpcConfig& config);
 
   // z holds the initial guess on entry (clipped to the bounds) and the result
-  // on return. x0 is the state at the start of the horizon.
+  // on return. x0 is the state at the start of the horizon. z must have
+  // num_variables() entries, and z and x0 must be finite, or the result is
+  // kInvalidInput with z untouched.
   SqpResult Solve(const State& x0, Eigen::VectorXd* z);
 
   // Rollout of the returned plan: column k is the predicted x_k, k = 0..N.

@@ -3,7 +3,14 @@
 #include <cmath>
 #include <limits>
 
+#include "plant/contract.hpp"
+
 namespace nmpc {
+
+StateEstimator::StateEstimator(double sample_s) : sample_s_(sample_s) {
+  NMPC_DEMAND(std::isfinite(sample_s) && sample_s > 0.0, "StateEstimator: sample_s = {} s, must be finite and > 0",
+              sample_s);
+}
 
 State StateEstimator::Update(double p, double theta, double dt) {
   const double span = dt > 0.0 ? dt : sample_s_;

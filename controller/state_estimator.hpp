@@ -13,7 +13,8 @@ namespace nmpc {
 
 class StateEstimator {
  public:
-  explicit StateEstimator(double sample_s) : sample_s_(sample_s) {}
+  // sample_s finite and > 0 (a contract).
+  explicit StateEstimator(double sample_s);
   void Reset() { has_previous_ = false; }
   // First call after Reset: velocities are zero (the rig starts at rest).
   // dt is the time since the previous frame (a lost frame makes it 2 Delta);

@@ -1,5 +1,9 @@
 #include "controller/terminal_cost.hpp"
 
+#include <cmath>
+
+#include "plant/contract.hpp"
+
 namespace nmpc {
 namespace {
 // The recursion contracts with the square of the closed loop's slowest
@@ -15,6 +19,9 @@ void UprightLinearisation(const EulerModel& model, StateMatrix* a, State* b) {
 }  // namespace
 
 StateMatrix UprightRiccatiMatrix(const EulerModel& model, const State& q, double r) {
+  NMPC_DEMAND(q.allFinite() && (q.array() >= 0.0).all() && std::isfinite(r) && r > 0.0,
+              "UprightRiccatiMatrix: q = ({}, {}, {}, {}) must be finite and >= 0, r = {} finite and > 0", q[0], q[1],
+              q[2], q[3], r);
   StateMatrix a;
   State b;
   UprightLinearisation(model, &a, &b);
@@ -33,6 +40,8 @@ StateMatrix UprightRiccatiMatrix(const EulerModel& model, const State& q, double
 }
 
 Eigen::RowVector4d UprightLqrGain(const EulerModel& model, const StateMatrix& p, double r) {
+  NMPC_DEMAND(p.allFinite() && std::isfinite(r) && r > 0.0, "UprightLqrGain: P must be finite, r = {} finite and > 0",
+              r);
   StateMatrix a;
   State b;
   UprightLinearisation(model, &a, &b);

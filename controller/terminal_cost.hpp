@@ -16,13 +16,14 @@
 
 namespace nmpc {
 
-// P for diag(q) and r > 0. The iteration stops when an update changes no
-// entry by more than kRiccatiTolerance of P's largest, or after
-// kMaxRiccatiIterations (it then returns the last iterate, which the tests
-// check against the equation).
+// P for diag(q), q finite and >= 0, and r finite and > 0 (a contract). The
+// iteration stops when an update changes no entry by more than
+// kRiccatiTolerance of P's largest, or after kMaxRiccatiIterations (it then
+// returns the last iterate, which the tests check against the equation).
 StateMatrix UprightRiccatiMatrix(const EulerModel& model, const State& q, double r);
 
-// The LQR gain of P: u = K x, K = -(r + B^T P B)^{-1} B^T P A.
+// The LQR gain of P (finite; r finite and > 0): u = K x,
+// K = -(r + B^T P B)^{-1} B^T P A.
 Eigen::RowVector4d UprightLqrGain(const EulerModel& model, const StateMatrix& p, double r);
 
 }  // namespace nmpc

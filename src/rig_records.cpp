@@ -43,7 +43,7 @@ long long Integer(const std::string& s) { return std::strtoll(s.c_str(), nullptr
 
 SqpStatus StatusNamed(const std::string& s) {
   for (SqpStatus v : {SqpStatus::kConverged, SqpStatus::kIterationLimit, SqpStatus::kLineSearchStalled,
-                      SqpStatus::kQpFailed, SqpStatus::kNonFinite}) {
+                      SqpStatus::kQpFailed, SqpStatus::kNonFinite, SqpStatus::kInvalidInput}) {
     if (s == ToString(v)) return v;
   }
   return SqpStatus::kIterationLimit;

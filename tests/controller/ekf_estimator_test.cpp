@@ -20,6 +20,7 @@
 #include "plant/encoder.hpp"
 #include "plant/physical_parameters.hpp"
 #include "plant/reference_plant.hpp"
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -215,14 +216,20 @@ TEST(EkfEstimator, ContractsAtConstruction) {
     change(s);
     return EkfModel(Model(), kSample, kSubsteps, s);
   };
-  EXPECT_THROW(make([](EkfSettings& s) { s.position_std_m = 0.0; }), std::invalid_argument);
-  EXPECT_THROW(make([](EkfSettings& s) { s.angle_std_rad = NAN; }), std::invalid_argument);
-  EXPECT_THROW(make([](EkfSettings& s) { s.velocity_noise = -1.0; }), std::invalid_argument);
-  EXPECT_THROW(make([](EkfSettings& s) { s.angular_velocity_noise = INFINITY; }), std::invalid_argument);
-  EXPECT_THROW(make([](EkfSettings& s) { s.bias_noise = -0.1; }), std::invalid_argument);
-  EXPECT_THROW(make([](EkfSettings& s) { s.bias_max = NAN; }), std::invalid_argument);
+  EXPECT_CONTRACT_VIOLATION(make([](EkfSettings& s) { s.position_std_m = 0.0; }),
+                            "EKF: the measurement standard deviations must be positive");
+  EXPECT_CONTRACT_VIOLATION(make([](EkfSettings& s) { s.angle_std_rad = NAN; }),
+                            "EKF: the measurement standard deviations must be positive");
+  EXPECT_CONTRACT_VIOLATION(make([](EkfSettings& s) { s.velocity_noise = -1.0; }),
+                            "EKF: the velocity process noises must be positive");
+  EXPECT_CONTRACT_VIOLATION(make([](EkfSettings& s) { s.angular_velocity_noise = INFINITY; }),
+                            "EKF: the velocity process noises must be positive");
+  EXPECT_CONTRACT_VIOLATION(make([](EkfSettings& s) { s.bias_noise = -0.1; }),
+                            "EKF: bias_noise must be finite and >= 0");
+  EXPECT_CONTRACT_VIOLATION(make([](EkfSettings& s) { s.bias_max = NAN; }), "EKF: bias_max must be finite and >= 0");
   EXPECT_NO_THROW(make([](EkfSettings& s) { s.bias_noise = 0.0; }));
-  EXPECT_THROW(EkfModel(Model(), 0.0, kSubsteps, EkfSettings{}), std::invalid_argument);
+  EXPECT_CONTRACT_VIOLATION(EkfModel(Model(), 0.0, kSubsteps, EkfSettings{}),
+                            "EulerModel: sample_s = 0 s, must be finite and > 0");
 }
 
 }  // namespace

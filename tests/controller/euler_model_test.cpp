@@ -10,6 +10,7 @@
 #include <random>
 
 #include "plant/physical_parameters.hpp"
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -282,6 +283,13 @@ TEST(EulerModel, AdvanceTakesEqualStepsNoLongerThanDelta) {
   for (int i = 0; i < 4; ++i) y += (0.009 / 4) * CartPoleRhs(c, y, 0.1);
   EXPECT_TRUE(model.Advance(x, 0.1, 0.009) == y);
   EXPECT_TRUE(model.Advance(x, 0.1, 0.0) == x);
+}
+
+TEST(EulerModel, ContractsAtConstruction) {
+  const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
+  EXPECT_CONTRACT_VIOLATION(EulerModel(lc, 0.0, 4), "EulerModel: sample_s = 0 s, must be finite and > 0");
+  EXPECT_CONTRACT_VIOLATION(EulerModel(lc, std::nan(""), 4), "EulerModel: sample_s = nan s");
+  EXPECT_CONTRACT_VIOLATION(EulerModel(lc, 0.025, 0), "EulerModel: substeps = 0, must be >= 1");
 }
 
 }  // namespace

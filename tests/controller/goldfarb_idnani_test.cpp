@@ -5,6 +5,7 @@
 
 #include "controller/goldfarb_idnani.hpp"
 #include "tests/controller/qp_test_support.hpp"
+#include "tests/plant/contract_expect.hpp"
 
 #include <gtest/gtest.h>
 
@@ -192,6 +193,18 @@ TEST(GoldfarbIdnani, ReportsSizesThatDoNotFitAsInvalidInput) {
   EXPECT_EQ(fits.Solve(qp, &sol), QpStatus::kOptimal);
   const int negative_count = -1;
   EXPECT_EQ(fits.Solve(qp, &sol, nullptr, negative_count), QpStatus::kInvalidInput);
+}
+
+TEST(GoldfarbIdnani, ContractsAtConstruction) {
+  EXPECT_CONTRACT_VIOLATION(GoldfarbIdnani(0, 2), "GoldfarbIdnani: max_variables = 0, must be >= 1");
+  EXPECT_CONTRACT_VIOLATION(GoldfarbIdnani(3, -1), "GoldfarbIdnani: max_rows = -1, must be >= 0");
+  GoldfarbIdnaniOptions o;
+  o.kkt_tolerance = 0.0;
+  EXPECT_CONTRACT_VIOLATION(GoldfarbIdnani(3, 2, o), "GoldfarbIdnani: max_iterations .* kkt_tolerance 0");
+  o = GoldfarbIdnaniOptions{};
+  o.feasibility_tol = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_CONTRACT_VIOLATION(GoldfarbIdnani(3, 2, o), "feasibility_tol nan");
+  EXPECT_NO_THROW(GoldfarbIdnani(1, 0));
 }
 
 }  // namespace

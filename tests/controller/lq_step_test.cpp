@@ -14,6 +14,7 @@
 #include <random>
 
 #include "plant/physical_parameters.hpp"
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -62,6 +63,12 @@ TEST(LqStep, RefusesANonFiniteLinearisation) {
   LqStep lq(cfg.horizon);
   Eigen::VectorXd du(cfg.horizon), dp(cfg.horizon);
   EXPECT_FALSE(lq.Solve(ws, w, u, &du, &dp));
+}
+
+TEST(LqStep, ContractsAtConstruction) {
+  EXPECT_CONTRACT_VIOLATION(LqStep(0), "LqStep: horizon = 0, must be >= 1");
+  EXPECT_CONTRACT_VIOLATION(ShootingWorkspace(-2, 4), "ShootingWorkspace: horizon = -2, must be >= 1");
+  EXPECT_CONTRACT_VIOLATION(ShootingWorkspace(60, 0), "ShootingWorkspace: substeps = 0, must be >= 1");
 }
 
 }  // namespace

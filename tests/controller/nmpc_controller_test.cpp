@@ -12,6 +12,7 @@
 
 #include "plant/physical_parameters.hpp"
 #include "tests/src/allocation_counter.hpp"
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -307,16 +308,17 @@ TEST(NmpcController, ThePaperProfileKeepsTheFiniteDifferences) {
 TEST(NmpcController, RejectsUnusableConfiguration) {
   NmpcConfig c;
   c.r = 0.0;
-  EXPECT_THROW(NmpcController(Model(), c), std::invalid_argument);
+  EXPECT_CONTRACT_VIOLATION(NmpcController(Model(), c), "NMPC configuration: R must be positive");
   NmpcConfig d;
   d.feedback_angle_rad = 0.0;
-  EXPECT_THROW(NmpcController(Model(), d), std::invalid_argument);
+  EXPECT_CONTRACT_VIOLATION(NmpcController(Model(), d), "NMPC configuration: feedback_angle_rad outside");
   NmpcConfig e = WithEstimator(Estimator::kEkf);
   e.ekf.bias_max = e.u_max;  // the bias could use up the whole actuator range
-  EXPECT_THROW(NmpcController(Model(), e), std::invalid_argument);
+  EXPECT_CONTRACT_VIOLATION(NmpcController(Model(), e), "NMPC configuration: .*bias_max");
   e.ekf.bias_max = 0.1;
   e.ekf.angle_std_rad = 0.0;
-  EXPECT_THROW(NmpcController(Model(), e), std::invalid_argument);
+  EXPECT_CONTRACT_VIOLATION(NmpcController(Model(), e),
+                            "NMPC configuration: the EKF.s measurement standard deviations must be positive");
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <limits>
 #include <random>
 #include <vector>
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -106,6 +107,11 @@ TEST(PairedRows, NonFiniteEntriesShowInTheNorms) {
     C(8, 1) = bad;  // in one row only
     EXPECT_FALSE(Detect(kernel, C));
   }
+}
+
+TEST(PairedRows, ContractsAtConstruction) {
+  EXPECT_CONTRACT_VIOLATION(PairedRows(4, 0), "PairedRows: max_variables = 0, must be >= 1");
+  EXPECT_CONTRACT_VIOLATION(PairedRows(-4, 3), "PairedRows: max_rows = -4, must be >= 0");
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "plant/physical_parameters.hpp"
 #include "reference/ipopt_reference.hpp"
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -160,6 +161,49 @@ TEST(Sqp, RespectsTheIterationCap) {
     EXPECT_EQ(sqp.predicted(), x);
     EXPECT_EQ(r.objective, v + c.slack_l1 * s + c.slack_l2 * s * s);
   }
+}
+
+// A plan of the wrong size, or a non-finite start or guess, is the caller's
+// bug: reported as its own status, before anything is read or written.
+TEST(Sqp, ReportsInvalidInputAndLeavesThePlanAlone) {
+  const NmpcConfig c;
+  const EulerModel model(DeriveLumpedConstants(PhysicalParameters{}), c.sample_s, c.euler_substeps);
+  Sqp sqp(model, c);
+  const State x0 = Cases()[1].x0;
+  Eigen::VectorXd too_short = Eigen::VectorXd::Constant(c.num_variables() - 1, 0.25);
+  const Eigen::VectorXd short_before = too_short;
+  EXPECT_EQ(sqp.Solve(x0, &too_short).status, SqpStatus::kInvalidInput);
+  EXPECT_EQ(too_short, short_before);
+
+  Eigen::VectorXd z = Eigen::VectorXd::Constant(c.num_variables(), 0.25);
+  const Eigen::VectorXd before = z;
+  State bad = x0;
+  bad[kOmega] = std::numeric_limits<double>::quiet_NaN();
+  const SqpResult r = sqp.Solve(bad, &z);
+  EXPECT_EQ(r.status, SqpStatus::kInvalidInput);
+  EXPECT_EQ(r.iterations, 0);
+  EXPECT_EQ(z, before);
+  z[3] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(sqp.Solve(x0, &z).status, SqpStatus::kInvalidInput);
+  EXPECT_STREQ(ToString(SqpStatus::kInvalidInput), "invalid_input");
+
+  // The same solver then solves a valid problem as if nothing had happened.
+  Eigen::VectorXd fresh = Eigen::VectorXd::Zero(c.num_variables());
+  Sqp other(model, c);
+  Eigen::VectorXd other_z = fresh;
+  EXPECT_EQ(sqp.Solve(x0, &fresh).status, other.Solve(x0, &other_z).status);
+  EXPECT_EQ(fresh, other_z);
+}
+
+TEST(Sqp, ContractsAtConstruction) {
+  const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
+  NmpcConfig c;
+  const EulerModel model(lc, c.sample_s, c.euler_substeps);
+  c.horizon = 0;
+  EXPECT_CONTRACT_VIOLATION(Sqp(model, c), "Sqp: the configuration: horizon 0 outside");
+  NmpcConfig d;
+  const EulerModel coarser(lc, d.sample_s, d.euler_substeps + 1);  // its substeps would overrun the workspace
+  EXPECT_CONTRACT_VIOLATION(Sqp(coarser, d), "Sqp: the model's sample time .* differ from the configuration's");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -41,6 +42,11 @@ TEST(StateEstimator, BadSampleDoesNotPoisonTheNext) {
   EXPECT_FALSE(est.Update(NAN, 0.0).allFinite());
   const State x = est.Update(0.025, 0.0);
   EXPECT_NEAR(x[kV], 1.0, 1e-12);
+}
+
+TEST(StateEstimator, ContractsAtConstruction) {
+  EXPECT_CONTRACT_VIOLATION(StateEstimator(0.0), "StateEstimator: sample_s = 0 s");
+  EXPECT_CONTRACT_VIOLATION(StateEstimator(-0.025), "StateEstimator: sample_s = -0.025 s");
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "plant/physical_parameters.hpp"
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -62,6 +63,15 @@ TEST(TerminalCost, IsTheClosedLoopCostToGo) {
     const double v = x0.dot(p * x0);
     EXPECT_NEAR(sum, v, 1e-9 * v) << trial;
   }
+}
+
+TEST(TerminalCost, Contracts) {
+  const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
+  const EulerModel model(lc, 0.025, 4);
+  const State q(1.0, 1.0, 0.1, 0.1);
+  EXPECT_CONTRACT_VIOLATION(UprightRiccatiMatrix(model, q, 0.0), "UprightRiccatiMatrix: .* r = 0 finite and > 0");
+  EXPECT_CONTRACT_VIOLATION(UprightRiccatiMatrix(model, -q, 1.0), "UprightRiccatiMatrix: q = \\(-1");
+  EXPECT_CONTRACT_VIOLATION(UprightLqrGain(model, StateMatrix::Identity(), -1.0), "UprightLqrGain: .* r = -1");
 }
 
 }  // namespace

@@ -5,8 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
-
+#include "plant/contract.hpp"
 #include "plant/lumped_constants.hpp"
 
 namespace nmpc {
@@ -26,6 +25,11 @@ struct BulletPlant::Scratch {
 
 BulletPlant::BulletPlant(const PhysicalParameters& params, const BulletPlantOptions& options)
     : p_(params), o_(options), h_(1.0 / options.physics_rate_hz), scratch_(std::make_unique<Scratch>()) {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  NMPC_DEMAND(positive(options.physics_rate_hz) && positive(options.coulomb_velocity_scale_m_per_s) &&
+                  positive(options.coulomb_rate_scale_rad_per_s),
+              "BulletPlant: physics rate {} Hz and friction velocity scales {} m/s, {} rad/s must be finite and > 0",
+              options.physics_rate_hz, options.coulomb_velocity_scale_m_per_s, options.coulomb_rate_scale_rad_per_s);
   const RigidDriveModel rd = DeriveRigidDriveModel(params);  // validates the set
   com_ = rd.com_distance_m;
   pivot_inertia_ = rd.pivot_inertia_kgm2;
@@ -58,6 +62,8 @@ BulletPlant::BulletPlant(const PhysicalParameters& params, const BulletPlantOpti
 BulletPlant::~BulletPlant() = default;
 
 void BulletPlant::Reset(const State& x0) {
+  NMPC_DEMAND(x0.allFinite(), "BulletPlant::Reset: the state ({}, {}, {}, {}) is not finite", x0[0], x0[1], x0[2],
+              x0[3]);
   body_->setJointPos(kCart, x0[kP]);
   body_->setJointVel(kCart, x0[kV]);
   body_->setJointPos(kPendulum, x0[kTheta]);
@@ -101,13 +107,15 @@ double BulletPlant::MechanicalEnergy() const {
 void BulletPlant::AddDisturbance(const Disturbance& d) {
   const bool finite = std::isfinite(d.start_s) && std::isfinite(d.duration_s) && std::isfinite(d.force_N) &&
                       std::isfinite(d.angle_rad);
-  if (!finite || d.duration_s < 0.0 || d.force_N < 0.0 || (d.sign != 1 && d.sign != -1)) {
-    throw std::invalid_argument("BulletPlant::AddDisturbance: not finite, negative, or a sign other than +1, -1");
-  }
+  NMPC_DEMAND(finite && d.duration_s >= 0.0 && d.force_N >= 0.0 && (d.sign == 1 || d.sign == -1),
+              "BulletPlant::AddDisturbance: start {} s, duration {} s, force {} N, angle {} rad, sign {}: "
+              "each finite, duration and force >= 0, sign +1 or -1",
+              d.start_s, d.duration_s, d.force_N, d.angle_rad, d.sign);
   disturbances_.push_back(d);
 }
 
 void BulletPlant::Advance(double dt, double u) {
+  NMPC_DEMAND(std::isfinite(dt) && std::isfinite(u), "BulletPlant::Advance: dt = {} s, u = {}", dt, u);
   if (!(dt > 0.0)) return;
   // Whole physics steps, the last one shortened to land exactly on t + dt.
   const double t_end = t_ + dt;

@@ -12,6 +12,7 @@ class QuadratureEncoder {
  public:
   // `metres_per_rad` converts shaft angle to the measured quantity (1 for an
   // angle; the pulley radius for the cart, whose encoder is on the motor).
+  // counts_per_rev >= 1 and metres_per_rad finite and > 0 (a contract).
   QuadratureEncoder(int counts_per_rev, double metres_per_rad = 1.0);
 
   void Reset(double quantity);  // the shaft is here at count 0

@@ -13,9 +13,10 @@ class Plant {
  public:
   virtual ~Plant() = default;
   virtual std::string_view name() const = 0;
-  // Puts the plant at rest-or-moving state x0 at time 0.
+  // Puts the plant at rest-or-moving state x0 (finite: a contract) at time 0.
   virtual void Reset(const State& x0) = 0;
-  // Advances by dt > 0 seconds with the PWM command u held constant.
+  // Advances by dt seconds with the PWM command u held constant; nothing
+  // happens when dt <= 0. dt and u must be finite (a contract).
   virtual void Advance(double dt, double u) = 0;
   virtual State state() const = 0;
   virtual double time() const = 0;

@@ -6,8 +6,11 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include "plant/contract.hpp"
 
 namespace nmpc {
 
@@ -56,6 +59,10 @@ void Check(int flag, const char* what) {
 ReferencePlant::ReferencePlant(const LumpedConstants& constants,
                                const ReferencePlantOptions& options)
     : constants_(constants), options_(options), s_(std::make_unique<Sundials>()) {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  NMPC_DEMAND(positive(options.relative_tolerance) && positive(options.absolute_tolerance),
+              "ReferencePlant: tolerances {} (relative) and {} (absolute) must be finite and > 0",
+              options.relative_tolerance, options.absolute_tolerance);
   Check(SUNContext_Create(nullptr, &s_->ctx), "SUNContext_Create");
   s_->y = N_VNew_Serial(4, s_->ctx);
   s_->jac = SUNDenseMatrix(4, 4, s_->ctx);
@@ -75,6 +82,8 @@ ReferencePlant::ReferencePlant(const LumpedConstants& constants,
 ReferencePlant::~ReferencePlant() = default;
 
 void ReferencePlant::Reset(const State& x0) {
+  NMPC_DEMAND(x0.allFinite(), "ReferencePlant::Reset: the state ({}, {}, {}, {}) is not finite", x0[0], x0[1], x0[2],
+              x0[3]);
   x_ = x0;
   t_ = 0.0;
   u_ = 0.0;
@@ -82,6 +91,7 @@ void ReferencePlant::Reset(const State& x0) {
 }
 
 void ReferencePlant::Advance(double dt, double u) {
+  NMPC_DEMAND(std::isfinite(dt) && std::isfinite(u), "ReferencePlant::Advance: dt = {} s, u = {}", dt, u);
   if (!(dt > 0.0)) return;
   // The input jumps between samples: restart the multistep method there
   // rather than let it integrate across the discontinuity.

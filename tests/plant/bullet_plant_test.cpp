@@ -14,6 +14,7 @@
 #include "plant/encoder.hpp"
 #include "plant/lumped_constants.hpp"
 #include "plant/reference_plant.hpp"
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -229,7 +230,7 @@ TEST(BulletDisturbance, RejectsASignOtherThanPlusOrMinusOne) {
   Disturbance d;
   d.where = Disturbance::Where::kCart;
   d.sign = 0;
-  EXPECT_THROW(plant.AddDisturbance(d), std::invalid_argument);
+  EXPECT_CONTRACT_VIOLATION(plant.AddDisturbance(d), "BulletPlant::AddDisturbance: .* sign 0");
 }
 
 }  // namespace

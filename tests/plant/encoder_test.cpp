@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -40,6 +41,12 @@ TEST(QuadratureEncoder, MeasuresRelativeToTheResetPosition) {
   e.Reset(std::numbers::pi);
   EXPECT_DOUBLE_EQ(e.Measure(std::numbers::pi), std::numbers::pi);
   EXPECT_NEAR(e.Measure(std::numbers::pi + 0.1), std::numbers::pi + 0.1, e.step());
+}
+
+TEST(QuadratureEncoder, ContractsAtConstruction) {
+  EXPECT_CONTRACT_VIOLATION(QuadratureEncoder(0), "QuadratureEncoder: 0 counts per revolution");
+  EXPECT_CONTRACT_VIOLATION(QuadratureEncoder(4096, -0.01), "QuadratureEncoder: 4096 counts per revolution and -0.01 m/rad");
+  EXPECT_CONTRACT_VIOLATION(QuadratureEncoder(4096, INFINITY), "and inf m/rad");
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -60,6 +61,25 @@ TEST(ReferencePlant, ConservesEnergyWithoutFrictionOrInput) {
     worst = std::max(worst, std::abs(energy(plant.state()) - e0));
   }
   EXPECT_LT(worst, 1e-7 * std::abs(e0)) << "energy drift over 10 s";
+}
+
+TEST(ReferencePlant, Contracts) {
+  const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
+  ReferencePlantOptions bad;
+  bad.relative_tolerance = 0.0;
+  EXPECT_CONTRACT_VIOLATION(ReferencePlant(lc, bad), "ReferencePlant: tolerances 0 \\(relative\\)");
+  ReferencePlant plant(lc);
+  plant.Reset(State::Zero());
+  EXPECT_CONTRACT_VIOLATION(plant.Advance(std::nan(""), 0.1), "ReferencePlant::Advance: dt = nan s");
+  EXPECT_CONTRACT_VIOLATION(plant.Advance(0.025, INFINITY), "ReferencePlant::Advance: dt = 0.025 s, u = inf");
+  State x = State::Zero();
+  x[kV] = NAN;
+  EXPECT_CONTRACT_VIOLATION(plant.Reset(x), "ReferencePlant::Reset: the state .* is not finite");
+  // dt <= 0 is no time at all.
+  plant.Advance(0.0, 0.3);
+  plant.Advance(-1.0, 0.3);
+  EXPECT_EQ(plant.time(), 0.0);
+  EXPECT_EQ(plant.state(), State::Zero());
 }
 
 }  // namespace

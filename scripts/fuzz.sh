@@ -43,11 +43,11 @@ esac
 
 # Each target's sources besides its own tests/fuzz/TARGET_fuzz.cpp, its
 # libraries and its longest input.
-plant_model="plant/input_error.cpp plant/yaml_reader.cpp plant/physical_parameters.cpp plant/lumped_constants.cpp"
+plant_model="plant/contract.cpp plant/input_error.cpp plant/yaml_reader.cpp plant/physical_parameters.cpp plant/lumped_constants.cpp"
 scenario_sources="src/scenario.cpp src/sim_link.cpp controller/nmpc_config.cpp $plant_model"
 sources() {
   case "$1" in
-    wire_decode) echo "src/wire_protocol.cpp src/board_state.cpp" ;;
+    wire_decode) echo "src/wire_protocol.cpp src/board_state.cpp plant/contract.cpp" ;;
     parameters) echo "$plant_model" ;;
     scenario|set_override) echo "$scenario_sources" ;;
     run_folder) echo "render/run_recording.cpp" ;;
@@ -56,7 +56,7 @@ sources() {
 }
 libraries() {
   case "$1" in
-    wire_decode) echo "" ;;
+    wire_decode) echo "-lfmt" ;;
     *) echo "-lyaml-cpp -lfmt" ;;
   esac
 }
@@ -80,7 +80,7 @@ build() {
   local t="$1"
   # shellcheck disable=SC2046
   "$cxx" -std=c++20 -O1 -g -fno-omit-frame-pointer \
-    -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+    -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -DNMPC_CONTRACTS_ABORT \
     -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Werror \
     -I. -isystem /usr/include/eigen3 "tests/fuzz/${t}_fuzz.cpp" $(sources "$t") $(libraries "$t") \
     -o "$out/${t}_fuzz" >"$out/${t}_build.log" 2>&1 || { cat "$out/${t}_build.log" >&2; return 1; }

@@ -16,7 +16,7 @@ add_library(wire wire_protocol.cpp)
 target_include_directories(wire PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(wire PRIVATE nmpc_warnings)
 add_library(board_state board_state.cpp)
-target_link_libraries(board_state PUBLIC wire PRIVATE nmpc_warnings)
+target_link_libraries(board_state PUBLIC wire PRIVATE contract nmpc_warnings)
 
 add_library(testbench_core
   scenario.cpp

@@ -1,8 +1,9 @@
 #include "src/board_state.hpp"
 
 #include <limits>
-#include <stdexcept>
 #include <type_traits>
+
+#include "plant/contract.hpp"
 
 namespace nmpc {
 namespace {
@@ -47,11 +48,11 @@ std::uint64_t BoardCounters::rejected_total() const {
 }
 
 BoardState::BoardState(const wire::BoardInfo& info) : info_(info) {
-  if (!wire::FieldsValid(info)) {
-    throw std::invalid_argument(
-        "board info: sample period, watchdog time, counts per revolution and PWM full scale must be "
-        "positive, and the PWM limit within 1 .. full scale");
-  }
+  NMPC_DEMAND(wire::FieldsValid(info),
+              "BoardState: board info: sample period {} us, watchdog {} us, counts per revolution {} and {}, and "
+              "PWM full scale {} must be positive, and the PWM limit {} within 1 .. full scale",
+              info.sample_period_us, info.watchdog_us, info.cart_counts_per_rev, info.pendulum_counts_per_rev,
+              info.pwm_full_scale, info.pwm_limit);
 }
 
 Disposition BoardState::OnDatagram(std::span<const std::uint8_t> datagram, Endpoint source,

@@ -76,8 +76,8 @@ struct BoardCounters {
 class BoardState {
  public:
   // `info` is what the board announces in BOARD_INFO; the state machine
-  // uses its watchdog_us and pwm_limit. Throws std::invalid_argument when
-  // `info` breaks a BOARD_INFO field rule.
+  // uses its watchdog_us and pwm_limit. Every BOARD_INFO field rule must
+  // hold (wire::FieldsValid: a contract).
   explicit BoardState(const wire::BoardInfo& info);
 
   // One datagram from `source` at board time `now_us`: decodes it and acts.

@@ -1,6 +1,32 @@
 #include "src/sim_link.hpp"
 
+#include <cmath>
+
+#include "plant/contract.hpp"
+
 namespace nmpc {
+namespace {
+const LinkDirection& Checked(const LinkDirection& d, const char* which) {
+  auto time = [](double s) { return std::isfinite(s) && s >= 0.0; };
+  auto probability = [](double p) { return p >= 0.0 && p <= 1.0; };
+  NMPC_DEMAND(time(d.latency_s) && time(d.jitter_s) && time(d.reorder_delay_s),
+              "SimulatedLink: the {}'s latency {} s, jitter {} s and reorder delay {} s must be finite and >= 0", which,
+              d.latency_s, d.jitter_s, d.reorder_delay_s);
+  NMPC_DEMAND(probability(d.loss_probability) && probability(d.duplicate_probability) &&
+                  probability(d.reorder_probability) && probability(d.corrupt_probability),
+              "SimulatedLink: the {}'s loss {}, duplicate {}, reorder {} and corrupt {} probabilities must be in [0, 1]",
+              which, d.loss_probability, d.duplicate_probability, d.reorder_probability, d.corrupt_probability);
+  return d;
+}
+const LinkConfig& Checked(const LinkConfig& c) {
+  Checked(c.uplink, "uplink");
+  Checked(c.downlink, "downlink");
+  return c;
+}
+}  // namespace
+
+SimulatedLink::SimulatedLink(const LinkConfig& config, std::uint64_t seed)
+    : config_(Checked(config)), rng_(seed), impairment_rng_(seed ^ 0xC2B2AE3D27D4EB4FULL) {}
 
 double SimulatedLink::Draw(const LinkDirection& d) {
   // Always draw the same number of variates, so that changing one

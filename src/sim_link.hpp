@@ -38,8 +38,9 @@ struct LinkConfig {
 
 class SimulatedLink {
  public:
-  SimulatedLink(const LinkConfig& config, std::uint64_t seed)
-      : config_(config), rng_(seed), impairment_rng_(seed ^ 0xC2B2AE3D27D4EB4FULL) {}
+  // Each direction's times finite and >= 0, its probabilities in [0, 1] (a
+  // contract).
+  SimulatedLink(const LinkConfig& config, std::uint64_t seed);
   // Delay of one packet, or a negative value when it is lost.
   double Uplink() { return Draw(config_.uplink); }
   double Downlink() { return Draw(config_.downlink); }

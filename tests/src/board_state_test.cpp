@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "tests/src/allocation_counter.hpp"
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -374,10 +375,10 @@ TEST(BoardState, RejectsBadDatagramsAndMessagesOnlyABoardSends) {
 TEST(BoardState, RefusesAnInvalidBoardInfo) {
   wire::BoardInfo bad = Info();
   bad.watchdog_us = 0;
-  EXPECT_THROW(BoardState{bad}, std::invalid_argument);
+  EXPECT_CONTRACT_VIOLATION(BoardState{bad}, "BoardState: board info: .* watchdog 0 us");
   bad = Info();
   bad.pwm_limit = bad.pwm_full_scale + 1;
-  EXPECT_THROW(BoardState{bad}, std::invalid_argument);
+  EXPECT_CONTRACT_VIOLATION(BoardState{bad}, "BoardState: board info: .*PWM limit");
 }
 
 // Random schedules of every kind of datagram from three sources, with the

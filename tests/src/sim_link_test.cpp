@@ -10,6 +10,7 @@
 
 #include "plant/reference_plant.hpp"
 #include "src/closed_loop.hpp"
+#include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
 namespace {
@@ -143,6 +144,18 @@ TEST(ClosedLoopWatchdog, StaysAtZeroUntilTheControllerReArms) {
     }
   }
   EXPECT_GT(resumed, 0);
+}
+
+TEST(SimulatedLink, ContractsAtConstruction) {
+  LinkConfig c;
+  c.uplink.loss_probability = 1.5;
+  EXPECT_CONTRACT_VIOLATION(SimulatedLink(c, 1), "SimulatedLink: the uplink's loss 1.5, .* must be in \\[0, 1\\]");
+  c = LinkConfig{};
+  c.downlink.latency_s = -0.001;
+  EXPECT_CONTRACT_VIOLATION(SimulatedLink(c, 1), "SimulatedLink: the downlink's latency -0.001 s");
+  c = LinkConfig{};
+  c.downlink.corrupt_probability = NAN;
+  EXPECT_CONTRACT_VIOLATION(SimulatedLink(c, 1), "the downlink's loss 0, duplicate 0, reorder 0 and corrupt nan");
 }
 
 }  // namespace

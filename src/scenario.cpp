@@ -27,6 +27,18 @@ std::vector<std::string> Split(const std::string& path) {
   return parts;
 }
 
+// The path of a --set key: its dotted parts, except that below
+// plant.overrides the rest is one key, the parameter's own dotted name
+// (plant.overrides.pendulum.rod_mass_kg).
+std::vector<std::string> SetPath(const std::string& path) {
+  std::vector<std::string> parts = Split(path);
+  if (parts.size() > 3 && parts[0] == "plant" && parts[1] == "overrides") {
+    for (size_t i = 3; i < parts.size(); ++i) parts[2] += "." + parts[i];
+    parts.resize(3);
+  }
+  return parts;
+}
+
 // Puts `value` at the dotted `path` of `root`, creating mappings on the way.
 void Inject(YAML::Node root, const std::vector<std::string>& parts, const YAML::Node& value,
             const SourceLocation& where) {
@@ -580,7 +592,7 @@ Scenario LoadScenarioFrom(YAML::Node root, const std::string& path, const std::v
     if (!root.IsMap()) break;  // the reader below reports the document itself
     const YAML::Node value = LoadYamlString(s.value, origin);
     if (s.path.empty()) throw InputError(where, "expected KEY.PATH=VALUE");
-    Inject(root, Split(s.path), value, where);
+    Inject(root, SetPath(s.path), value, where);
     injected.push_back({value, origin});
   }
 

@@ -37,6 +37,15 @@ std::string ErrorOf(const std::string& file) {
 
 const char* kParams = "cart:\n  mass_kg: 1.0\n";
 
+std::string ErrorOfSet(const std::string& key, const std::string& value) {
+  try {
+    LoadScenario("scenarios/swing_up.yaml", {{key, value}});
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 TEST(Scenario, LoadsTheShippedSwingUp) {
   const Scenario sc = LoadScenario("scenarios/reference_swing_up.yaml");
   EXPECT_EQ(sc.plant_model, "reference");
@@ -199,6 +208,23 @@ TEST(Scenario, BadParameterFileIsReportedInThatFile) {
   d.Write("p.yaml", "cart:\n  mass_kg: 1.0\npendulum:\n  rod_length_m: 0\n");
   const std::string msg = ErrorOf(d.Write("s.yaml", "plant: {model: reference, parameters: p.yaml}\n"));
   EXPECT_NE(msg.find("p.yaml:4:17: 'pendulum.rod_length_m' = 0 is out of range"), std::string::npos) << msg;
+}
+
+// --set reaches a plant override by the parameter's dotted name, as the
+// file's plant.overrides mapping names it.
+TEST(Scenario, SetTakesAPlantOverrideByItsDottedName) {
+  const Scenario by_set =
+      LoadScenario("scenarios/swing_up.yaml", {{"plant.overrides.pendulum.rod_mass_kg", "0.15"}});
+  EXPECT_EQ(by_set.plant_parameters.pendulum.rod_mass_kg, 0.15);
+  EXPECT_EQ(by_set.parameters.pendulum.rod_mass_kg, 0.12);
+  const Scenario in_file = LoadScenario("scenarios/model_mismatch.yaml");
+  ASSERT_FALSE(in_file.overrides.empty());
+  const auto& [key, value] = in_file.overrides.front();
+  const Scenario again = LoadScenario("scenarios/model_mismatch.yaml",
+                                      {{"plant.overrides." + key, fmt::format("{}", value * 1.5)}});
+  EXPECT_EQ(again.overrides.front().second, value * 1.5);
+  EXPECT_NE(ErrorOfSet("plant.overrides.pendulum.no_such_key", "1").find("--set plant.overrides.pendulum.no_such_key=1"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -65,13 +65,14 @@ std::string Slurp(const fs::path& path) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
-// Draws response.png and timing.png into `dir`: the interpreter runs
-// scripts/plot_run.py with the folder as its argument (no shell between, so
-// any path is passed as it is), its output into dir/plot.log, which is
-// removed when it succeeds. Throws ToolError with that output when the
-// interpreter cannot be started or does not exit with status 0.
-void DrawFigures(const fs::path& dir) {
-  const std::string python = Python(), script = PlotScript(), folder = dir.string();
+}  // namespace
+
+// The interpreter runs the script with the folder as its argument (no shell
+// between, so any path is passed as it is).
+void DrawFigures(const std::string& dir_name, const std::string& script) {
+  const fs::path dir(dir_name);
+  const std::string python = Python(), folder = dir.string();
+  const std::string script_name = fs::relative(script, NMPC_SOURCE_DIR).string();
   const fs::path log = dir / "plot.log";
   posix_spawn_file_actions_t actions;
   if (posix_spawn_file_actions_init(&actions) != 0) throw std::runtime_error("figures: posix_spawn_file_actions_init failed");
@@ -96,7 +97,7 @@ void DrawFigures(const fs::path& dir) {
   const std::string how = WIFEXITED(status)     ? fmt::format("exit status {}", WEXITSTATUS(status))
                           : WIFSIGNALED(status) ? fmt::format("killed by signal {}", WTERMSIG(status))
                                                 : std::string("stopped");
-  throw ToolError(fmt::format("figures failed (scripts/plot_run.py, {}):\n{}", how, Slurp(log)));
+  throw ToolError(fmt::format("figures failed ({}, {}):\n{}", script_name, how, Slurp(log)));
 }
 
 fs::path TemporaryBeside(const fs::path& target, const char* kind) {
@@ -125,8 +126,6 @@ void ReplaceFolder(const fs::path& from, const fs::path& to) {
   if (!old.empty()) fs::remove_all(old, ec);
   SyncFolder(to.has_parent_path() ? to.parent_path().string() : std::string("."));
 }
-
-}  // namespace
 
 std::vector<LoopSample> RunScenarioLoop(const Scenario& sc, NmpcController& controller, const ProgressFn& progress) {
   std::unique_ptr<Plant> plant = MakeScenarioPlant(sc);
@@ -201,7 +200,7 @@ RunOutcome WriteRunFolder(const Scenario& sc, const std::vector<LoopSample>& log
     fs::copy_file(sc.parameters_file, tmp / "parameters.yaml");
     if (write_more) write_more(tmp.string());
     WriteTextFile((tmp / "summary.json").string(), outcome.summary.dump(2) + "\n");
-    if (extras.figures) DrawFigures(tmp);
+    if (extras.figures) DrawFigures(tmp.string(), PlotScript());
     if (extras.after_write) extras.after_write(tmp.string(), outcome);
     SyncFolder(tmp.string());
     ReplaceFolder(tmp, target);

@@ -3,6 +3,7 @@
 // temporary name beside the target and renamed at the end, so that an
 // interrupted or failed run never leaves a half-written folder behind.
 
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <stdexcept>
@@ -61,5 +62,17 @@ std::unique_ptr<Plant> MakeScenarioPlant(const Scenario& sc);
 
 // Where the plotting script lives (the source tree).
 std::string PlotScript();
+
+// Shared with the sweep's folder (src/sweep_folder.cpp).
+// Runs python3 `script` with `dir` as its argument, its output into
+// dir/plot.log (removed when it succeeds); throws ToolError with that
+// output when the interpreter cannot be started or exits with a status
+// other than 0.
+void DrawFigures(const std::string& dir, const std::string& script);
+// A fresh name beside `target`: .NAME.KIND-XXXXXXXX.
+std::filesystem::path TemporaryBeside(const std::filesystem::path& target, const char* kind);
+// Puts the complete folder `from` at `to`, replacing a folder there only
+// once `from` has taken its place.
+void ReplaceFolder(const std::filesystem::path& from, const std::filesystem::path& to);
 
 }  // namespace nmpc

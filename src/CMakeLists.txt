@@ -34,6 +34,9 @@ add_library(testbench_core
   udp_run.cpp
   run_report.cpp
   run_scenario.cpp
+  sweep.cpp
+  sweep_folder.cpp
+  sweep_run.cpp
   ${NMPC_COMMIT_SOURCE})
 add_dependencies(testbench_core nmpc_build_commit)
 target_include_directories(testbench_core PUBLIC ${PROJECT_SOURCE_DIR})
@@ -47,7 +50,7 @@ target_link_libraries(testbench_core
 add_library(testbench_cli exit_status.cpp)
 target_link_libraries(testbench_cli PUBLIC testbench_core render PRIVATE nmpc_warnings)
 
-add_executable(testbench testbench_main.cpp)
+add_executable(testbench testbench_main.cpp sweep_main.cpp)
 target_link_libraries(testbench PRIVATE testbench_cli CLI11::CLI11 nmpc_warnings)
 
 

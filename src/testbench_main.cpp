@@ -2,6 +2,8 @@
 //   testbench run FILE [--out DIR] [--set key.path=value ...] [--no-figures]
 //   testbench render RUN_DIR [--out FILE]
 //   testbench keys   (the scenario keys, as scenarios/README.md lists them)
+//   testbench sweep SWEEP.yaml [--out DIR] [--jobs N] [--shard K/N] [--no-figures]
+//   testbench sweep-merge DIR... --out DIR [--no-figures]
 // Exit status: src/exit_status.hpp.
 
 #include <unistd.h>
@@ -19,6 +21,7 @@
 #include "src/exit_status.hpp"
 #include "src/run_scenario.hpp"
 #include "src/scenario.hpp"
+#include "src/sweep_main.hpp"
 
 namespace {
 
@@ -123,6 +126,7 @@ int main(int argc, char** argv) {
       ->required()->check(CLI::ExistingDirectory);
   render->add_option("--out", render_out, "Video file to write (default RUN_DIR/video.mp4)");
   CLI::App* keys = app.add_subcommand("keys", "Print every scenario key as markdown (scenarios/README.md)");
+  nmpc::SweepCommands sweep_commands(app);
   for (CLI::App* sub : {run, render}) {
     sub->add_option("--width", video.width, "Video width in pixels (even)")->check(CLI::Range(64, 7680));
     sub->add_option("--height", video.height, "Video height in pixels (even)")->check(CLI::Range(64, 4320));
@@ -137,6 +141,7 @@ int main(int argc, char** argv) {
   try {
     if (*run) return Run(args, video);
     if (*render) return Render(render_dir, render_out, video);
+    if (sweep_commands.parsed()) return sweep_commands.Run();
     if (*keys) {
       fmt::print("{}", nmpc::ScenarioKeyReference());
       return nmpc::kExitPass;

@@ -62,6 +62,10 @@ nmpc_add_test(testbench_cli_test SOURCES src/testbench_cli_test.cpp LIBS testben
 target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>"
                            NMPC_PROGRAM_DIR="$<TARGET_FILE_DIR:nmpc-controller>")
 add_dependencies(testbench_cli_test testbench)
+nmpc_add_test(sweep_test SOURCES src/sweep_test.cpp LIBS testbench_core LABELS unit)
+nmpc_add_test(sweep_cli_test SOURCES src/sweep_cli_test.cpp LIBS testbench_core LABELS cli)
+target_compile_definitions(sweep_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
+add_dependencies(sweep_cli_test testbench)
 
 # The rig path's programs over loopback in real time (docs/protocol.md).
 nmpc_add_test(rig_programs_test SOURCES src/rig_programs_test.cpp LIBS testbench_core LABELS hil)

@@ -66,6 +66,10 @@ nmpc_add_test(sweep_test SOURCES src/sweep_test.cpp LIBS testbench_core LABELS u
 nmpc_add_test(sweep_cli_test SOURCES src/sweep_cli_test.cpp LIBS testbench_core LABELS cli)
 target_compile_definitions(sweep_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(sweep_cli_test testbench)
+# scripts/slurm/sweep.sbatch on a single-node Slurm the test starts (root).
+add_test(NAME slurm.sweep
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_sweep_test.sh $<TARGET_FILE:testbench> ${PROJECT_SOURCE_DIR})
+set_tests_properties(slurm.sweep PROPERTIES LABELS slurm TIMEOUT 900 RUN_SERIAL TRUE)
 
 # The rig path's programs over loopback in real time (docs/protocol.md).
 nmpc_add_test(rig_programs_test SOURCES src/rig_programs_test.cpp LIBS testbench_core LABELS hil)

@@ -9,7 +9,7 @@ map.png -- what summary.json's "map" names ("pass": the pass rate, or a
            (the pass rate, for "pass"); failing points ringed in red. With
            more than two axes, a panel for every pair. With one axis, the
            value against it. Non-numeric axis values are spaced evenly in
-           the order they first appear.
+           the order they first appear; log-uniform axes on a log scale.
 """
 import csv
 import itertools
@@ -21,6 +21,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 
 
 def numeric(values):
@@ -44,7 +45,13 @@ def cells(xs, ys, zs, fails):
             [acc[k][2] for k in keys])
 
 
-def panel(ax, rows, xname, yname, metric, norm, cmap):
+def log_scale(axis):
+    """A log scale with plain numbers (0.6, 1, 2) on its ticks."""
+    axis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+    axis.set_minor_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+
+
+def panel(ax, rows, xname, yname, metric, norm, cmap, log_axes):
     xs, xlabels = numeric([r[xname] for r in rows])
     ys, ylabels = numeric([r[yname] for r in rows])
     zs = [float(r["pass"]) if metric == "pass" else float(r[metric] or "nan") for r in rows]
@@ -59,6 +66,12 @@ def panel(ax, rows, xname, yname, metric, norm, cmap):
         ax.set_xticks(range(len(xlabels)), xlabels)
     if ylabels:
         ax.set_yticks(range(len(ylabels)), ylabels)
+    if xname in log_axes:
+        ax.set_xscale("log")
+        log_scale(ax.xaxis)
+    if yname in log_axes:
+        ax.set_yscale("log")
+        log_scale(ax.yaxis)
     ax.set_xlabel(xname)
     ax.set_ylabel(yname)
     return sc
@@ -75,6 +88,7 @@ def main():
     axes = summary["axes"]
     m = summary["map"]
     metric = m.get("metric", "pass")
+    log_axes = m.get("log_axes", [])
     label = "pass rate" if metric == "pass" else metric
     cmap = "RdYlGn" if metric == "pass" else "viridis"
     if metric == "pass":
@@ -96,13 +110,16 @@ def main():
                    c="tab:red", label="fail")
         if xlabels:
             ax.set_xticks(range(len(xlabels)), xlabels)
+        if axes[0] in log_axes:
+            ax.set_xscale("log")
+            log_scale(ax.xaxis)
         ax.set_xlabel(axes[0])
         ax.set_ylabel(label)
         ax.legend(loc="best")
         fig.suptitle(title, fontsize=10)
     elif len(axes) == 2:
         fig, ax = plt.subplots(figsize=(7, 5.5))
-        sc = panel(ax, rows, m["x"], m["y"], metric, norm, cmap)
+        sc = panel(ax, rows, m["x"], m["y"], metric, norm, cmap, log_axes)
         fig.colorbar(sc, ax=ax, label=label)
         fig.suptitle(title, fontsize=10)
     else:
@@ -115,7 +132,7 @@ def main():
             if j > i:
                 ax.axis("off")
                 continue
-            sc = panel(ax, rows, axes[j], axes[i + 1], metric, norm, cmap)
+            sc = panel(ax, rows, axes[j], axes[i + 1], metric, norm, cmap, log_axes)
         fig.colorbar(sc, ax=grid, label=label)
         fig.suptitle(title, fontsize=10)
     fig.savefig(os.path.join(folder, "map.png"), dpi=110, metadata={"Software": None})

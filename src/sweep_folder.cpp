@@ -240,7 +240,14 @@ json SweepSummary(const Sweep& sweep, const std::string& header, const std::vect
   s["min_pass_rate"] = sweep.min_pass_rate;
   s["worst_runs"] = worst_runs;
   s["metrics"] = metrics;
-  s["map"] = {{"x", sweep.map_x}, {"y", sweep.map_y}, {"metric", sweep.map_metric}};
+  // Axes drawn on a log scale: the log-uniform ones.
+  json log_axes = json::array();
+  for (const SweepAxis& a : sweep.axes) {
+    if (a.kind == SweepAxis::Kind::kDistribution && a.distribution.kind == SweepDistribution::Kind::kLogUniform) {
+      log_axes.push_back(a.name);
+    }
+  }
+  s["map"] = {{"x", sweep.map_x}, {"y", sweep.map_y}, {"metric", sweep.map_metric}, {"log_axes", log_axes}};
   return s;
 }
 

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -91,18 +92,36 @@ TEST(SweepCli, BadShardOptionIsBadInput) {
   EXPECT_TRUE(fs::is_empty(scratch));
 }
 
+TEST(SweepCli, FolderThatCannotBeMadeIsBadInput) {
+  const Result r = RunTestbench("sweep tests/sweeps/tilt.yaml --no-figures --out /proc/no_such_place/sweep");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("/proc/no_such_place/sweep: cannot create the sweep folder:"), std::string::npos) << r.output;
+}
+
+TEST(SweepCli, DryRunCountsTheRunsAndWritesNothing) {
+  const fs::path scratch = Scratch("dry_run");
+  const Result r = RunTestbench("sweep scenarios/sweeps/mismatch.yaml --dry-run --out " + (scratch / "x").string());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("mismatch: 1000 runs (latin_hypercube)"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::is_empty(scratch));
+}
+
 // The unsharded sweep (figures on, two threads) and its three shards (one
 // thread each), merged: the same files, byte for byte; each failing run's
 // scenario.yaml reruns to the same log.csv.
 class SweepFolder : public ::testing::Test {
  protected:
+  // ctest runs each test of the suite as a process of its own, side by
+  // side: each makes its own folder.
   static void SetUpTestSuite() {
-    scratch_ = new fs::path(Scratch("folder"));
+    scratch_ = new fs::path(Scratch("folder_" + std::to_string(getpid())));
     const Result r = RunTestbench("sweep tests/sweeps/tilt.yaml --jobs 2 --out " + (*scratch_ / "whole").string());
     code_ = r.code;
     output_ = new std::string(r.output);
   }
   static void TearDownTestSuite() {
+    std::error_code ec;
+    fs::remove_all(*scratch_, ec);
     delete scratch_;
     delete output_;
   }

@@ -53,7 +53,7 @@ target_link_libraries(testbench PRIVATE testbench_cli CLI11::CLI11 nmpc_warnings
 
 # The rig path's programs (docs/protocol.md): the controller over UDP and the
 # board in software.
-add_library(realtime realtime.cpp)
+add_library(realtime realtime.cpp cpu_keep_awake.cpp)
 target_include_directories(realtime PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(realtime PUBLIC fmt::fmt PRIVATE nmpc_warnings)
 add_executable(nmpc-controller nmpc_controller_main.cpp)

@@ -63,6 +63,9 @@ target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET
                            NMPC_PROGRAM_DIR="$<TARGET_FILE_DIR:nmpc-controller>")
 add_dependencies(testbench_cli_test testbench)
 
+nmpc_add_test(cpu_keep_awake_test SOURCES src/cpu_keep_awake_test.cpp src/allocation_counter.cpp LIBS realtime
+              LABELS unit)
+
 # The rig path's programs over loopback in real time (docs/protocol.md).
 nmpc_add_test(rig_programs_test SOURCES src/rig_programs_test.cpp LIBS testbench_core LABELS hil)
 target_compile_definitions(rig_programs_test PRIVATE NMPC_PROGRAM_DIR="$<TARGET_FILE_DIR:nmpc-controller>")

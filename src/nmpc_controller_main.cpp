@@ -1,7 +1,8 @@
 // nmpc-controller: the NMPC as a real-time program that talks to a board
 // over UDP (docs/protocol.md): a real board or rig-emulator.
 //   nmpc-controller --device udp://HOST:PORT --parameters FILE [--config FILE]
-//                   [--duration S] [--out RUN_DIR] [--rt-priority N] [--cpu K] [--no-arm]
+//                   [--duration S] [--out RUN_DIR] [--rt-priority N] [--cpu K [--keep-cpu-awake]]
+//                   [--no-arm]
 // Exit status: 0 the run ended (duration, SIGINT or SIGTERM), 2 bad input,
 // 3 internal error, 4 the handshake refused to arm (or no board answered),
 // 5 the board went silent during the run, 3 also when the socket cannot be
@@ -30,6 +31,7 @@
 #include "plant/input_error.hpp"
 #include "plant/lumped_constants.hpp"
 #include "src/controller_loop.hpp"
+#include "src/cpu_keep_awake.hpp"
 #include "src/exit_status.hpp"
 #include "src/frame_ring.hpp"
 #include "src/output_file.hpp"
@@ -62,6 +64,7 @@ struct Args {
   double duration_s = 0.0;
   int rt_priority = 80;
   int cpu = -1;
+  bool keep_cpu_awake = false;
   bool no_arm = false;
   bool no_figures = false;
   double silence_s = 0.5;
@@ -203,6 +206,13 @@ int RunController(const Args& a) {
                                nmpc::PinToCpu(a.cpu)}) {
     if (!w.empty()) fmt::print(stderr, "nmpc-controller: warning: {}\n", w);
   }
+  // Until the loop has stopped: a halted CPU would wake late for each frame.
+  nmpc::CpuKeepAwake awake(a.keep_cpu_awake ? a.cpu : -1);
+  if (!awake.warning().empty()) {
+    fmt::print(stderr, "nmpc-controller: warning: {}\n", awake.warning());
+  } else if (awake.running()) {
+    fmt::print(stderr, "nmpc-controller: keeping CPU {} awake (a SCHED_IDLE spinner)\n", a.cpu);
+  }
 
   nmpc::ControllerLoop loop(controller, link, lo);
   const auto finish_writer = [&] {
@@ -232,6 +242,7 @@ int RunController(const Args& a) {
   }
   const nmpc::LoopEnd end = loop.Run(ring, &g_stop);
   loop.Stop();  // a zero command, then DISARM
+  awake.Stop();
   finish_writer();
   if (writer.error()) throw *writer.error();
   frames_file.Commit();
@@ -330,7 +341,13 @@ int main(int argc, char** argv) {
   app.add_option("--rt-priority", a.rt_priority, "SCHED_FIFO priority of the control thread, 0 for none")
       ->check(CLI::Range(0, 99))
       ->capture_default_str();
-  app.add_option("--cpu", a.cpu, "CPU to pin the control thread to (default: none)")->check(CLI::NonNegativeNumber);
+  CLI::Option* cpu =
+      app.add_option("--cpu", a.cpu, "CPU to pin the control thread to (default: none)")->check(CLI::NonNegativeNumber);
+  app.add_flag("--keep-cpu-awake", a.keep_cpu_awake,
+               "Keep the --cpu CPU from idling until the run ends: a spinner thread on it at SCHED_IDLE, which any "
+               "other thread preempts. For VMs whose idle CPUs halt and wake late (README, 'Running on the rig'); "
+               "costs that CPU at 100 %")
+      ->needs(cpu);
   app.add_option("--silence-timeout", a.silence_s, "Seconds without a frame after which the board counts as silent")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

@@ -1,7 +1,8 @@
 // rig-emulator: the board in software (docs/protocol.md): a scenario's
 // plant in real time behind the board protocol, for nmpc-controller.
 //   rig-emulator --scenario FILE [--port P] [--bind ADDR] [--out DIR] [--duration S]
-//                [--set KEY=VALUE ...] [--rt-priority N] [--cpu K] [--spin-margin-us U]
+//                [--set KEY=VALUE ...] [--rt-priority N] [--cpu K [--keep-cpu-awake]]
+//                [--spin-margin-us U]
 // Prints "rig-emulator: listening on ADDR:PORT" on stdout once it listens.
 // Exit status: 0 the run ended (DISARM, the grace time, SIGINT/SIGTERM),
 // 1 no controller armed it within --idle-timeout, 2 bad input, 3 internal
@@ -20,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "plant/input_error.hpp"
+#include "src/cpu_keep_awake.hpp"
 #include "src/exit_status.hpp"
 #include "src/output_file.hpp"
 #include "src/realtime.hpp"
@@ -40,6 +42,7 @@ struct Args {
   std::vector<std::string> sets;
   int rt_priority = 80;
   int cpu = -1;
+  bool keep_cpu_awake = false;
   double spin_margin_us = nmpc::RigEmulatorOptions{}.spin_margin_s * 1e6;
 };
 
@@ -84,11 +87,19 @@ int RunEmulator(const Args& a) {
                                nmpc::PinToCpu(a.cpu)}) {
     if (!w.empty()) fmt::print(stderr, "rig-emulator: warning: {}\n", w);
   }
+  // Until the run ends: a halted CPU would wake late for each tick.
+  nmpc::CpuKeepAwake awake(a.keep_cpu_awake ? a.cpu : -1);
+  if (!awake.warning().empty()) {
+    fmt::print(stderr, "rig-emulator: warning: {}\n", awake.warning());
+  } else if (awake.running()) {
+    fmt::print(stderr, "rig-emulator: keeping CPU {} awake (a SCHED_IDLE spinner)\n", a.cpu);
+  }
   fmt::print("rig-emulator: listening on {}\n", nmpc::ToString(emulator.local()));
   std::fflush(stdout);
   fmt::print(stderr, "rig-emulator: {} on the {} plant, {} us ticks, run of {} s once armed\n", sc.name,
              sc.plant_model, std::llround(sc.controller.sample_s * 1e6), o.duration_s);
   const nmpc::RigEmulatorReport r = emulator.Run(g_stop);
+  awake.Stop();
 
   nmpc::WriteTruthCsv(truth_file.file(), r.truth, r.tick_late_s);
   std::vector<double> late_us;
@@ -146,7 +157,12 @@ int main(int argc, char** argv) {
   app.add_option("--rt-priority", a.rt_priority, "SCHED_FIFO priority, 0 for none")
       ->check(CLI::Range(0, 99))
       ->capture_default_str();
-  app.add_option("--cpu", a.cpu, "CPU to pin to (default: none)")->check(CLI::NonNegativeNumber);
+  CLI::Option* cpu = app.add_option("--cpu", a.cpu, "CPU to pin to (default: none)")->check(CLI::NonNegativeNumber);
+  app.add_flag("--keep-cpu-awake", a.keep_cpu_awake,
+               "Keep the --cpu CPU from idling until the run ends: a spinner thread on it at SCHED_IDLE, which any "
+               "other thread preempts. For VMs whose idle CPUs halt and wake late (README, 'Running on the rig'); "
+               "costs that CPU at 100 %")
+      ->needs(cpu);
   app.add_option("--spin-margin-us", a.spin_margin_us,
                  "Busy-wait this long before each deadline instead of sleeping (at most this over the period of "
                  "a core); 0 sleeps only")

@@ -2,11 +2,14 @@
 // time (label hil): the handshake's refusal, SIGTERM's zero command and
 // DISARM on the wire, a killed emulator, a flood of garbage during a live
 // run, and the board's handling of what its link model duplicates,
-// reorders and corrupts and of commands from another port. The fake board here is built from docs/protocol.md with the
-// codec only; the checks are what goes over the wire and what the
-// programs' own logs count.
+// reorders and corrupts and of commands from another port, and
+// --keep-cpu-awake's spinner (seen in /proc) through each way a program
+// ends. The fake board here is built from docs/protocol.md with the codec
+// only; the checks are what goes over the wire and what the programs' own
+// logs count.
 
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -20,6 +23,7 @@
 #include <map>
 #include <random>
 #include <regex>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -94,6 +98,39 @@ fs::path Scratch(const std::string& name) {
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
+}
+
+// The CPU lists (Cpus_allowed_list) of the threads of process `pid` that
+// run at SCHED_IDLE (policy 5 in /proc/PID/task/TID/stat, field 41).
+std::vector<std::string> IdleThreadCpus(pid_t pid) {
+  std::vector<std::string> cpus;
+  std::error_code ec;
+  for (const fs::directory_entry& task : fs::directory_iterator("/proc/" + std::to_string(pid) + "/task", ec)) {
+    const std::string stat = Slurp(task.path() / "stat");
+    const size_t close = stat.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 1));
+    std::vector<std::string> f;
+    for (std::string x; rest >> x;) f.push_back(x);
+    if (f.size() < 39 || f[41 - 3] != "5") continue;
+    std::istringstream status(Slurp(task.path() / "status"));
+    for (std::string line; std::getline(status, line);) {
+      if (line.rfind("Cpus_allowed_list:", 0) == 0) cpus.push_back(line.substr(line.find_first_not_of(" \t", 18)));
+    }
+  }
+  return cpus;
+}
+
+// The last CPU this process may use: the one the spinner tests ask for.
+int LastAllowedCpu() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  sched_getaffinity(0, sizeof set, &set);
+  int last = 0;
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &set)) last = c;
+  }
+  return last;
 }
 
 // A board made of a socket and the codec: answers HELLO with `info`, and
@@ -449,6 +486,81 @@ TEST(RigPrograms, AGarbageFloodIsNeverAcceptedAndCausesNoMisses) {
   EXPECT_GE(emu["board"]["rejected"].get<long>() + emu["board"]["wrong_source"].get<long>(), 1000);
   EXPECT_EQ(s["deadline_monitor"]["misses"].get<long>(), 0) << s["deadline_monitor"].dump();
   EXPECT_EQ(emu["board"]["watchdog_trips"].get<long>(), 0);
+}
+
+TEST(RigPrograms, KeepCpuAwakeSpinsOnTheControlCpuUntilSigterm) {
+  const fs::path dir = Scratch("awake-sigterm");
+  const std::string cpu = std::to_string(LastAllowedCpu());
+  FakeBoard board;
+  const Child c = Start({kBin + "/nmpc-controller", "--device", board.device(), "--parameters", kParams, "--out",
+                         (dir / "run").string(), "--no-figures", "--rt-priority", "0", "--cpu", cpu,
+                         "--keep-cpu-awake"},
+                        dir / "controller.log");
+  board.Serve(5.0, true, [&](const auto&) { return board.seq >= 20; });
+  ASSERT_GE(board.seq, 20u) << Slurp(c.log);
+  EXPECT_EQ(IdleThreadCpus(c.pid), std::vector<std::string>{cpu}) << Slurp(c.log);
+  kill(c.pid, SIGTERM);
+  board.Serve(2.0, true, [](const auto& got) {
+    return !got.empty() && std::holds_alternative<wire::Disarm>(got.back().payload);
+  });
+  EXPECT_EQ(Wait(c, 10.0), 0) << Slurp(c.log);
+  const std::string log = Slurp(c.log);
+  EXPECT_NE(log.find("keeping CPU " + cpu + " awake"), std::string::npos) << log;
+  EXPECT_EQ(log.find("the spinner that keeps"), std::string::npos) << log;  // no fallback
+  ASSERT_FALSE(board.received.empty());
+  EXPECT_TRUE(std::holds_alternative<wire::Disarm>(board.received.back().payload));
+  EXPECT_TRUE(fs::exists(dir / "run" / "summary.json"));
+}
+
+TEST(RigPrograms, KeepCpuAwakeEndsWithASilentBoardARefusalAndNeedsACpu) {
+  const fs::path dir = Scratch("awake-ends");
+  const std::string cpu = std::to_string(LastAllowedCpu());
+  {
+    // Twenty frames, then silence: exit 5 with complete logs.
+    FakeBoard board;
+    const Child c = Start({kBin + "/nmpc-controller", "--device", board.device(), "--parameters", kParams, "--out",
+                           (dir / "silent").string(), "--no-figures", "--rt-priority", "0", "--silence-timeout",
+                           "0.3", "--cpu", cpu, "--keep-cpu-awake"},
+                          dir / "silent.log");
+    board.Serve(5.0, true, [&](const auto&) { return board.seq >= 20; });
+    EXPECT_EQ(IdleThreadCpus(c.pid), std::vector<std::string>{cpu}) << Slurp(c.log);
+    board.Serve(1.0, false, [](const auto&) { return false; });
+    EXPECT_EQ(Wait(c, 5.0), 5) << Slurp(c.log);
+    EXPECT_TRUE(fs::exists(dir / "silent" / "summary.json"));
+  }
+  {
+    // The refused handshake: exit 4.
+    FakeBoard board;
+    board.info.cart_counts_per_rev = 2048;
+    const Child c = Start({kBin + "/nmpc-controller", "--device", board.device(), "--parameters", kParams, "--out",
+                           (dir / "refused").string(), "--rt-priority", "0", "--cpu", cpu, "--keep-cpu-awake"},
+                          dir / "refused.log");
+    board.Serve(3.0, false, [](const auto& got) { return !got.empty(); });
+    board.Serve(0.5, false, [](const auto&) { return false; });
+    EXPECT_EQ(Wait(c, 5.0), 4) << Slurp(c.log);
+  }
+  {
+    // Without --cpu there is no CPU to keep awake: bad input.
+    const Child c = Start({kBin + "/nmpc-controller", "--device", "udp://127.0.0.1:9", "--parameters", kParams,
+                           "--keep-cpu-awake"},
+                          dir / "no-cpu.log");
+    EXPECT_EQ(Wait(c, 5.0), 2);
+    EXPECT_NE(Slurp(c.log).find("--cpu"), std::string::npos) << Slurp(c.log);
+  }
+  {
+    // The emulator: its spinner while it waits for an ARM, and SIGTERM ends it (exit 0).
+    const Child e = Start({kBin + "/rig-emulator", "--scenario", "scenarios/tip_disturbance.yaml", "--port", "0",
+                           "--out", (dir / "emulator").string(), "--rt-priority", "0", "--cpu", cpu,
+                           "--keep-cpu-awake"},
+                          dir / "emulator.log");
+    ASSERT_FALSE(AwaitInLog(e, "listening on 127\\.0\\.0\\.1:([0-9]+)", 5.0).empty()) << Slurp(e.log);
+    EXPECT_EQ(IdleThreadCpus(e.pid), std::vector<std::string>{cpu}) << Slurp(e.log);
+    kill(e.pid, SIGTERM);
+    EXPECT_EQ(Wait(e, 5.0), 0) << Slurp(e.log);
+    const std::string log = Slurp(e.log);
+    EXPECT_NE(log.find("keeping CPU " + cpu + " awake"), std::string::npos) << log;
+    EXPECT_NE(log.find("stop_requested"), std::string::npos) << log;
+  }
 }
 
 }  // namespace

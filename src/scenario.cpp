@@ -409,6 +409,10 @@ const Fields<Scenario>& LinkFields() {
     v.push_back(IntegerField("pwm_full_scale", &Scenario::pwm_full_scale, 1, 2147483647, "",
                              "the board's PWM resolution: the COMMAND value for 100 % duty"));
     v.push_back(ChoiceField<Scenario>("transport", &Scenario::transport, Transports(), ""));
+    v.push_back(FlagField("keep_cpus_awake", &Scenario::keep_cpus_awake,
+                          "`udp` only: rig-emulator and nmpc-controller each keep their CPU from idling "
+                          "(`--keep-cpu-awake`: a SCHED_IDLE spinner, one core each at 100 % during the run), "
+                          "for VMs whose idle CPUs halt and wake late"));
     v.push_back(IntegerField("rearm_after_frames", &Scenario::rearm_after_frames, 0, 1000000, "frames",
                              "the controller re-arms a tripped board after this many consecutive frames "
                              "reporting TRIPPED; 0: never (the board itself never resumes)"));

@@ -83,6 +83,8 @@ struct Scenario {
   // frames reporting TRIPPED; 0: never (src/controller_loop.hpp).
   int rearm_after_frames = 0;
   Transport transport = Transport::kVirtual;
+  // kUdp only: both programs run with --keep-cpu-awake on their CPUs.
+  bool keep_cpus_awake = false;
 
   bool sensor_noise = false;
   double p_noise_counts = 0.0;

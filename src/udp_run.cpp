@@ -182,12 +182,20 @@ RunOutcome RunScenarioOverUdp(const Scenario& sc, const std::string& out_dir, co
   const std::string bin = ProgramFolder();
   const std::string duration = fmt::format("{}", sc.duration_s);
   // One core each when there are two: the emulator's ticks and the
-  // controller's steps do not queue behind each other.
+  // controller's steps do not queue behind each other. With
+  // link.keep_cpus_awake each keeps its core from halting between ticks and
+  // frames; with one CPU, the controller's spinner keeps it.
   const bool pin = std::thread::hardware_concurrency() >= 2;
   std::vector<std::string> emulator_cpu, controller_cpu;
   if (pin) {
     emulator_cpu = {"--cpu", "0"};
     controller_cpu = {"--cpu", "1"};
+    if (sc.keep_cpus_awake) {
+      emulator_cpu.push_back("--keep-cpu-awake");
+      controller_cpu.push_back("--keep-cpu-awake");
+    }
+  } else if (sc.keep_cpus_awake) {
+    controller_cpu = {"--cpu", "0", "--keep-cpu-awake"};
   }
 
   int pipe_fds[2];

@@ -69,7 +69,7 @@ nmpc_add_test(cpu_keep_awake_test SOURCES src/cpu_keep_awake_test.cpp src/alloca
 # The rig path's programs over loopback in real time (docs/protocol.md).
 nmpc_add_test(rig_programs_test SOURCES src/rig_programs_test.cpp LIBS testbench_core LABELS hil)
 target_compile_definitions(rig_programs_test PRIVATE NMPC_PROGRAM_DIR="$<TARGET_FILE_DIR:nmpc-controller>")
-add_dependencies(rig_programs_test nmpc-controller rig-emulator)
+add_dependencies(rig_programs_test nmpc-controller rig-emulator testbench)
 
 # Every shipped scenario is a test: its expectations decide.
 file(GLOB NMPC_SCENARIOS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/*.yaml)

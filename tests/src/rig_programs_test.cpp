@@ -563,5 +563,22 @@ TEST(RigPrograms, KeepCpuAwakeEndsWithASilentBoardARefusalAndNeedsACpu) {
   }
 }
 
+// link.keep_cpus_awake: testbench's UDP transport starts both programs
+// with --keep-cpu-awake on the CPUs it pins them to (their own logs say so).
+TEST(RigPrograms, TestbenchPassesKeepCpusAwakeToBothPrograms) {
+  if (std::thread::hardware_concurrency() < 2) GTEST_SKIP() << "one CPU: the programs are not pinned";
+  const fs::path dir = Scratch("awake-testbench");
+  const Child t = Start({kBin + "/testbench", "run", "scenarios/tip_disturbance.yaml", "--set", "link.transport=udp",
+                         "--set", "link.keep_cpus_awake=true", "--set", "duration_s=2", "--no-figures", "--out",
+                         (dir / "run").string()},
+                        dir / "testbench.log");
+  const int status = Wait(t, 60.0);
+  EXPECT_TRUE(status == 0 || status == 1) << status << Slurp(t.log);  // 1: a 2 s run may miss its expectations
+  const std::string controller = Slurp(dir / "run" / "controller" / "stderr.log");
+  const std::string emulator = Slurp(dir / "run" / "emulator" / "stderr.log");
+  EXPECT_NE(controller.find("keeping CPU 1 awake"), std::string::npos) << controller;
+  EXPECT_NE(emulator.find("keeping CPU 0 awake"), std::string::npos) << emulator;
+}
+
 }  // namespace
 }  // namespace nmpc

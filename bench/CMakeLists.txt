@@ -11,7 +11,7 @@ target_compile_definitions(render_bench PRIVATE NMPC_SOURCE_DIR="${PROJECT_SOURC
 
 # The rig path: loopback round trip, and a real-time run of the two programs.
 add_executable(rig_bench rig_bench.cpp)
-target_link_libraries(rig_bench PRIVATE testbench_core nmpc_warnings)
+target_link_libraries(rig_bench PRIVATE testbench_core realtime nmpc_warnings)
 target_compile_definitions(rig_bench PRIVATE NMPC_PROGRAM_DIR="$<TARGET_FILE_DIR:nmpc-controller>"
                            NMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(rig_bench nmpc-controller rig-emulator)

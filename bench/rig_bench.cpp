@@ -1,17 +1,21 @@
 // The rig path's two figures (README, "Benchmarks"):
 //   rig_bench roundtrip [N]   loopback UDP round trip of a COMMAND-sized
 //                             datagram, echoed by a thread on the other core
-//   rig_bench run [SECONDS [PROGRAM_DIR]]
+//   rig_bench run [SECONDS [PROGRAM_DIR]] [--keep-cpu-awake]
 //                             rig-emulator (core 0) and nmpc-controller
 //                             (core 1) on tip_disturbance for SECONDS of real
 //                             time: frame-to-command latency against the
 //                             control step's own solve time, misses, and the
 //                             emulator's tick lateness; the programs of this
 //                             build, or those in PROGRAM_DIR (to compare two
-//                             builds in one window)
-//   rig_bench floor [SECONDS] the machine's own floor: a bare loop of 25 ms
+//                             builds in one window); with --keep-cpu-awake
+//                             each program keeps its core awake
+//   rig_bench floor [SECONDS] [--keep-cpu-awake]
+//                             the machine's own floor: a bare loop of 25 ms
 //                             absolute clock_nanosleeps at SCHED_FIFO 80 on
-//                             core 1, memory locked, and its wake-up lateness
+//                             core 1, memory locked, and its wake-up lateness;
+//                             with --keep-cpu-awake a CpuKeepAwake spinner on
+//                             core 1 too
 // Each prints median, 99th percentile and max, and the load average.
 
 #include <pthread.h>
@@ -34,6 +38,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "src/cpu_keep_awake.hpp"
 #include "src/rig_records.hpp"
 #include "src/udp_socket.hpp"
 #include "src/wire_protocol.hpp"
@@ -58,12 +63,14 @@ void PrintLoadAverage() {
   if (getloadavg(load, 3) == 3) fmt::print("load average {:.2f} {:.2f} {:.2f}\n", load[0], load[1], load[2]);
 }
 
-int Floor(double seconds) {
+int Floor(double seconds, bool keep_awake) {
   sched_param p{};
   p.sched_priority = 80;
   if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) != 0) fmt::print(stderr, "warning: no SCHED_FIFO\n");
   Pin(1);
   mlockall(MCL_CURRENT | MCL_FUTURE);
+  nmpc::CpuKeepAwake awake(keep_awake ? 1 : -1);
+  if (!awake.warning().empty()) fmt::print(stderr, "warning: {}\n", awake.warning());
   const long period_ns = 25'000'000;
   const auto n = static_cast<size_t>(seconds * 1e9 / static_cast<double>(period_ns));
   std::vector<double> late;
@@ -82,8 +89,10 @@ int Floor(double seconds) {
     clock_gettime(CLOCK_MONOTONIC, &now);
     late.push_back(static_cast<double>(now.tv_sec - t.tv_sec) * 1e6 + static_cast<double>(now.tv_nsec - t.tv_nsec) / 1e3);
   }
+  awake.Stop();
   PrintLoadAverage();
-  Report("bare loop: 25 ms absolute sleep, FIFO 80, core 1", late);
+  Report(keep_awake ? "bare loop, FIFO 80, core 1 kept awake" : "bare loop: 25 ms absolute sleep, FIFO 80, core 1",
+         late);
   return 0;
 }
 
@@ -116,7 +125,7 @@ int RoundTrip(int n) {
   return 0;
 }
 
-int Run(double seconds, const std::string& bin) {
+int Run(double seconds, const std::string& bin, bool keep_awake) {
   const std::string src = NMPC_SOURCE_DIR;
   const std::string dir = (std::filesystem::temp_directory_path() / fmt::format("rig-bench-{}", getpid())).string();
   std::filesystem::create_directories(dir);
@@ -131,14 +140,14 @@ int Run(double seconds, const std::string& bin) {
     std::ofstream(scenario) << text << "link:\n  rearm_after_frames: 1\n";
   }
   const std::string cmd = fmt::format(
-      "{0}/rig-emulator --scenario {1} --port 0 --out {2}/emulator --duration {3} --cpu 0 > {2}/port 2> "
+      "{0}/rig-emulator --scenario {1} --port 0 --out {2}/emulator --duration {3} --cpu 0{5} > {2}/port 2> "
       "{2}/emulator.log & sleep 0.5; "
       "{0}/nmpc-controller --device udp://127.0.0.1:$(sed -n 's/.*:\\([0-9]*\\)$/\\1/p' {2}/port) "
-      "--parameters {4}/scenarios/params/rig.yaml --config {1} --duration {3} --cpu 1 --no-figures --out {2}/run "
+      "--parameters {4}/scenarios/params/rig.yaml --config {1} --duration {3} --cpu 1{5} --no-figures --out {2}/run "
       "2> {2}/controller.log; wait",
-      bin, scenario, dir, seconds, src);
-  fmt::print("running {} s of tip_disturbance over loopback (emulator on core 0, controller on core 1), {}...\n",
-             seconds, bin);
+      bin, scenario, dir, seconds, src, keep_awake ? " --keep-cpu-awake" : "");
+  fmt::print("running {} s of tip_disturbance over loopback (emulator on core 0, controller on core 1{}), {}...\n",
+             seconds, keep_awake ? ", both kept awake" : "", bin);
   PrintLoadAverage();
   std::fflush(stdout);
   if (std::system(cmd.c_str()) != 0 || !std::filesystem::exists(dir + "/run/frames.csv")) {
@@ -183,10 +192,22 @@ int Run(double seconds, const std::string& bin) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string mode = argc > 1 ? argv[1] : "";
-  if (mode == "roundtrip") return RoundTrip(argc > 2 ? std::atoi(argv[2]) : 20000);
-  if (mode == "run") return Run(argc > 2 ? std::atof(argv[2]) : 60.0, argc > 3 ? argv[3] : NMPC_PROGRAM_DIR);
-  if (mode == "floor") return Floor(argc > 2 ? std::atof(argv[2]) : 20.0);
-  fmt::print(stderr, "usage: rig_bench roundtrip [N] | run [SECONDS [PROGRAM_DIR]] | floor [SECONDS]\n");
+  std::vector<std::string> args;
+  bool keep_awake = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--keep-cpu-awake") {
+      keep_awake = true;
+    } else {
+      args.emplace_back(argv[i]);
+    }
+  }
+  const auto arg = [&](size_t i) -> const char* { return i < args.size() ? args[i].c_str() : nullptr; };
+  const std::string mode = arg(0) ? arg(0) : "";
+  if (mode == "roundtrip" && !keep_awake) return RoundTrip(arg(1) ? std::atoi(arg(1)) : 20000);
+  if (mode == "run") return Run(arg(1) ? std::atof(arg(1)) : 60.0, arg(2) ? arg(2) : NMPC_PROGRAM_DIR, keep_awake);
+  if (mode == "floor") return Floor(arg(1) ? std::atof(arg(1)) : 20.0, keep_awake);
+  fmt::print(stderr,
+             "usage: rig_bench roundtrip [N] | run [SECONDS [PROGRAM_DIR]] [--keep-cpu-awake] | floor [SECONDS] "
+             "[--keep-cpu-awake]\n");
   return 2;
 }

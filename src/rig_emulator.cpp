@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "plant/lumped_constants.hpp"
+#include "src/cpu_keep_awake.hpp"
 #include "src/run_scenario.hpp"
 
 namespace nmpc {
@@ -20,9 +21,7 @@ namespace {
 double SpinUntil(double t) {
   double now = MonotonicSeconds();
   while (now < t) {
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#endif
+    CpuRelax();
     now = MonotonicSeconds();
   }
   return now;

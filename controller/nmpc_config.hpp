@@ -3,7 +3,7 @@
 // weights and limits are the paper's: N = 60, Delta = 25 ms, Q = diag(1, 10,
 // 1e-4, 1e-4), R = 0.1, |u| <= 0.5, |p| <= 0.7 (soft), at most 4 SQP
 // iterations; the formulation is this project's (periodic theta term,
-// energy term, LQR guess), and Profile::kPaper gives the paper's.
+// energy term, LQR guess, EKF), and Profile::kPaper gives the paper's.
 
 #include <array>
 #include <string>
@@ -37,15 +37,17 @@ enum class ThetaCost { kQuadratic, kPeriodic };
 enum class TerminalCost { kNone, kLqr };
 
 // A named formulation. kDefault is this project's (the periodic theta term,
-// the energy term, the LQR guess; docs/controller.md, "Robustness");
-// kPaper is the paper's (quadratic theta, no energy term, one SQP from the
-// warm start), which reproduces its logs to the bit.
+// the energy term, the LQR guess, the EKF; docs/controller.md,
+// "Robustness"); kPaper is the paper's (quadratic theta, no energy term,
+// one SQP from the warm start, the finite differences), which reproduces
+// its logs to the bit.
 enum class Profile { kDefault, kPaper };
 
-// Where the NMPC's x_0 comes from. kFiniteDifference is the paper's (19)
-// (state_estimator.hpp). kEkf is an extended Kalman filter on the Euler
-// model with an input-disturbance state, whose estimate the plan
-// compensates (ekf_estimator.hpp, docs/controller.md "Estimation").
+// Where the NMPC's x_0 comes from. kEkf, the default, is an extended Kalman
+// filter on the Euler model with an input-disturbance state, whose
+// estimate the plan compensates (ekf_estimator.hpp, docs/controller.md
+// "Estimation"). kFiniteDifference is the paper's (19)
+// (state_estimator.hpp), which Profile::kPaper sets.
 enum class Estimator { kFiniteDifference, kEkf };
 
 // The EKF's noise model and limits. Measurement standard deviations are
@@ -101,7 +103,7 @@ struct NmpcConfig {
   double q_energy = 20.0;
   TerminalCost terminal_cost = TerminalCost::kNone;
   Profile profile = Profile::kDefault;  // the formulation ApplyProfile sets
-  Estimator estimator = Estimator::kFiniteDifference;
+  Estimator estimator = Estimator::kEkf;
   EkfSettings ekf;
 
   int num_variables() const { return horizon + 1; }          // u_1..u_N, s

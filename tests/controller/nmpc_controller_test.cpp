@@ -208,7 +208,9 @@ TEST(NmpcController, ZeroQpBudgetFallsBackAndStaysBounded) {
 // How far the warm start's rollout from the step's estimate strays from the
 // previous plan's prediction, in theta.
 double WarmStartDrift(WarmStart mode) {
-  NmpcConfig c;
+  // The finite differences: the rollout below is on the model without an
+  // input offset, which the EKF's bias estimate would give the plan.
+  NmpcConfig c = WithEstimator(Estimator::kFiniteDifference);
   c.warm_start = mode;
   NmpcController ctl(Model(), c);
   const EulerModel model(Model(), c.sample_s, c.euler_substeps);

@@ -108,8 +108,10 @@ TEST(Scenario, CartPushTakesTowardsOrTheSignOfDirectionDeg) {
 TEST(Scenario, ResolvedFileOfASmallUMaxLoadsAgain) {
   TempDir d;
   d.Write("p.yaml", kParams);
+  // With the finite differences: the EKF's default ekf_bias_max (0.15)
+  // is refused below, and the resolved file writes it out all the same.
   const Scenario sc = LoadScenario(d.Write("s.yaml", "plant: {model: bullet, parameters: p.yaml}\n"
-                                                      "controller:\n  u_max: 0.1\n"));
+                                                      "controller:\n  u_max: 0.1\n  estimator: finite_difference\n"));
   const std::string resolved = ResolvedScenarioYaml(sc);
   EXPECT_EQ(ResolvedScenarioYaml(LoadScenario(d.Write("r.yaml", resolved))), resolved);
   const std::string ekf = d.Write("s.yaml", "plant: {model: bullet, parameters: p.yaml}\n"

@@ -70,7 +70,7 @@ class BulletPlant final : public Plant {
   // Total mechanical energy (kinetic + potential of cart, pendulum and rotor,
   // plus the belt's spring energy), J; potential zero at the pivot height.
   double MechanicalEnergy() const;
-  long end_stop_impacts() const { return impacts_; }
+  long end_stop_impacts() const override { return impacts_; }
 
  private:
   void Step(double h, double u);

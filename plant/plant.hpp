@@ -22,6 +22,8 @@ class Plant {
   // What the cart's encoder shaft sees, as a cart position: the cart itself
   // on a rigid drive, the motor shaft times the pulley radius on a belt.
   virtual double cart_encoder_position() const { return state()[kP]; }
+  // Impacts on the rail's end stops since Reset (a plant without end stops: 0).
+  virtual long end_stop_impacts() const { return 0; }
 };
 
 }  // namespace nmpc

@@ -23,6 +23,7 @@ add_library(testbench_core
   scenario_events.cpp
   sim_link.cpp
   loop_records.cpp
+  plausibility.cpp
   controller_loop.cpp
   board_model.cpp
   simulated_board.cpp

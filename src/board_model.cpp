@@ -70,7 +70,14 @@ TruthRecord BoardModel::Tick(long k, std::uint64_t now_us, wire::Message& frame)
       b.noise_theta_ = on ? theta_counts : 0.0;
     }
     void GlitchEncoder(bool cart_axis, int counts) override { (cart_axis ? b.glitch_p_ : b.glitch_theta_) += counts; }
+    void StickEncoder(bool cart_axis, double until_s) override {
+      double& until = cart_axis ? b.stuck_p_until_ : b.stuck_theta_until_;
+      // An axis already stuck stays at its first count.
+      if (until < b.plant_t_ - 1e-12) (cart_axis ? b.freeze_p_ : b.freeze_theta_) = true;
+      until = std::max(until, until_s);
+    }
   } effects(*this);
+  freeze_p_ = freeze_theta_ = false;
   while (next_event_ < events_.size() && events_[next_event_].t_s <= t_k + 1e-12) {
     Dispatch(events_[next_event_++], effects);
   }
@@ -81,9 +88,13 @@ TruthRecord BoardModel::Tick(long k, std::uint64_t now_us, wire::Message& frame)
   std::normal_distribution<double> n01(0.0, 1.0);
   // Draw both always: switching noise on and off keeps the stream aligned.
   const double np = n01(noise_rng_), nt = n01(noise_rng_);
-  const std::int64_t cp =
-      encoders_.cart.Count(plant_.cart_encoder_position()) + glitch_p_ + std::llround(noise_p_ * np);
-  const std::int64_t ct = encoders_.pendulum.Count(r.x[kTheta]) + glitch_theta_ + std::llround(noise_theta_ * nt);
+  std::int64_t cp = encoders_.cart.Count(plant_.cart_encoder_position()) + glitch_p_ + std::llround(noise_p_ * np);
+  std::int64_t ct = encoders_.pendulum.Count(r.x[kTheta]) + glitch_theta_ + std::llround(noise_theta_ * nt);
+  // encoder_stuck: the reading of its first tick, held; the true count after.
+  if (freeze_p_) stuck_p_ = cp;
+  if (freeze_theta_) stuck_theta_ = ct;
+  if (t_k + 1e-12 < stuck_p_until_) cp = stuck_p_;
+  if (t_k + 1e-12 < stuck_theta_until_) ct = stuck_theta_;
   r.cart_count = Counter32(cp);
   r.pendulum_count = Counter32(ct);
   r.p_measured = encoders_.cart.Decode(cp);
@@ -97,6 +108,7 @@ TruthRecord BoardModel::Tick(long k, std::uint64_t now_us, wire::Message& frame)
   r.seq = frame.seq;
   r.u_applied = duty();
   r.tripped = board_.mode() == BoardMode::kTripped;
+  r.end_stop_hits = plant_.end_stop_impacts();
   return r;
 }
 

@@ -32,7 +32,7 @@ struct BoardModelOptions {
   std::uint64_t seed = 1;                 // the sensor noise's
   double sensor_noise_p_counts = 0.0;     // initial noise, standard deviation in counts
   double sensor_noise_theta_counts = 0.0;
-  std::vector<ScenarioEvent> events;      // sensor_noise and encoder_glitch act here
+  std::vector<ScenarioEvent> events;      // sensor_noise, encoder_glitch and encoder_stuck act here
   std::uint32_t firmware_id = 0x53494D31u;  // "SIM1"
 };
 
@@ -71,6 +71,10 @@ class BoardModel {
   std::mt19937_64 noise_rng_;
   double noise_p_, noise_theta_;
   std::int64_t glitch_p_ = 0, glitch_theta_ = 0;
+  // encoder_stuck: the count held while run time is before *_until_.
+  double stuck_p_until_ = -1.0, stuck_theta_until_ = -1.0;
+  std::int64_t stuck_p_ = 0, stuck_theta_ = 0;
+  bool freeze_p_ = false, freeze_theta_ = false;  // an encoder_stuck acted at this tick
   std::vector<ScenarioEvent> events_;  // sorted by t_s
   size_t next_event_ = 0;
   double plant_t_ = 0.0;

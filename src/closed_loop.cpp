@@ -19,6 +19,7 @@ std::vector<LoopSample> RunClosedLoop(Plant& plant, EncoderPair& encoders,
   lo.silence_timeout_s = std::numeric_limits<double>::infinity();
   lo.rearm_after_frames = options.rearm_after_frames;
   lo.events = options.events;
+  lo.plausibility = options.plausibility;
   ControllerLoop loop(controller, board, lo);
   loop.Connect();
   loop.Arm();

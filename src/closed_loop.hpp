@@ -40,6 +40,7 @@ struct LoopOptions {
   std::vector<ScenarioEvent> events;
   double sensor_noise_p_counts = 0.0;  // initial noise, standard deviation in counts
   double sensor_noise_theta_counts = 0.0;
+  PlausibilityLimits plausibility;  // the controller's check on its input
 };
 
 using ProgressFn = std::function<void(double fraction)>;

@@ -26,9 +26,10 @@ const char* ToString(LoopEnd end) {
 }
 
 ControllerLoop::ControllerLoop(NmpcController& controller, DeviceLink& link, const ControllerLoopOptions& options)
-    : controller_(controller), link_(link), options_(options) {
+    : controller_(controller), link_(link), options_(options), plausibility_(options.plausibility) {
   for (const ScenarioEvent& e : options_.events) {
     if (e.kind == ScenarioEvent::Kind::kSetPoint) set_points_.push_back(e);
+    if (e.kind == ScenarioEvent::Kind::kMeasurementNan) bad_measurements_.push_back(e);
   }
   std::stable_sort(set_points_.begin(), set_points_.end(),
                    [](const ScenarioEvent& a, const ScenarioEvent& b) { return a.t_s < b.t_s; });
@@ -161,6 +162,8 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
   rec.set_point_m = set_point_;
   rec.p_measured = options_.decoders.cart.Decode(f.cart_count);
   rec.theta_measured = options_.decoders.pendulum.Decode(f.pendulum_count);
+  InjectMeasurementFaults(t_run, rec);
+  if (!std::isfinite(rec.p_measured) || !std::isfinite(rec.theta_measured)) ++counters_.non_finite_measurements;
 
   // The re-arm policy (see the header).
   const bool tripped = (f.status & wire::kStatusTripped) != 0;
@@ -170,6 +173,34 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
   } else {
     tripped_run_ = 0;
   }
+
+  // The plausibility check: a failure stops the motor for good.
+  rec.stop = PlausibilityVerdict{};
+  if (!stopped_) {
+    const PlausibilityVerdict verdict = plausibility_.Check(rec.p_measured, rec.theta_measured, f.board_time_us);
+    if (verdict.reason != StopReason::kNone) StopMotor(message, t_run, verdict, rec);
+  }
+  rec.stopped = stopped_;
+  if (stopped_) {
+    ++counters_.stopped_frames;
+    rec.rearmed = false;
+    rec.control = ControlRecord{};
+    rec.cost_eval_time_s = 0.0;
+    rec.predicted_p.clear();  // keeps its capacity: no allocation
+    rec.predicted_theta.clear();
+    if (rec.stop.reason == StopReason::kNone) {
+      rec.command_sent = false;
+      rec.pwm = 0;
+      rec.command_seq = 0;
+    }
+    rec.latency_s = WallSeconds() - wall_in;
+    have_frame_ = true;
+    last_frame_seq_ = message.seq;
+    last_board_time_us_ = f.board_time_us;
+    sink.Push(rec);
+    return;
+  }
+
   rec.rearmed = tripped && options_.rearm_after_frames > 0 && tripped_run_ >= options_.rearm_after_frames;
   if (rec.rearmed) {
     Arm();
@@ -202,6 +233,32 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
   last_frame_seq_ = message.seq;
   last_board_time_us_ = f.board_time_us;
   sink.Push(rec);
+}
+
+void ControllerLoop::InjectMeasurementFaults(double t_run, FrameRecord& rec) const {
+  using M = ScenarioEvent::Measurement;
+  using V = ScenarioEvent::BadValue;
+  for (const ScenarioEvent& e : bad_measurements_) {
+    if (!e.Covers(t_run)) continue;
+    const double bad = e.value == V::kNan        ? std::numeric_limits<double>::quiet_NaN()
+                       : e.value == V::kPlusInf ? std::numeric_limits<double>::infinity()
+                                                : -std::numeric_limits<double>::infinity();
+    if (e.measurement != M::kPendulum) rec.p_measured = bad;
+    if (e.measurement != M::kCart) rec.theta_measured = bad;
+  }
+}
+
+void ControllerLoop::StopMotor(const wire::Message& message, double t_run, const PlausibilityVerdict& verdict,
+                               FrameRecord& rec) {
+  stopped_ = true;
+  stop_ = LoopStop{verdict, t_run, message.seq};
+  rec.stop = verdict;
+  rec.command_sent = true;
+  rec.pwm = 0;
+  rec.command_seq = next_seq_;
+  SendMessage(wire::Command{message.seq, 0});
+  ++counters_.commands;
+  SendMessage(wire::Disarm{});
 }
 
 void ControllerLoop::Stop() {

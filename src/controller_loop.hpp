@@ -18,6 +18,13 @@
 // it never re-arms. While the board reports TRIPPED and no ARM is due, the
 // loop still estimates and steps (so that the estimate stays current) but
 // sends no COMMAND.
+//
+// Every frame's decoded measurement goes through the plausibility check
+// (src/plausibility.hpp) first: when it fails, the loop sends a COMMAND of 0
+// answering that frame, then DISARM, and from then on sends nothing and
+// steps no more (it never re-arms); it keeps recording the frames, and
+// stop() says why. measurement_nan events act here, on the decoded
+// measurement, before the check and the controller see it.
 
 #include <atomic>
 #include <cstdint>
@@ -29,6 +36,7 @@
 #include "plant/encoder.hpp"
 #include "src/device_link.hpp"
 #include "src/loop_records.hpp"
+#include "src/plausibility.hpp"
 #include "src/scenario.hpp"
 
 namespace nmpc {
@@ -69,9 +77,17 @@ struct ControllerLoopOptions {
   bool start_when_armed = true;
   int hello_attempts = 5;
   double hello_timeout_s = 0.2;
-  // Only set_point events act here, at the first frame whose board time
-  // (from the first frame) is at or after their t_s.
+  // Only set_point and measurement_nan events act here, at the first frame
+  // whose board time (from the first frame) is at or after their t_s.
   std::vector<ScenarioEvent> events;
+  PlausibilityLimits plausibility;
+};
+
+// Why and when the loop stopped the motor.
+struct LoopStop {
+  PlausibilityVerdict verdict;  // reason kNone: it never did
+  double t_s = 0.0;             // board time from the first frame
+  std::uint32_t seq = 0;        // the frame that failed the check
 };
 
 enum class LoopEnd { kDuration, kStopRequested, kBoardSilent, kLinkClosed };
@@ -86,6 +102,8 @@ struct ControllerLoopCounters {
   std::uint64_t commands = 0;
   std::uint64_t rearms = 0;
   std::uint64_t tripped_frames = 0;
+  std::uint64_t non_finite_measurements = 0;  // frames whose decoded p or theta was not finite
+  std::uint64_t stopped_frames = 0;           // frames handled after the plausibility stop (it included)
 };
 
 class ControllerLoop {
@@ -105,6 +123,7 @@ class ControllerLoop {
   void Stop();
 
   const ControllerLoopCounters& counters() const { return counters_; }
+  const LoopStop& stop() const { return stop_; }
   const wire::BoardInfo& board_info() const { return info_; }
   // The PWM for a command u: round(u * full scale), within the board's
   // limit and within the largest PWM whose duty pwm / full scale is at most
@@ -113,12 +132,20 @@ class ControllerLoop {
 
  private:
   void HandleFrame(const wire::Message& message, FrameSink& sink);
+  // measurement_nan: the decoded measurement as the controller gets it.
+  void InjectMeasurementFaults(double t_run, FrameRecord& rec) const;
+  // The frame that fails the plausibility check: a zero COMMAND, DISARM.
+  void StopMotor(const wire::Message& message, double t_run, const PlausibilityVerdict& verdict, FrameRecord& rec);
   void SendMessage(const wire::Payload& payload);
 
   NmpcController& controller_;
   DeviceLink& link_;
   ControllerLoopOptions options_;
   std::vector<ScenarioEvent> set_points_;  // sorted by t_s
+  std::vector<ScenarioEvent> bad_measurements_;  // measurement_nan
+  PlausibilityCheck plausibility_;
+  LoopStop stop_;
+  bool stopped_ = false;
   size_t next_set_point_ = 0;
   double set_point_ = 0.0;
   wire::BoardInfo info_;

@@ -1,6 +1,7 @@
 #include "src/loop_records.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace nmpc {
 
@@ -41,6 +42,8 @@ std::vector<LoopSample> MergeRecords(const std::vector<TruthRecord>& truth,
     s.compute_delay_s = r.compute_delay_s;
     s.loop_delay_s = r.loop_delay_s;
     s.deadline_miss = r.deadline_miss;
+    s.command_arrived = r.command_arrived;
+    s.end_stop_hits = r.end_stop_hits;
     s.set_point_m = set_point;
     const std::uint32_t i = r.seq - base;
     if (const FrameRecord* f = i < by_seq.size() ? by_seq[i] : nullptr) {
@@ -50,6 +53,9 @@ std::vector<LoopSample> MergeRecords(const std::vector<TruthRecord>& truth,
       s.cost_eval_time_s = f->cost_eval_time_s;
       s.predicted_p = f->predicted_p;
       s.predicted_theta = f->predicted_theta;
+      s.measurement_finite = std::isfinite(f->p_measured) && std::isfinite(f->theta_measured);
+      s.stop = f->stop;
+      s.stopped = f->stopped;
     }
     rows.push_back(std::move(s));
   }

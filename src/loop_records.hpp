@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "controller/nmpc_controller.hpp"
+#include "src/plausibility.hpp"
 #include "src/scenario.hpp"
 
 namespace nmpc {
@@ -28,6 +29,8 @@ struct TruthRecord {
   double compute_delay_s = 0.0;   // frame delivered to command sent (modelled, or measured)
   double loop_delay_s = 0.0;      // t_k to the arrival of the command answering k (0 if none arrived)
   bool deadline_miss = false;     // that command arrived after t_k + Delta
+  bool command_arrived = false;   // the command answering k reached the board (at t_k + loop_delay_s)
+  long end_stop_hits = 0;         // the plant's end-stop impacts so far (Bullet plant; else 0)
 };
 
 struct FrameRecord {
@@ -54,6 +57,11 @@ struct FrameRecord {
   std::uint32_t command_seq = 0;
   double received_s = 0.0;             // on the link's clock
   double latency_s = 0.0;              // wall clock: frame received to command sent
+  // The plausibility check: `stop` on the frame that failed it (then a zero
+  // COMMAND and DISARM went out); `stopped` on it and every frame after
+  // (no command, no control step: `control` is zeroed).
+  PlausibilityVerdict stop;
+  bool stopped = false;
 };
 
 // One row of log.csv: the truth of tick k and, when the controller handled
@@ -71,7 +79,12 @@ struct LoopSample {
   double compute_delay_s = 0.0;  // tau_k
   double loop_delay_s = 0.0;     // t_k to the command's arrival at the device
   bool deadline_miss = false;    // the command arrived after t_k + Delta
+  bool command_arrived = false;  // the command answering k reached the device (at t + loop_delay_s)
   bool watchdog = false;         // the board was TRIPPED at t_k
+  long end_stop_hits = 0;        // the plant's end-stop impacts by t_k
+  bool measurement_finite = true;  // the controller's decoded p and theta (after measurement_nan)
+  PlausibilityVerdict stop;      // as FrameRecord's
+  bool stopped = false;
   double set_point_m = 0.0;
   double cost_eval_time_s = 0.0;  // mean time of one cost evaluation in this step
   // The plan's predicted p and theta over the horizon, x_0..x_N (empty when

@@ -153,6 +153,7 @@ int RunController(const Args& a) {
   lo.rearm_after_frames = sc.rearm_after_frames;
   lo.start_when_armed = !a.no_arm;
   lo.events = sc.events;
+  lo.plausibility = sc.plausibility;
 
   InstallStopHandlers();
   nmpc::UdpDeviceLink link(board, {0, 0}, &g_stop);
@@ -232,6 +233,12 @@ int RunController(const Args& a) {
   }
   const nmpc::LoopEnd end = loop.Run(ring, &g_stop);
   loop.Stop();  // a zero command, then DISARM
+  if (const nmpc::LoopStop& stop = loop.stop(); stop.verdict.reason != nmpc::StopReason::kNone) {
+    fmt::print(stderr,
+               "nmpc-controller: warning: stopped the motor at t = {:.3f} s (frame {}): implausible measurement, "
+               "{} {:.6g} beyond the bound {:.6g} (plausibility); zero command and DISARM sent\n",
+               stop.t_s, stop.seq, nmpc::ToString(stop.verdict.reason), stop.verdict.value, stop.verdict.bound);
+  }
   finish_writer();
   if (writer.error()) throw *writer.error();
   frames_file.Commit();
@@ -258,7 +265,8 @@ int RunController(const Args& a) {
       {"loop_counters",
        {{"frames", c.frames}, {"frames_missed", c.frames_missed}, {"stale_frames", c.stale_frames},
         {"frames_before_start", c.frames_before_start}, {"commands", c.commands}, {"rearms", c.rearms},
-        {"tripped_frames", c.tripped_frames}}},
+        {"tripped_frames", c.tripped_frames}, {"non_finite_measurements", c.non_finite_measurements},
+        {"stopped_frames", c.stopped_frames}}},
       {"link_counters",
        {{"datagrams", l.datagrams}, {"accepted", l.accepted}, {"wrong_source", l.wrong_source},
         {"rejected", l.rejected_total()}, {"frames_skipped", l.frames_skipped}, {"send_failures", l.send_failures},
@@ -322,8 +330,8 @@ int main(int argc, char** argv) {
   app.add_option("--parameters", a.parameters, "Parameter file (docs/parameters.md): the model, the encoders")
       ->required();
   app.add_option("--config", a.config,
-                 "Scenario-format file: its controller, timing, link.rearm_after_frames, initial_state (the pose at "
-                 "count 0) and set_point events are used");
+                 "Scenario-format file: its controller, timing, link.rearm_after_frames, plausibility, initial_state "
+                 "(the pose at count 0), set_point and measurement_nan events are used");
   app.add_option("--duration", a.duration_s, "Seconds of board time from the first armed frame (default: until a signal)")
       ->check(CLI::PositiveNumber);
   app.add_option("--out", a.out, "Run folder to write (default runs/rig-DATE-TIME)");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -19,8 +20,27 @@ RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc
   std::vector<double> times, evals;
   double last_bad_end = 0.0;  // end of the last sample with |theta| >= tol
   bool ever_bad = false;
+  // When commands reached the board, in order (a held-back one may arrive
+  // after a later one).
+  std::vector<double> arrivals;
+  for (const LoopSample& s : log)
+    if (s.command_arrived) arrivals.push_back(s.t + s.loop_delay_s);
+  std::sort(arrivals.begin(), arrivals.end());
+  size_t next_arrival = 0;
+  double newest_arrival = -std::numeric_limits<double>::infinity();
   for (const LoopSample& s : log) {
-    m.max_abs_u = std::max(m.max_abs_u, std::abs(s.u_applied));
+    // An arrival at t_k itself comes after tick k (docs/protocol.md).
+    while (next_arrival < arrivals.size() && arrivals[next_arrival] < s.t) newest_arrival = arrivals[next_arrival++];
+    if (s.u_applied != 0.0) m.max_driven_command_age_s = std::max(m.max_driven_command_age_s, s.t - newest_arrival);
+    m.end_stop_hits = std::max(m.end_stop_hits, s.end_stop_hits);
+    if (s.controlled && !s.measurement_finite) ++m.non_finite_measurements;
+    if (s.stopped) ++m.stopped_samples;
+    if (s.stop.reason != StopReason::kNone && m.stop.reason == StopReason::kNone) {
+      m.stop = s.stop;
+      m.stop_t_s = s.t;
+    }
+    m.max_abs_u = std::isfinite(s.u_applied) ? std::max(m.max_abs_u, std::abs(s.u_applied))
+                                             : std::numeric_limits<double>::infinity();
     const double p = std::abs(s.x_true[kP]);
     m.max_abs_p = std::max(m.max_abs_p, p);
     m.max_position_violation = std::max(m.max_position_violation, p - sc.controller.p_max);
@@ -29,7 +49,9 @@ RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc
     m.commands_lost += s.command_lost;
     m.watchdog_samples += s.watchdog;
     if (s.controlled) {
-      m.max_abs_u = std::max(m.max_abs_u, std::abs(s.control.u));
+      // A non-finite command makes the largest |u| infinite: no bound holds.
+      m.max_abs_u = std::isfinite(s.control.u) ? std::max(m.max_abs_u, std::abs(s.control.u))
+                                               : std::numeric_limits<double>::infinity();
       if (s.control.fallback != Fallback::kNone) ++m.fallbacks;
       times.push_back(s.control.solve_time_s * 1e3);
       evals.push_back(s.cost_eval_time_s * 1e6);
@@ -43,6 +65,22 @@ RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc
     }
   }
   m.max_position_violation = std::max(m.max_position_violation, 0.0);
+  if (m.stop.reason != StopReason::kNone) {
+    // The first sample of the final stretch at zero, at or after the stop,
+    // counted in samples (so that the figure is a whole number of them).
+    long stop_row = -1, zero_row = -1;
+    for (size_t i = 0; i < log.size(); ++i) {
+      const LoopSample& s = log[i];
+      if (stop_row < 0 && s.stop.reason != StopReason::kNone) stop_row = static_cast<long>(i);
+      if (stop_row < 0) continue;
+      if (s.u_applied != 0.0) {
+        zero_row = -1;
+      } else if (zero_row < 0) {
+        zero_row = static_cast<long>(i);
+      }
+    }
+    m.stop_zero_after_s = zero_row < 0 ? -1.0 : static_cast<double>(zero_row - stop_row) * dt;
+  }
   if (!log.empty()) {
     const double first = log.front().t;
     const double start = ever_bad ? last_bad_end : first;
@@ -80,6 +118,36 @@ nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass) 
   if (e.max_position_violation) check("max_position_violation", m.max_position_violation, *e.max_position_violation, false);
   if (e.max_deadline_misses) check("max_deadline_misses", m.deadline_misses, *e.max_deadline_misses, false);
   if (e.max_solve_time_ms) check("max_solve_time_ms", m.solve_max_ms, *e.max_solve_time_ms, false);
+  if (e.min_deadline_misses) check("min_deadline_misses", m.deadline_misses, *e.min_deadline_misses, true);
+  if (e.min_fallbacks) check("min_fallbacks", static_cast<double>(m.fallbacks), *e.min_fallbacks, true);
+  if (e.max_fallbacks) check("max_fallbacks", static_cast<double>(m.fallbacks), *e.max_fallbacks, false);
+  if (e.min_watchdog_samples) check("min_watchdog_samples", m.watchdog_samples, *e.min_watchdog_samples, true);
+  if (e.max_watchdog_samples) check("max_watchdog_samples", m.watchdog_samples, *e.max_watchdog_samples, false);
+  if (e.watchdog_zero_within_s) {
+    check("watchdog_zero_within_s", m.max_driven_command_age_s, *e.watchdog_zero_within_s, false);
+  }
+  if (e.min_end_stop_hits) check("min_end_stop_hits", static_cast<double>(m.end_stop_hits), *e.min_end_stop_hits, true);
+  if (e.stop_reason) {
+    const bool ok = m.stop.reason == *e.stop_reason;
+    all = all && ok;
+    expectations.push_back({{"name", "stop_reason"}, {"value", ToString(m.stop.reason)},
+                            {"limit", ToString(*e.stop_reason)}, {"kind", "equal"}, {"pass", ok}});
+  }
+  if (e.stop_zero_within_s) {
+    // No stop, or a motor that never stays at zero, counts as later than any limit.
+    const bool ok = m.stop_zero_after_s >= 0.0 && m.stop_zero_after_s <= *e.stop_zero_within_s;
+    all = all && ok;
+    expectations.push_back({{"name", "stop_zero_within_s"}, {"value", m.stop_zero_after_s},
+                            {"limit", *e.stop_zero_within_s}, {"kind", "at_most"}, {"pass", ok}});
+  }
+  if (e.stop_within_s) {
+    // No stop counts as later than any limit.
+    const bool stopped = m.stop.reason != StopReason::kNone;
+    const bool ok = stopped && m.stop_t_s <= *e.stop_within_s;
+    all = all && ok;
+    expectations.push_back({{"name", "stop_within_s"}, {"value", stopped ? m.stop_t_s : m.duration_s},
+                            {"limit", *e.stop_within_s}, {"kind", "at_most"}, {"pass", ok}});
+  }
 
   json summary;
   summary["pass"] = all;
@@ -110,6 +178,24 @@ nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass) 
       {"solve_time_ms", {{"p50", m.solve_p50_ms}, {"p90", m.solve_p90_ms}, {"p99", m.solve_p99_ms}, {"max", m.solve_max_ms}}},
       {"cost_eval_time_us", {{"p50", m.cost_eval_p50_us}, {"max", m.cost_eval_max_us}}},
       {"sqp_iteration_counts", m.sqp_iteration_counts},
+      {"end_stop_hits", m.end_stop_hits},
+      {"max_driven_command_age_s", m.max_driven_command_age_s},
+      {"non_finite_measurements", m.non_finite_measurements},
+  };
+  summary["plausibility"] = {
+      {"enabled", sc.plausibility.enabled},
+      {"limits",
+       {{"max_abs_p_m", sc.plausibility.max_abs_p_m},
+        {"max_speed_m_per_s", sc.plausibility.max_speed_m_per_s},
+        {"max_angular_speed_rad_per_s", sc.plausibility.max_angular_speed_rad_per_s},
+        {"max_non_finite_s", sc.plausibility.max_non_finite_s}}},
+      {"stopped", m.stop.reason != StopReason::kNone},
+      {"reason", ToString(m.stop.reason)},
+      {"t_s", m.stop_t_s},
+      {"value", m.stop.value},
+      {"bound", m.stop.bound},
+      {"stopped_samples", m.stopped_samples},
+      {"zero_after_s", m.stop_zero_after_s},
   };
   if (pass) *pass = all;
   return summary;
@@ -129,7 +215,8 @@ void WriteLogCsv(const std::string& path, const std::vector<LoopSample>& log) {
             s.theta_measured, c.estimate[0], c.estimate[1], c.estimate[2], c.estimate[3],
             c.u, s.u_applied, s.set_point_m, s.compute_delay_s, s.loop_delay_s,
             s.frame_lost ? 1 : 0, s.command_lost ? 1 : 0, s.watchdog ? 1 : 0,
-            c.sqp_iterations, c.qp_iterations, s.controlled ? ToString(c.status) : "no_frame",
+            c.sqp_iterations, c.qp_iterations,
+            s.stopped ? "stopped" : s.controlled ? ToString(c.status) : "no_frame",
             ToString(c.fallback), c.cost, c.max_violation);
   }
   f.Close();

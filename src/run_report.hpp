@@ -26,6 +26,19 @@ struct RunMetrics {
   int commands_lost = 0;
   int watchdog_samples = 0;
   long fallbacks = 0;
+  // Faults (scenarios/faults/).
+  long end_stop_hits = 0;
+  // The largest age, at a sample whose motor was driven (PWM applied != 0),
+  // of the newest command to have reached the board before that tick: the
+  // watchdog keeps it below watchdog_timeout_s.
+  double max_driven_command_age_s = 0.0;
+  int non_finite_measurements = 0;  // controlled samples whose decoded measurement was not finite
+  int stopped_samples = 0;          // samples after the plausibility stop, its own included
+  PlausibilityVerdict stop;         // the plausibility stop (reason kNone: none)
+  double stop_t_s = -1.0;           // its sample time, -1 if none
+  // From the stop's sample to the first sample from which the motor stays
+  // at zero to the end; -1 without a stop or when it never does.
+  double stop_zero_after_s = -1.0;
   double solve_p50_ms = 0.0, solve_p90_ms = 0.0, solve_p99_ms = 0.0, solve_max_ms = 0.0;
   double cost_eval_p50_us = 0.0, cost_eval_max_us = 0.0;
   std::vector<int> sqp_iteration_counts;  // index i: samples that used i iterations

@@ -136,6 +136,30 @@ const std::vector<Named<int>>& PushDirections() {  // ScenarioEvent::sign
   return names;
 }
 
+const std::vector<Named<ScenarioEvent::BadValue>>& BadValues() {
+  using V = ScenarioEvent::BadValue;
+  static const std::vector<Named<V>> names = {{V::kNan, "nan", ""}, {V::kPlusInf, "+inf", ""},
+                                              {V::kMinusInf, "-inf", ""}};
+  return names;
+}
+
+const std::vector<Named<ScenarioEvent::Measurement>>& Measurements() {
+  using M = ScenarioEvent::Measurement;
+  static const std::vector<Named<M>> names = {{M::kBoth, "both", ""}, {M::kCart, "cart", ""},
+                                              {M::kPendulum, "pendulum", ""}};
+  return names;
+}
+
+const std::vector<Named<StopReason>>& StopReasons() {
+  static const std::vector<Named<StopReason>> names = {
+      {StopReason::kNone, ToString(StopReason::kNone), "the controller never stops the motor"},
+      {StopReason::kCartPosition, ToString(StopReason::kCartPosition), ""},
+      {StopReason::kCartSpeed, ToString(StopReason::kCartSpeed), ""},
+      {StopReason::kPendulumSpeed, ToString(StopReason::kPendulumSpeed), ""},
+      {StopReason::kNonFinite, ToString(StopReason::kNonFinite), ""}};
+  return names;
+}
+
 using Kind = ScenarioEvent::Kind;
 
 struct EventKind {
@@ -143,15 +167,36 @@ struct EventKind {
   const char* name;
   const char* doc;
   bool bullet_only;
+  bool virtual_only;  // the simulated board's link and compute model: not over link.transport: udp
 };
 
 const std::vector<EventKind>& EventKinds() {
   static const std::vector<EventKind> kinds = {
-      {Kind::kTipImpulse, "tip_impulse", "A force at the pendulum's tip", true},
-      {Kind::kCartPush, "cart_push", "A force on the cart along the rail", true},
-      {Kind::kSensorNoise, "sensor_noise", "Gaussian noise on both encoders from then on", false},
-      {Kind::kEncoderGlitch, "encoder_glitch", "Counts gained or missed on one encoder", false},
-      {Kind::kSetPoint, "set_point", "A new target for the cart", false}};
+      {Kind::kTipImpulse, "tip_impulse", "A force at the pendulum's tip", true, false},
+      {Kind::kCartPush, "cart_push", "A force on the cart along the rail", true, false},
+      {Kind::kSensorNoise, "sensor_noise", "Gaussian noise on both encoders from then on", false, false},
+      {Kind::kEncoderGlitch, "encoder_glitch",
+       "Counts gained or missed on one encoder: a jump of `counts` in its reading, which stays. A jump of "
+       "thousands of counts is the fault `encoder_jump` of issue 18 (scenarios/faults/stuck_then_jump.yaml)",
+       false, false},
+      {Kind::kSetPoint, "set_point", "A new target for the cart", false, false},
+      {Kind::kBlackout, "blackout",
+       "The link lost both ways (100 % loss): the frames of the ticks in [t_s, t_s + duration_s) and whatever "
+       "the controller sends in that window never arrive",
+       false, true},
+      {Kind::kEncoderStuck, "encoder_stuck",
+       "One encoder's count frozen at its reading of t_s for duration_s; then the true count again, a jump of "
+       "however far that axis moved",
+       false, false},
+      {Kind::kMeasurementNan, "measurement_nan",
+       "The controller's measurement input, after decoding, replaced by a non-finite value at the frames of "
+       "[t_s, t_s + duration_s)",
+       false, false},
+      {Kind::kComputeOverrun, "compute_overrun",
+       "The modelled compute delay set to compute_delay_s (above Δ) for the frames of the ticks in "
+       "[t_s, t_s + duration_s): their commands arrive late (deadline misses), the board holds the last one "
+       "until its watchdog",
+       false, true}};
   return kinds;
 }
 
@@ -417,6 +462,50 @@ const Fields<Scenario>& LinkFields() {
   return f;
 }
 
+// A bound of the plausibility check: its default comes from the
+// controller's parameter file (set before the section is read).
+Field<Scenario> LimitField(const char* key, double PlausibilityLimits::*at, Range range, const char* unit,
+                           const char* default_text, const std::string& doc) {
+  Field<Scenario> f = NumberField<Scenario>(
+      key, [at](auto& sc) -> auto& { return sc.plausibility.*at; }, range, unit, doc);
+  f.default_text = default_text;
+  return f;
+}
+
+const Fields<Scenario>& PlausibilityFields() {
+  using L = PlausibilityLimits;
+  static const Fields<Scenario> f = [] {
+    Fields<Scenario> v;
+    Field<Scenario> enabled;
+    enabled.key = "enabled";
+    enabled.type = "bool";
+    enabled.default_text = "true";
+    enabled.values = "false turns the check off";
+    enabled.load = [](MapReader& r, Scenario& sc, const Scenario&) {
+      sc.plausibility.enabled = r.Flag("enabled", sc.plausibility.enabled);
+    };
+    enabled.emit = [](YAML::Emitter& y, const Scenario& sc) {
+      y << YAML::Key << "enabled" << YAML::Value << sc.plausibility.enabled;
+    };
+    v.push_back(enabled);
+    v.push_back(LimitField("max_abs_p_m", &L::max_abs_p_m, Range::Positive(), "m", "rail.end_stop_m + 0.05",
+                           "a measured \\|p\\| beyond it is off the rail"));
+    v.push_back(LimitField("max_speed_m_per_s", &L::max_speed_m_per_s, Range::Positive(), "m/s",
+                           "V_s / K_e · r (11.25 for params/rig.yaml)",
+                           "the cart's no-load speed at the full supply voltage; \\|Δp\\| / Δt between two "
+                           "finite measurements beyond it"));
+    v.push_back(LimitField("max_angular_speed_rad_per_s", &L::max_angular_speed_rad_per_s, Range::Positive(),
+                           "rad/s", "√(4 g m_p l_c / J_p) + (1 + e) v_max m_p l_c / J_p (65.7 for params/rig.yaml)",
+                           "a fall from upright at rest plus an end stop's impact at max_speed's default; "
+                           "\\|Δθ\\| / Δt beyond it"));
+    v.push_back(LimitField("max_non_finite_s", &L::max_non_finite_s, Closed(0.0, 10.0), "s", "0.1",
+                           "the measurement may stay non-finite this long (board time since the last finite "
+                           "one; the fallbacks answer it), then the motor stops"));
+    return v;
+  }();
+  return f;
+}
+
 const Fields<Scenario>& SensorFields() {
   static const Fields<Scenario> f = [] {
     Fields<Scenario> v;
@@ -468,6 +557,11 @@ Field<E> ForceDurationField() {
                         "held this long");
 }
 
+Field<E> FaultDurationField() {
+  return NumberField<E>("duration_s", &E::duration_s, NumberSpec{Range{0.0, 3600.0, true, false}, {}, {}, true}, "s",
+                        "the fault lasts this long");
+}
+
 const Fields<E>& EventFields(Kind kind) {
   static const Fields<E> tip = {
       ForceField(), ForceDurationField(),
@@ -498,12 +592,27 @@ const Fields<E>& EventFields(Kind kind) {
   static const Fields<E> set_point = {
       NumberField<E>("p_m", &E::p_m, NumberSpec{Closed(-2.0, 2.0), {}, {}, true}, "m",
                      "the cart's new target; the cost then penalises p − p_m")};
+  static const Fields<E> blackout = {FaultDurationField()};
+  static const Fields<E> stuck = {ChoiceField<E>("axis", &E::axis_cart, Axes(), "", true), FaultDurationField()};
+  static const Fields<E> nan = {
+      ChoiceField<E>("value", &E::value, BadValues(), "what the measurement becomes"),
+      ChoiceField<E>("measurement", &E::measurement, Measurements(), "p, θ or both"), FaultDurationField()};
+  static const Fields<E> overrun = {
+      NumberField<E>("compute_delay_s", &E::compute_delay_s,
+                     NumberSpec{Range{}, [](const Scenario& sc) { return Range{sc.controller.sample_s, 10.0, true, false}; },
+                                "(sample_s, 10]", true},
+                     "s", "frame delivered to command sent"),
+      FaultDurationField()};
   switch (kind) {
     case Kind::kTipImpulse: return tip;
     case Kind::kCartPush: return cart;
     case Kind::kSensorNoise: return noise;
     case Kind::kEncoderGlitch: return glitch;
     case Kind::kSetPoint: return set_point;
+    case Kind::kBlackout: return blackout;
+    case Kind::kEncoderStuck: return stuck;
+    case Kind::kMeasurementNan: return nan;
+    case Kind::kComputeOverrun: return overrun;
   }
   return tip;
 }
@@ -534,6 +643,41 @@ const Fields<Expectations>& ExpectFields() {
                                        "commands arriving later than one sample after their measurement"));
     v.push_back(OptionalNumberField<X>("max_solve_time_ms", &X::max_solve_time_ms, nn, "ms",
                                        "the largest measured solve time (wall clock: not reproducible)"));
+    v.push_back(OptionalNumberField<X>("min_deadline_misses", &X::min_deadline_misses, nn, "samples",
+                                       "at least this many deadline misses"));
+    v.push_back(OptionalNumberField<X>("min_fallbacks", &X::min_fallbacks, nn, "samples",
+                                       "samples whose command is a fallback (shifted plan or zero): at least"));
+    v.push_back(OptionalNumberField<X>("max_fallbacks", &X::max_fallbacks, nn, "samples", "... at most"));
+    v.push_back(OptionalNumberField<X>("min_watchdog_samples", &X::min_watchdog_samples, nn, "samples",
+                                       "samples at which the board was TRIPPED: at least"));
+    v.push_back(OptionalNumberField<X>("max_watchdog_samples", &X::max_watchdog_samples, nn, "samples",
+                                       "... at most"));
+    v.push_back(OptionalNumberField<X>("watchdog_zero_within_s", &X::watchdog_zero_within_s, nn, "s",
+                                       "no sample's motor is driven (PWM ≠ 0) when the newest command reached "
+                                       "the board longer ago than this"));
+    v.push_back(OptionalNumberField<X>("min_end_stop_hits", &X::min_end_stop_hits, nn, "",
+                                       "impacts on the end stops (Bullet plant): at least"));
+    Field<X> reason;
+    reason.key = "stop_reason";
+    reason.type = "string";
+    reason.default_text = "none";
+    std::string names;
+    for (const Named<StopReason>& n : StopReasons()) names += fmt::format("{}`{}`", names.empty() ? "" : ", ", n.name);
+    reason.values = names + "; why the controller's plausibility check stopped the motor (`none`: it never did)";
+    reason.load = [](MapReader& r, X& x, const Scenario&) {
+      if (!r.Has("stop_reason")) return;
+      const std::string text = r.Choice("stop_reason", "", NamesOf(StopReasons()));
+      for (const Named<StopReason>& n : StopReasons())
+        if (text == n.name) x.stop_reason = n.value;
+    };
+    reason.emit = [](YAML::Emitter& y, const X& x) {
+      if (x.stop_reason) y << YAML::Key << "stop_reason" << YAML::Value << ToString(*x.stop_reason);
+    };
+    v.push_back(reason);
+    v.push_back(OptionalNumberField<X>("stop_within_s", &X::stop_within_s, nn, "s",
+                                       "the controller stopped the motor by then (run time)"));
+    v.push_back(OptionalNumberField<X>("stop_zero_within_s", &X::stop_zero_within_s, nn, "s",
+                                       "the motor is at zero from this long after the stop's sample to the end"));
     return v;
   }();
   return f;
@@ -591,6 +735,7 @@ Scenario LoadScenarioFrom(YAML::Node root, const std::string& path, const std::v
     ReadFields(PlantFields(), plant, sc, sc);
     plant.Finish();
   }
+  sc.plausibility = DefaultPlausibilityLimits(sc.parameters);
   ReadSection(top, "controller", ControllerFields(), sc.controller, sc);
   ReadSection(top, "timing", TimingFields(), sc, sc);
   if (top.Has("link")) {
@@ -600,6 +745,7 @@ Scenario LoadScenarioFrom(YAML::Node root, const std::string& path, const std::v
     ReadFields(LinkFields(), r, sc, sc);
     r.Finish();
   }
+  ReadSection(top, "plausibility", PlausibilityFields(), sc, sc);
   ReadSection(top, "sensors", SensorFields(), sc, sc);
   ReadSection(top, "initial_state", InitialStateFields(), sc, sc);
   if (std::abs(sc.initial_state[kP]) >= sc.plant_parameters.rail.end_stop_m) {
@@ -613,6 +759,12 @@ Scenario LoadScenarioFrom(YAML::Node root, const std::string& path, const std::v
       ScenarioEvent e = ReadEvent(r, sc);
       if (EventKindOf(e.kind).bullet_only && sc.plant_model != "bullet") {
         throw InputError(r.location(), fmt::format("events[{}]: a {} needs plant.model: bullet", i, ToString(e.kind)));
+      }
+      if (EventKindOf(e.kind).virtual_only && sc.transport != Transport::kVirtual) {
+        throw InputError(r.location(),
+                         fmt::format("events[{}]: a {} needs link.transport: virtual (the simulated board's "
+                                     "link and compute model)",
+                                     i, ToString(e.kind)));
       }
       sc.events.push_back(e);
     }
@@ -664,6 +816,7 @@ std::string ResolvedScenarioYaml(const Scenario& sc) {
   EmitSection(y, "downlink", LinkDirectionFields(), sc.link.downlink);
   EmitFields(LinkFields(), y, sc);
   y << YAML::EndMap;
+  EmitSection(y, "plausibility", PlausibilityFields(), sc);
   EmitSection(y, "sensors", SensorFields(), sc);
   EmitSection(y, "initial_state", InitialStateFields(), sc);
   y << YAML::Key << "events" << YAML::Value << YAML::BeginSeq;
@@ -699,6 +852,14 @@ std::string ScenarioKeyReference() {
   s += "\nand `link` itself (a late command is applied when it arrives; an older one arriving after a newer one "
        "is dropped):\n\n";
   s += FieldTable(LinkFields());
+  section("`plausibility`",
+          "The controller's check on its own input (src/plausibility.hpp), in `testbench run` and "
+          "nmpc-controller alike: a measurement off the rail, or a speed between two finite measurements "
+          "(over the frames' board times) beyond what the rig can move, stops the motor: a zero COMMAND, "
+          "then DISARM, and it never resumes by itself; the reason goes to summary.json (`plausibility`) and "
+          "log.csv (`status` `stopped`). The defaults come from the controller's parameter file; "
+          "docs/controller.md, \"Plausibility\", derives them.");
+  s += FieldTable(PlausibilityFields());
   section("`sensors`", "");
   s += FieldTable(SensorFields());
   section("`initial_state`", "");
@@ -706,7 +867,8 @@ std::string ScenarioKeyReference() {
   section("`events`", "A list; each entry has:");
   s += FieldTable(EventCommonFields());
   for (const EventKind& k : EventKinds()) {
-    s += fmt::format("\n### `{}`\n\n{}{}.", k.name, k.doc, k.bullet_only ? ". Bullet plant only" : "");
+    s += fmt::format("\n### `{}`\n\n{}{}{}.", k.name, k.doc, k.bullet_only ? ". Bullet plant only" : "",
+                     k.virtual_only ? ". `link.transport: virtual` only" : "");
     const Fields<E>& fields = EventFields(k.kind);
     s += fields.empty() ? std::string(" No other keys.\n") : "\n\n" + FieldTable(fields);
   }

@@ -14,6 +14,7 @@
 #include "plant/cartpole_ode.hpp"
 #include "plant/input_error.hpp"
 #include "plant/physical_parameters.hpp"
+#include "src/plausibility.hpp"
 #include "src/sim_link.hpp"
 
 namespace nmpc {
@@ -23,10 +24,25 @@ enum class Transport { kVirtual, kUdp };
 const char* ToString(DelayMode m);
 
 struct ScenarioEvent {
-  enum class Kind { kTipImpulse, kCartPush, kSensorNoise, kEncoderGlitch, kSetPoint };
+  enum class Kind {
+    kTipImpulse,
+    kCartPush,
+    kSensorNoise,
+    kEncoderGlitch,
+    kSetPoint,
+    kBlackout,
+    kEncoderStuck,
+    kMeasurementNan,
+    kComputeOverrun,
+  };
+  // What measurement_nan puts in place of the measurement.
+  enum class BadValue { kNan, kPlusInf, kMinusInf };
+  // Which measurement measurement_nan replaces.
+  enum class Measurement { kBoth, kCart, kPendulum };
   Kind kind = Kind::kTipImpulse;
   double t_s = 0.0;
-  // tip_impulse, cart_push
+  // tip_impulse, cart_push; and how long blackout, encoder_stuck,
+  // measurement_nan and compute_overrun last
   double force_N = 0.0;
   double duration_s = 0.0;
   double direction_deg = 0.0;  // tip_impulse: in the x-z plane, from +x towards +z
@@ -35,11 +51,18 @@ struct ScenarioEvent {
   bool enabled = true;
   double p_noise_counts = 0.0;
   double theta_noise_counts = 0.0;
-  // encoder_glitch
+  // encoder_glitch, encoder_stuck
   bool axis_cart = true;
   int counts = 0;
   // set_point
   double p_m = 0.0;
+  // measurement_nan
+  BadValue value = BadValue::kNan;
+  Measurement measurement = Measurement::kBoth;
+  // compute_overrun
+  double compute_delay_s = 0.0;
+  // Whether run time t (s) lies in the event's window [t_s, t_s + duration_s).
+  bool Covers(double t) const { return t + 1e-12 >= t_s && t + 1e-12 < t_s + duration_s; }
 };
 
 const char* ToString(ScenarioEvent::Kind k);
@@ -53,6 +76,17 @@ struct Expectations {
   std::optional<double> max_position_violation;
   std::optional<double> max_deadline_misses;
   std::optional<double> max_solve_time_ms;
+  // Fault scenarios (scenarios/faults/).
+  std::optional<double> min_deadline_misses;
+  std::optional<double> min_fallbacks;
+  std::optional<double> max_fallbacks;
+  std::optional<double> min_watchdog_samples;
+  std::optional<double> max_watchdog_samples;
+  std::optional<double> watchdog_zero_within_s;  // the motor is never driven this long after the last command
+  std::optional<double> min_end_stop_hits;
+  std::optional<StopReason> stop_reason;         // why the controller stopped the motor (none: it never did)
+  std::optional<double> stop_within_s;           // ... and by when
+  std::optional<double> stop_zero_within_s;      // the motor at zero from this long after the stop to the end
 };
 
 struct Scenario {
@@ -83,6 +117,9 @@ struct Scenario {
   // frames reporting TRIPPED; 0: never (src/controller_loop.hpp).
   int rearm_after_frames = 0;
   Transport transport = Transport::kVirtual;
+  // The controller's plausibility check (src/plausibility.hpp); absent keys
+  // take the defaults of the controller's parameter file.
+  PlausibilityLimits plausibility;
 
   bool sensor_noise = false;
   double p_noise_counts = 0.0;

@@ -27,6 +27,13 @@ void Dispatch(const ScenarioEvent& e, EventEffects& effects) {
     case ScenarioEvent::Kind::kSetPoint:
       effects.MoveSetPoint(e.p_m);
       return;
+    case ScenarioEvent::Kind::kEncoderStuck:
+      effects.StickEncoder(e.axis_cart, e.t_s + e.duration_s);
+      return;
+    case ScenarioEvent::Kind::kBlackout:
+    case ScenarioEvent::Kind::kMeasurementNan:
+    case ScenarioEvent::Kind::kComputeOverrun:
+      return;
   }
 }
 

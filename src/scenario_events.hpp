@@ -15,11 +15,17 @@ class EventEffects {
   // units, the Bullet plant's convention), held by the plant; it can be
   // handed over any time before it starts.
   virtual void Disturb(const Disturbance&) {}
-  // sensor_noise, encoder_glitch, set_point: act when the closed loop
+  // sensor_noise, encoder_glitch, encoder_stuck, set_point: act when the closed loop
   // reaches them, at the first sample at or after t_s.
   virtual void SetSensorNoise(bool /*on*/, double /*p_counts*/, double /*theta_counts*/) {}
   virtual void GlitchEncoder(bool /*cart_axis*/, int /*counts*/) {}
   virtual void MoveSetPoint(double /*p_m*/) {}
+  // encoder_stuck: the axis's count held at its reading now until run time
+  // until_s.
+  virtual void StickEncoder(bool /*cart_axis*/, double /*until_s*/) {}
+  // blackout, measurement_nan and compute_overrun act over a window
+  // (ScenarioEvent::Covers) where their owners look them up: the simulated
+  // board's link and compute model, and ControllerLoop.
 };
 
 void Dispatch(const ScenarioEvent& e, EventEffects& effects);

@@ -135,7 +135,7 @@ void SimulatedBoard::Tick() {
   downlink_impairments_.push_back(link_.DownlinkImpairment());
   uplink_.push_back(up);
   downlink_.push_back(down);
-  r.frame_lost = up < 0.0 || up_extra.corrupt;
+  r.frame_lost = up < 0.0 || up_extra.corrupt || InBlackout(r.t);
   if (!r.frame_lost && model_.board().peer().has_value()) {
     const double arrival = r.t + up + up_extra.extra_delay_s;
     to_controller_.push_back({arrival, order_++, frame});
@@ -148,6 +148,20 @@ void SimulatedBoard::Tick() {
   }
 }
 
+bool SimulatedBoard::InBlackout(double t) const {
+  for (const ScenarioEvent& e : options_.events)
+    if (e.kind == ScenarioEvent::Kind::kBlackout && e.Covers(t)) return true;
+  return false;
+}
+
+double SimulatedBoard::ComputeDelay(double t_k) const {
+  for (const ScenarioEvent& e : options_.events)
+    if (e.kind == ScenarioEvent::Kind::kComputeOverrun && e.Covers(t_k)) return e.compute_delay_s;
+  return options_.delay_mode == DelayMode::kFixed
+             ? options_.fixed_delay_s
+             : std::chrono::duration<double>(std::chrono::steady_clock::now() - delivered_wall_).count();
+}
+
 void SimulatedBoard::Send(const wire::Message& message) {
   if (closed_) return;
   if (next_tick_ == 0) {
@@ -157,20 +171,19 @@ void SimulatedBoard::Send(const wire::Message& message) {
   }
   if (delivered_ < 0 || delivered_ >= static_cast<long>(truth_.size())) {
     // Nothing to travel with (no frame handled yet): the downlink's fixed latency.
-    to_board_.push_back({now_ + options_.link.downlink.latency_s, order_++, message});
+    if (!InBlackout(now_)) to_board_.push_back({now_ + options_.link.downlink.latency_s, order_++, message});
     return;
   }
   const size_t k = static_cast<size_t>(delivered_);
-  const double compute = options_.delay_mode == DelayMode::kFixed
-                             ? options_.fixed_delay_s
-                             : std::chrono::duration<double>(std::chrono::steady_clock::now() - delivered_wall_).count();
   const double up = uplink_[k], down = downlink_[k];
   TruthRecord& r = truth_[k];
+  const double compute = ComputeDelay(r.t);
   const bool answer = std::holds_alternative<wire::Command>(message.payload) &&
                       std::get<wire::Command>(message.payload).answers_sensor_seq == k;
   if (answer) r.compute_delay_s = compute;
   now_ = std::max(now_, r.t + up + compute);
-  if (down < 0.0) {
+  // A message sent in a blackout is lost, as one the downlink drops.
+  if (down < 0.0 || InBlackout(r.t + up + compute)) {
     if (answer) r.command_lost = true;
     return;
   }
@@ -179,6 +192,7 @@ void SimulatedBoard::Send(const wire::Message& message) {
   if (answer) {
     r.loop_delay_s = loop;
     r.deadline_miss = loop > sample_s_;
+    r.command_arrived = true;
   }
   to_board_.push_back({r.t + loop, order_++, message, extra.corrupt, extra.bit});
   if (extra.duplicate) to_board_.push_back({r.t + loop, order_++, message, extra.corrupt, extra.bit});

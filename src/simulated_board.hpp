@@ -16,6 +16,10 @@
 // count as lost frames (the controller's decoder would drop them). Messages sent before the first tick (the
 // handshake) reach the board at once: the run's clock starts after it.
 //
+// Faults of the scenario (scenarios/faults/): a blackout loses every frame
+// of its ticks and every message the controller sends within it; a
+// compute_overrun replaces the compute delay of the frames of its ticks.
+//
 // The run ends at steps Delta (steps = the duration's whole samples):
 // Receive returns kClosed then, and frames or commands still in flight are
 // dropped.
@@ -62,6 +66,12 @@ class SimulatedBoard final : public DeviceLink {
   double TickBoundary() const;
   void Tick();
   void DeliverToBoard(const InFlight& datagram);
+  // blackout: whether run time t is in one (everything sent then is lost).
+  bool InBlackout(double t) const;
+  // The compute delay of the answer to the frame of tick time t_k: a
+  // compute_overrun's while one covers t_k, else the fixed model or the
+  // wall time since the frame's delivery.
+  double ComputeDelay(double t_k) const;
 
   BoardModel model_;
   LoopOptions options_;

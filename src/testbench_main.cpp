@@ -81,9 +81,15 @@ int Run(const RunArgs& a, const VideoArgs& v) {
   const nmpc::RunOutcome r =
       nmpc::RunScenario(sc, out, tty ? nmpc::ProgressFn(DrawProgress) : nmpc::ProgressFn(), extras);
   for (const auto& e : r.summary["expectations"]) {
+    const char* ok = e["pass"].get<bool>() ? "ok" : "FAIL";
+    if (e["kind"] == "equal") {  // a named value (stop_reason)
+      fmt::print("  {:<24} {:>12} == {:<10} {}\n", e["name"].get<std::string>(), e["value"].get<std::string>(),
+                 e["limit"].get<std::string>(), ok);
+      continue;
+    }
     fmt::print("  {:<24} {:>12.6g} {} {:<10.6g} {}\n", e["name"].get<std::string>(),
                e["value"].get<double>(), e["kind"] == "at_least" ? ">=" : "<=",
-               e["limit"].get<double>(), e["pass"].get<bool>() ? "ok" : "FAIL");
+               e["limit"].get<double>(), ok);
   }
   fmt::print("{}: {} -> {}\n", r.pass ? "PASS" : "FAIL", sc.name, r.out_dir);
   return r.pass ? nmpc::kExitPass : kExitFail;

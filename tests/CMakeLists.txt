@@ -49,6 +49,7 @@ nmpc_add_test(closed_loop_bullet_test SOURCES src/closed_loop_bullet_test.cpp LI
 nmpc_add_test(scenario_test SOURCES src/scenario_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(controller_loop_test SOURCES src/controller_loop_test.cpp src/allocation_counter.cpp LIBS testbench_core
               LABELS unit)
+nmpc_add_test(plausibility_test SOURCES src/plausibility_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(sim_link_test SOURCES src/sim_link_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(output_file_test SOURCES src/output_file_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(wire_protocol_test SOURCES src/wire_protocol_test.cpp src/allocation_counter.cpp LIBS wire LABELS unit)

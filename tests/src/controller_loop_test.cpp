@@ -180,6 +180,68 @@ TEST(ControllerLoop, StopSendsAZeroCommandThenDisarm) {
   EXPECT_GT(f.link.sent.back().seq, zero.seq);
 }
 
+TEST(ControllerLoop, AnImplausibleJumpStopsTheMotorForGood) {
+  Fixture f;
+  f.options.rearm_after_frames = 1;  // even a loop that re-arms never does after the stop
+  ControllerLoop loop(f.controller, f.link, f.options);
+  loop.Connect();
+  loop.Arm();
+  f.link.Frame(1, 25000, 0, 50);
+  f.link.Frame(2, 50000, 0, 50);
+  // 400 pendulum counts in 25 ms: 0.61 rad, 24.5 rad/s (plausible); then
+  // 2000 more: 3.07 rad, 123 rad/s, beyond the rig's 65.7.
+  f.link.Frame(3, 75000, 0, 450);
+  f.link.Frame(4, 100000, 0, 2450);
+  f.link.Frame(5, 125000, 0, 2450, wire::kStatusTripped);
+  f.link.Frame(6, 150000, 0, 2450, 0);
+  VectorFrameSink sink;
+  loop.Run(sink);
+  ASSERT_EQ(sink.records.size(), 6u);
+  EXPECT_FALSE(sink.records[2].stopped);
+  EXPECT_EQ(sink.records[3].stop.reason, StopReason::kPendulumSpeed);
+  EXPECT_NEAR(sink.records[3].stop.value, 2000 * 2.0 * 3.141592653589793 / 4096 / 0.025, 1e-9);
+  for (size_t i = 3; i < 6; ++i) EXPECT_TRUE(sink.records[i].stopped) << i;
+  EXPECT_EQ(loop.stop().verdict.reason, StopReason::kPendulumSpeed);
+  EXPECT_EQ(loop.stop().seq, 4u);
+  // After frame 4: a zero COMMAND answering it, then DISARM, then nothing
+  // (no command, no ARM) for frames 5 and 6.
+  const auto commands = f.link.SentOf<wire::Command>();
+  ASSERT_EQ(commands.size(), 4u);
+  EXPECT_EQ(std::get<wire::Command>(commands[3].payload).answers_sensor_seq, 4u);
+  EXPECT_EQ(std::get<wire::Command>(commands[3].payload).pwm, 0);
+  ASSERT_TRUE(std::holds_alternative<wire::Disarm>(f.link.sent.back().payload));
+  EXPECT_EQ(f.link.sent.back().seq, commands[3].seq + 1);
+  EXPECT_EQ(f.link.SentOf<wire::Arm>().size(), 1u);
+  EXPECT_EQ(loop.counters().stopped_frames, 3u);
+}
+
+TEST(ControllerLoop, MeasurementNanReachesTheControllerAsNonFinite) {
+  Fixture f;
+  ScenarioEvent e;
+  e.kind = ScenarioEvent::Kind::kMeasurementNan;
+  e.t_s = 0.025;
+  e.duration_s = 0.05;
+  e.value = ScenarioEvent::BadValue::kMinusInf;
+  e.measurement = ScenarioEvent::Measurement::kPendulum;
+  f.options.events = {e};
+  ControllerLoop loop(f.controller, f.link, f.options);
+  loop.Connect();
+  loop.Arm();
+  for (std::uint32_t k = 0; k < 5; ++k) f.link.Frame(k + 1, 1000000 + 25000 * k, 0, 10);
+  VectorFrameSink sink;
+  loop.Run(sink);
+  ASSERT_EQ(sink.records.size(), 5u);
+  for (size_t i = 0; i < 5; ++i) {
+    const bool bad = i == 1 || i == 2;  // board time 25 ms and 50 ms from the first frame
+    EXPECT_EQ(std::isinf(sink.records[i].theta_measured), bad) << i;
+    EXPECT_TRUE(std::isfinite(sink.records[i].p_measured));
+    EXPECT_TRUE(std::isfinite(sink.records[i].control.u));
+    EXPECT_EQ(sink.records[i].control.fallback != Fallback::kNone, bad) << i;
+    EXPECT_FALSE(sink.records[i].stopped);
+  }
+  EXPECT_EQ(loop.counters().non_finite_measurements, 2u);
+}
+
 TEST(ControllerLoop, ReArmsAfterItsCountOfTrippedFramesAndNeverWithZero) {
   for (const int policy : {0, 3}) {
     Fixture f;

@@ -79,6 +79,17 @@ foreach(file ${NMPC_SCENARIOS})
   set_tests_properties(scenario.${name} PROPERTIES LABELS scenario TIMEOUT 600 FIXTURES_SETUP virtual.${name})
 endforeach()
 
+# The fault-injection scenarios (issue 18, section 4), each judged by its
+# own expectations.
+file(GLOB NMPC_FAULTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/faults/*.yaml)
+foreach(file ${NMPC_FAULTS})
+  get_filename_component(name ${file} NAME_WE)
+  add_test(NAME faults.${name}
+           COMMAND testbench run ${file} --out ${CMAKE_BINARY_DIR}/fault-runs/${name} --no-figures
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(faults.${name} PROPERTIES LABELS "scenario;faults" TIMEOUT 600)
+endforeach()
+
 # CI runs the paper's two experiments over UDP too: rig-emulator and
 # nmpc-controller as two processes on loopback in real time, judged by the
 # same expectations, and compared with the virtual-time runs.

@@ -90,6 +90,10 @@ foreach(file ${NMPC_FAULTS})
   set_tests_properties(faults.${name} PROPERTIES LABELS "scenario;faults" TIMEOUT 600)
 endforeach()
 
+# Random faults from the table at random times over many short runs, every
+# sample checked against the invariants (issue 18, section 5).
+nmpc_add_test(fault_property_test SOURCES src/fault_property_test.cpp LIBS testbench_core LABELS property)
+
 # CI runs the paper's two experiments over UDP too: rig-emulator and
 # nmpc-controller as two processes on loopback in real time, judged by the
 # same expectations, and compared with the virtual-time runs.

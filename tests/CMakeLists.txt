@@ -134,10 +134,10 @@ endforeach()
 nmpc_add_test(render_video_test SOURCES render/render_video_test.cpp render/video_probe.cpp
               LIBS render testbench_core PkgConfig::LIBAV LABELS render)
 
-# tests_unit, tests_closed_loop, tests_scenario: what each label's tests
-# run, and nothing else (scripts/sanitize.sh builds only these).
+# tests_unit, tests_closed_loop, tests_scenario, tests_property: what each
+# label's tests run, and nothing else (scripts/sanitize.sh builds only these).
 set_property(GLOBAL APPEND PROPERTY NMPC_TESTS_scenario testbench)
-foreach(label unit closed_loop scenario)
+foreach(label unit closed_loop scenario property)
   get_property(targets GLOBAL PROPERTY NMPC_TESTS_${label})
   add_custom_target(tests_${label})
   add_dependencies(tests_${label} ${targets})

@@ -50,6 +50,7 @@ nmpc_add_test(closed_loop_bullet_test SOURCES src/closed_loop_bullet_test.cpp LI
 nmpc_add_test(scenario_test SOURCES src/scenario_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(controller_loop_test SOURCES src/controller_loop_test.cpp src/allocation_counter.cpp LIBS testbench_core
               LABELS unit)
+nmpc_add_test(plausibility_test SOURCES src/plausibility_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(sim_link_test SOURCES src/sim_link_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(output_file_test SOURCES src/output_file_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(wire_protocol_test SOURCES src/wire_protocol_test.cpp src/allocation_counter.cpp LIBS wire LABELS unit)
@@ -89,6 +90,21 @@ foreach(file ${NMPC_SCENARIOS})
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(scenario.${name} PROPERTIES LABELS scenario TIMEOUT 600 FIXTURES_SETUP virtual.${name})
 endforeach()
+
+# The fault-injection scenarios (issue 18, section 4), each judged by its
+# own expectations.
+file(GLOB NMPC_FAULTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/faults/*.yaml)
+foreach(file ${NMPC_FAULTS})
+  get_filename_component(name ${file} NAME_WE)
+  add_test(NAME faults.${name}
+           COMMAND testbench run ${file} --out ${CMAKE_BINARY_DIR}/fault-runs/${name} --no-figures
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(faults.${name} PROPERTIES LABELS "scenario;faults" TIMEOUT 600)
+endforeach()
+
+# Random faults from the table at random times over many short runs, every
+# sample checked against the invariants (issue 18, section 5).
+nmpc_add_test(fault_property_test SOURCES src/fault_property_test.cpp LIBS testbench_core LABELS property)
 
 # CI runs the paper's two experiments over UDP too: rig-emulator and
 # nmpc-controller as two processes on loopback in real time, judged by the
@@ -130,10 +146,10 @@ endforeach()
 nmpc_add_test(render_video_test SOURCES render/render_video_test.cpp render/video_probe.cpp
               LIBS render testbench_core PkgConfig::LIBAV LABELS render)
 
-# tests_unit, tests_closed_loop, tests_scenario: what each label's tests
-# run, and nothing else (scripts/sanitize.sh builds only these).
+# tests_unit, tests_closed_loop, tests_scenario, tests_property: what each
+# label's tests run, and nothing else (scripts/sanitize.sh builds only these).
 set_property(GLOBAL APPEND PROPERTY NMPC_TESTS_scenario testbench)
-foreach(label unit closed_loop scenario)
+foreach(label unit closed_loop scenario property)
   get_property(targets GLOBAL PROPERTY NMPC_TESTS_${label})
   add_custom_target(tests_${label})
   add_dependencies(tests_${label} ${targets})

@@ -63,7 +63,8 @@ class ScriptedLink final : public DeviceLink {
 };
 
 struct Fixture {
-  Fixture() : controller(DeriveLumpedConstants(PhysicalParameters{}), NmpcConfig{}) {
+  explicit Fixture(const NmpcConfig& config = NmpcConfig{})
+      : controller(DeriveLumpedConstants(PhysicalParameters{}), config) {
     options.decoders = {QuadratureEncoder(4096, 0.03), QuadratureEncoder(4096)};
     options.decoders.pendulum.Reset(0.0);
   }
@@ -215,8 +216,14 @@ TEST(ControllerLoop, AnImplausibleJumpStopsTheMotorForGood) {
   EXPECT_EQ(loop.counters().stopped_frames, 3u);
 }
 
-TEST(ControllerLoop, MeasurementNanReachesTheControllerAsNonFinite) {
-  Fixture f;
+// The finite differences have no state without a measurement: each
+// non-finite sample falls back. The EKF predicts over it: the plan starts
+// from its finite prediction and nothing falls back. Either way the loop
+// counts the sample and the command stays finite.
+void ExpectNanAnswered(Estimator estimator) {
+  NmpcConfig config;
+  config.estimator = estimator;
+  Fixture f(config);
   ScenarioEvent e;
   e.kind = ScenarioEvent::Kind::kMeasurementNan;
   e.t_s = 0.025;
@@ -236,11 +243,19 @@ TEST(ControllerLoop, MeasurementNanReachesTheControllerAsNonFinite) {
     EXPECT_EQ(std::isinf(sink.records[i].theta_measured), bad) << i;
     EXPECT_TRUE(std::isfinite(sink.records[i].p_measured));
     EXPECT_TRUE(std::isfinite(sink.records[i].control.u));
-    EXPECT_EQ(sink.records[i].control.fallback != Fallback::kNone, bad) << i;
+    const bool falls_back = bad && estimator == Estimator::kFiniteDifference;
+    EXPECT_EQ(sink.records[i].control.fallback != Fallback::kNone, falls_back) << i;
+    EXPECT_EQ(sink.records[i].control.estimate.allFinite(), !falls_back) << i;
     EXPECT_FALSE(sink.records[i].stopped);
   }
   EXPECT_EQ(loop.counters().non_finite_measurements, 2u);
 }
+
+TEST(ControllerLoop, MeasurementNanFallsBackWithTheFiniteDifferences) {
+  ExpectNanAnswered(Estimator::kFiniteDifference);
+}
+
+TEST(ControllerLoop, MeasurementNanIsPredictedOverByTheEkf) { ExpectNanAnswered(Estimator::kEkf); }
 
 TEST(ControllerLoop, ReArmsAfterItsCountOfTrippedFramesAndNeverWithZero) {
   for (const int policy : {0, 3}) {

@@ -166,7 +166,11 @@ class RunChecker {
         Expect(s.deadline_miss == (compute > dt), fmt::format("{}: deadline_miss {}", at, s.deadline_miss));
       }
       if (s.controlled && !s.measurement_finite && !s.stopped) {
-        Expect(s.control.fallback != Fallback::kNone, at + ": a non-finite measurement without a fallback");
+        // The finite differences fall back; the EKF may instead plan from
+        // its prediction over the missing measurement, which is finite.
+        const bool predicted = sc_.controller.estimator == Estimator::kEkf && s.control.estimate.allFinite();
+        Expect(s.control.fallback != Fallback::kNone || predicted,
+               at + ": a non-finite measurement neither fell back nor was predicted over");
       }
       // The plausibility stop.
       if (s.stop.reason != StopReason::kNone) {
@@ -254,9 +258,16 @@ TEST(FaultProperty, InvariantsHoldEverySampleOverRandomFaults) {
   Scenario starved_base = base;
   starved_base.controller.max_sqp_iterations = 1;
   starved_base.controller.max_qp_iterations = 1;
+  // Odd runs with the finite differences, even ones with the default (the
+  // EKF): both answers to a missing measurement are checked.
+  Scenario fd_base = base, fd_starved_base = starved_base;
+  fd_base.controller.estimator = Estimator::kFiniteDifference;
+  fd_starved_base.controller.estimator = Estimator::kFiniteDifference;
   const LumpedConstants model = DeriveLumpedConstants(base.parameters);
   NmpcController nominal(model, base.controller);
   NmpcController starved(model, starved_base.controller);
+  NmpcController nominal_fd(model, fd_base.controller);
+  NmpcController starved_fd(model, fd_starved_base.controller);
   Tally tally;
   const int runs = Runs();
   for (int run = 0; run < runs; ++run) {
@@ -264,7 +275,8 @@ TEST(FaultProperty, InvariantsHoldEverySampleOverRandomFaults) {
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     const bool use_starved = unit(rng) < 0.25;
-    Scenario sc = use_starved ? starved_base : base;
+    const bool fd = run % 2 == 1;
+    Scenario sc = use_starved ? (fd ? fd_starved_base : starved_base) : (fd ? fd_base : base);
     sc.seed = seed % 2147483647ULL;
     const int rearm[] = {0, 1, 2, 4};
     sc.rearm_after_frames = rearm[std::uniform_int_distribution<int>(0, 3)(rng)];
@@ -280,7 +292,7 @@ TEST(FaultProperty, InvariantsHoldEverySampleOverRandomFaults) {
       big.push_back(b);
       ++tally.faults[ToString(sc.events.back().kind)];
     }
-    NmpcController& controller = use_starved ? starved : nominal;
+    NmpcController& controller = use_starved ? (fd ? starved_fd : starved) : (fd ? nominal_fd : nominal);
     controller.Reset();
     const std::vector<LoopSample> log = RunScenarioLoop(sc, controller);
     const long before = tally.violations;

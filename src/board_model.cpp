@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "plant/contract.hpp"
 #include "src/scenario_events.hpp"
 
 namespace nmpc {
@@ -31,10 +32,24 @@ wire::BoardInfo MakeBoardInfo(const EncoderPair& encoders, const BoardModelOptio
   return info;
 }
 
+namespace {
+const BoardModelOptions& Checked(const BoardModelOptions& o) {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  auto counts = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  NMPC_DEMAND(positive(o.sample_s) && positive(o.watchdog_timeout_s) && o.pwm_full_scale >= 1 &&
+                  o.end_switch_m > 0.0 && counts(o.sensor_noise_p_counts) && counts(o.sensor_noise_theta_counts),
+              "BoardModel: sample {} s and watchdog {} s (finite, > 0), PWM full scale {} (>= 1), end switch {} m "
+              "(> 0), sensor noise {} and {} counts (finite, >= 0)",
+              o.sample_s, o.watchdog_timeout_s, o.pwm_full_scale, o.end_switch_m, o.sensor_noise_p_counts,
+              o.sensor_noise_theta_counts);
+  return o;
+}
+}  // namespace
+
 BoardModel::BoardModel(Plant& plant, const EncoderPair& encoders, const BoardModelOptions& options)
     : plant_(plant),
       encoders_(encoders),
-      options_(options),
+      options_(Checked(options)),
       board_(MakeBoardInfo(encoders, options)),
       noise_rng_(options.seed ^ 0x9e3779b97f4a7c15ULL),
       noise_p_(options.sensor_noise_p_counts),

@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 
+#include "plant/contract.hpp"
+
 namespace nmpc {
 namespace {
 
@@ -25,8 +27,26 @@ const char* ToString(LoopEnd end) {
   return "unknown";
 }
 
+namespace {
+const ControllerLoopOptions& Checked(const ControllerLoopOptions& o) {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  NMPC_DEMAND(o.sample_period_us >= 1 && o.duration_s > 0.0 && positive(o.silence_timeout_s) &&
+                  o.rearm_after_frames >= 0 && o.hello_attempts >= 1 && positive(o.hello_timeout_s),
+              "ControllerLoop: sample period {} us (>= 1), duration {} s (> 0), silence timeout {} s and HELLO "
+              "timeout {} s (finite, > 0), re-arm after {} frames (>= 0), {} HELLO attempts (>= 1)",
+              o.sample_period_us, o.duration_s, o.silence_timeout_s, o.hello_timeout_s, o.rearm_after_frames,
+              o.hello_attempts);
+  const PlausibilityLimits& l = o.plausibility;
+  NMPC_DEMAND(!l.enabled || (l.max_abs_p_m > 0.0 && l.max_speed_m_per_s > 0.0 &&
+                             l.max_angular_speed_rad_per_s > 0.0 && l.max_non_finite_s >= 0.0),
+              "ControllerLoop: plausibility limits {} m, {} m/s, {} rad/s (> 0) and {} s (>= 0)", l.max_abs_p_m,
+              l.max_speed_m_per_s, l.max_angular_speed_rad_per_s, l.max_non_finite_s);
+  return o;
+}
+}  // namespace
+
 ControllerLoop::ControllerLoop(NmpcController& controller, DeviceLink& link, const ControllerLoopOptions& options)
-    : controller_(controller), link_(link), options_(options), plausibility_(options.plausibility) {
+    : controller_(controller), link_(link), options_(Checked(options)), plausibility_(options.plausibility) {
   for (const ScenarioEvent& e : options_.events) {
     if (e.kind == ScenarioEvent::Kind::kSetPoint) set_points_.push_back(e);
     if (e.kind == ScenarioEvent::Kind::kMeasurementNan) bad_measurements_.push_back(e);

@@ -9,13 +9,16 @@
 #include <cstdint>
 #include <vector>
 
+#include "plant/contract.hpp"
 #include "src/controller_loop.hpp"
 
 namespace nmpc {
 
 class FrameRing final : public FrameSink {
  public:
+  // capacity >= 1 (a contract).
   FrameRing(std::size_t capacity, std::size_t horizon_points) : slots_(capacity) {
+    NMPC_DEMAND(capacity >= 1, "FrameRing: capacity {}, must be >= 1", capacity);
     for (FrameRecord& s : slots_) {
       s.predicted_p.assign(horizon_points, 0.0);
       s.predicted_theta.assign(horizon_points, 0.0);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "plant/contract.hpp"
+
 namespace nmpc {
 namespace {
 
@@ -26,13 +28,21 @@ BoardModelOptions BoardModelOptionsFor(double sample_s, const LoopOptions& optio
   return o;
 }
 
+namespace {
+long StepsOf(double duration_s, double sample_s) {
+  NMPC_DEMAND(std::isfinite(duration_s) && duration_s >= 0.0 && duration_s / sample_s < 1e9,
+              "SimulatedBoard: duration {} s must be finite, >= 0 and under 10^9 samples of {} s", duration_s, sample_s);
+  return std::lround(std::floor(duration_s / sample_s + 1e-9));
+}
+}  // namespace
+
 SimulatedBoard::SimulatedBoard(Plant& plant, const EncoderPair& encoders, double sample_s,
                                const LoopOptions& options, const ProgressFn& progress)
     : model_(plant, encoders, BoardModelOptionsFor(sample_s, options)),
       options_(options),
       progress_(progress),
       sample_s_(sample_s),
-      steps_(std::lround(std::floor(options.duration_s / sample_s + 1e-9))),
+      steps_(StepsOf(options.duration_s, sample_s)),
       link_(options.link, options.seed) {
   truth_.reserve(static_cast<size_t>(std::max(steps_, 0L)));
   uplink_.reserve(truth_.capacity());

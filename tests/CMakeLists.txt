@@ -52,6 +52,7 @@ nmpc_add_test(controller_loop_test SOURCES src/controller_loop_test.cpp src/allo
               LABELS unit)
 nmpc_add_test(plausibility_test SOURCES src/plausibility_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(sim_link_test SOURCES src/sim_link_test.cpp LIBS testbench_core LABELS unit)
+nmpc_add_test(board_model_test SOURCES src/board_model_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(output_file_test SOURCES src/output_file_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(wire_protocol_test SOURCES src/wire_protocol_test.cpp src/allocation_counter.cpp LIBS wire LABELS unit)
 nmpc_add_test(udp_socket_test SOURCES src/udp_socket_test.cpp LIBS testbench_core LABELS udp)

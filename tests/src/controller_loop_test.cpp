@@ -11,6 +11,7 @@
 
 #include "plant/lumped_constants.hpp"
 #include "src/frame_ring.hpp"
+#include "tests/plant/contract_expect.hpp"
 #include "tests/src/allocation_counter.hpp"
 
 namespace nmpc {
@@ -256,6 +257,25 @@ TEST(ControllerLoop, MeasurementNanFallsBackWithTheFiniteDifferences) {
 }
 
 TEST(ControllerLoop, MeasurementNanIsPredictedOverByTheEkf) { ExpectNanAnswered(Estimator::kEkf); }
+
+TEST(ControllerLoop, ContractsAtConstruction) {
+  Fixture f;
+  ControllerLoopOptions o = f.options;
+  o.sample_period_us = 0;
+  EXPECT_CONTRACT_VIOLATION(ControllerLoop(f.controller, f.link, o), "ControllerLoop: sample period 0 us");
+  o = f.options;
+  o.rearm_after_frames = -1;
+  EXPECT_CONTRACT_VIOLATION(ControllerLoop(f.controller, f.link, o), "re-arm after -1 frames");
+  o = f.options;
+  o.duration_s = NAN;
+  EXPECT_CONTRACT_VIOLATION(ControllerLoop(f.controller, f.link, o), "duration nan s");
+  o = f.options;
+  o.plausibility.max_speed_m_per_s = 0.0;
+  EXPECT_CONTRACT_VIOLATION(ControllerLoop(f.controller, f.link, o), "ControllerLoop: plausibility limits .* 0 m/s");
+  o.plausibility.enabled = false;  // limits that are not used are not checked
+  EXPECT_NO_THROW(ControllerLoop(f.controller, f.link, o));
+  EXPECT_CONTRACT_VIOLATION(FrameRing(0, 61), "FrameRing: capacity 0, must be >= 1");
+}
 
 TEST(ControllerLoop, ReArmsAfterItsCountOfTrippedFramesAndNeverWithZero) {
   for (const int policy : {0, 3}) {

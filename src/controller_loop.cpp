@@ -30,9 +30,11 @@ const char* ToString(LoopEnd end) {
 namespace {
 const ControllerLoopOptions& Checked(const ControllerLoopOptions& o) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  NMPC_DEMAND(o.sample_period_us >= 1 && o.duration_s > 0.0 && positive(o.silence_timeout_s) &&
+  // The duration and the silence timeout may be infinite (run until
+  // stopped; a virtual-time board is never silent).
+  NMPC_DEMAND(o.sample_period_us >= 1 && o.duration_s > 0.0 && o.silence_timeout_s > 0.0 &&
                   o.rearm_after_frames >= 0 && o.hello_attempts >= 1 && positive(o.hello_timeout_s),
-              "ControllerLoop: sample period {} us (>= 1), duration {} s (> 0), silence timeout {} s and HELLO "
+              "ControllerLoop: sample period {} us (>= 1), duration {} s and silence timeout {} s (> 0), HELLO "
               "timeout {} s (finite, > 0), re-arm after {} frames (>= 0), {} HELLO attempts (>= 1)",
               o.sample_period_us, o.duration_s, o.silence_timeout_s, o.hello_timeout_s, o.rearm_after_frames,
               o.hello_attempts);

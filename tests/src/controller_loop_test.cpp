@@ -270,6 +270,12 @@ TEST(ControllerLoop, ContractsAtConstruction) {
   o.duration_s = NAN;
   EXPECT_CONTRACT_VIOLATION(ControllerLoop(f.controller, f.link, o), "duration nan s");
   o = f.options;
+  o.silence_timeout_s = 0.0;
+  EXPECT_CONTRACT_VIOLATION(ControllerLoop(f.controller, f.link, o), "silence timeout 0 s");
+  o.silence_timeout_s = INFINITY;  // never silent: a virtual-time board
+  o.duration_s = INFINITY;         // until stopped
+  EXPECT_NO_THROW(ControllerLoop(f.controller, f.link, o));
+  o = f.options;
   o.plausibility.max_speed_m_per_s = 0.0;
   EXPECT_CONTRACT_VIOLATION(ControllerLoop(f.controller, f.link, o), "ControllerLoop: plausibility limits .* 0 m/s");
   o.plausibility.enabled = false;  // limits that are not used are not checked

@@ -13,9 +13,7 @@
 namespace nmpc {
 namespace fs = std::filesystem;
 
-namespace {
-
-std::vector<std::string> Split(const std::string& path) {
+std::vector<std::string> SplitKeyPath(const std::string& path) {
   std::vector<std::string> parts;
   size_t start = 0;
   for (;;) {
@@ -27,11 +25,13 @@ std::vector<std::string> Split(const std::string& path) {
   return parts;
 }
 
+namespace {
+
 // The path of a --set key: its dotted parts, except that below
 // plant.overrides the rest is one key, the parameter's own dotted name
 // (plant.overrides.pendulum.rod_mass_kg).
 std::vector<std::string> SetPath(const std::string& path) {
-  std::vector<std::string> parts = Split(path);
+  std::vector<std::string> parts = SplitKeyPath(path);
   if (parts.size() > 3 && parts[0] == "plant" && parts[1] == "overrides") {
     for (size_t i = 3; i < parts.size(); ++i) parts[2] += "." + parts[i];
     parts.resize(3);
@@ -270,7 +270,7 @@ void LoadOverrides(MapReader& plant, Scenario& sc) {
     const std::string key = it->first.Scalar();
     const double v = ov.Number(key, Range{});
     sc.overrides.emplace_back(key, v);
-    const std::vector<std::string> parts = Split(key);
+    const std::vector<std::string> parts = SplitKeyPath(key);
     if (parts.size() > 2 || parts.back().empty()) {
       throw InputError(ov.LocationOfKey(key), fmt::format("'{}' is not a parameter", key));
     }

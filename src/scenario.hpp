@@ -158,6 +158,9 @@ Scenario LoadControllerConfig(const std::string& config_path, const std::string&
 // the same run.
 std::string ResolvedScenarioYaml(const Scenario& sc);
 
+// A dotted key path as --set takes it, split at its dots.
+std::vector<std::string> SplitKeyPath(const std::string& path);
+
 // Every key as a markdown reference (the part of scenarios/README.md between
 // <!-- keys:begin --> and <!-- keys:end -->): type, unit, default, range or
 // values, what it does. From the same tables the loader reads by.

@@ -85,18 +85,6 @@ bool ValidKeyPath(const std::string& k) {
   return std::all_of(k.begin(), k.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.'; });
 }
 
-std::vector<std::string> SplitPath(const std::string& path) {
-  std::vector<std::string> parts;
-  size_t start = 0;
-  for (;;) {
-    const size_t dot = path.find('.', start);
-    parts.push_back(path.substr(start, dot - start));
-    if (dot == std::string::npos) break;
-    start = dot + 1;
-  }
-  return parts;
-}
-
 // The number at `parts` in `node`, if there is one.
 std::optional<double> NumberAt(YAML::Node node, const std::vector<std::string>& parts, size_t from) {
   for (size_t i = from; i < parts.size(); ++i) {
@@ -125,9 +113,9 @@ std::optional<double> BaseValue(const Scenario& base, const std::string& key) {
     const std::string param = key.substr(prefix.size());
     for (const auto& [k, v] : base.overrides)
       if (k == param) return v;
-    return NumberAt(LoadYamlFile(base.parameters_file), SplitPath(param), 0);
+    return NumberAt(LoadYamlFile(base.parameters_file), SplitKeyPath(param), 0);
   }
-  return NumberAt(YAML::Load(ResolvedScenarioYaml(base)), SplitPath(key), 0);
+  return NumberAt(YAML::Load(ResolvedScenarioYaml(base)), SplitKeyPath(key), 0);
 }
 
 SweepDistribution ReadDistribution(MapReader& r, SweepDesign design) {

@@ -6,14 +6,16 @@
 #      executions or 60 s each;
 #   2. the Release build and every test with ctest. The hil label
 #      (rig-emulator and nmpc-controller in real time over loopback) runs
-#      first and is reported but does not decide the exit status: on a
-#      shared machine its deadline expectations depend on the machine's
-#      scheduling, not on the code;
+#      first, while nothing else runs; a hil test that fails runs once
+#      more, and fails the step only if it fails again: one stall of the
+#      VM's host (tens of milliseconds, seen with no program of ours
+#      running) costs a deadline, and that is the machine, not the code;
 #   3. the unit, closed_loop and scenario labels again under ASan and UBSan
 #      (Debug, Eigen's assertions on; scripts/sanitize.sh, build-asan/).
 # Every step runs whatever the one before found; the last lines are each
 # step's verdict and the total, and the exit status is 0 only when the
-# fuzzers, the Release tests and the sanitizer tests all passed.
+# fuzzers, the hil tests, the Release tests and the sanitizer tests all
+# passed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 started=$(date +%s)
@@ -31,7 +33,7 @@ step=$(date +%s)
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNMPC_WERROR=ON
 cmake --build build -j"$(nproc)"
 hil=0
-ctest --test-dir build --output-on-failure -L hil || hil=1
+ctest --test-dir build --output-on-failure -L hil --repeat until-pass:2 || hil=1
 release=0
 ctest --test-dir build --output-on-failure -j"$(nproc)" -LE hil || release=1
 release_time=$(elapsed "$step")
@@ -44,14 +46,10 @@ sanitizer_time=$(elapsed "$step")
 verdict() { if [ "$1" -eq 0 ]; then echo passed; else echo FAILED; fi; }
 echo
 echo "test.sh: fuzzers (5 targets, ASan+UBSan):              $(verdict $fuzz) ($fuzz_time)"
-if [ "$hil" -eq 0 ]; then
-  echo "test.sh: hil label (real time, not gating):             passed"
-else
-  echo "test.sh: hil label (real time, not gating):             failed (see README 'Tests')"
-fi
+echo "test.sh: hil label (real time, one retry a test):      $(verdict $hil)"
 echo "test.sh: Release build and tests (ctest -LE hil):       $(verdict $release) ($release_time)"
 echo "test.sh: ASan+UBSan tests (unit|closed_loop|scenario):  $(verdict $sanitizers) ($sanitizer_time)"
-if [ $((fuzz + release + sanitizers)) -eq 0 ]; then
+if [ $((fuzz + hil + release + sanitizers)) -eq 0 ]; then
   echo "test.sh: PASS in $(elapsed "$started")"
 else
   echo "test.sh: FAIL in $(elapsed "$started")"

@@ -109,10 +109,13 @@ nmpc_add_test(fault_property_test SOURCES src/fault_property_test.cpp LIBS testb
 
 # CI runs the paper's two experiments over UDP too: rig-emulator and
 # nmpc-controller as two processes on loopback in real time, judged by the
-# same expectations, and compared with the virtual-time runs.
+# same expectations, and compared with the virtual-time runs. Both programs
+# keep their cores awake: on a VM whose idle CPUs halt, waking one costs
+# milliseconds (README, "Benchmarks").
 foreach(name tip_disturbance swing_up)
   add_test(NAME hil.${name}
-           COMMAND testbench run ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml --set link.transport=udp --no-figures
+           COMMAND testbench run ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml --set link.transport=udp
+                   --set link.keep_cpus_awake=true --no-figures
                    --out ${CMAKE_BINARY_DIR}/hil-runs/${name}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(hil.${name} PROPERTIES LABELS hil TIMEOUT 120 FIXTURES_SETUP udp.${name} RUN_SERIAL TRUE)

@@ -61,12 +61,12 @@ nmpc_add_test(board_state_test SOURCES src/board_state_test.cpp src/allocation_c
 # Writes tests/fuzz/corpus/wire_decode (the decoder fuzzer's seeds; scripts/fuzz.sh).
 add_executable(write_wire_corpus fuzz/write_wire_corpus.cpp)
 target_link_libraries(write_wire_corpus PRIVATE wire nmpc_warnings)
-nmpc_add_test(testbench_cli_test SOURCES src/testbench_cli_test.cpp LIBS testbench_cli LABELS cli)
+nmpc_add_test(testbench_cli_test SOURCES src/testbench_cli_test.cpp src/cli_support.cpp LIBS testbench_cli LABELS cli)
 target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>"
                            NMPC_PROGRAM_DIR="$<TARGET_FILE_DIR:nmpc-controller>")
 add_dependencies(testbench_cli_test testbench)
 nmpc_add_test(sweep_test SOURCES src/sweep_test.cpp LIBS testbench_core LABELS unit)
-nmpc_add_test(sweep_cli_test SOURCES src/sweep_cli_test.cpp LIBS testbench_core LABELS cli)
+nmpc_add_test(sweep_cli_test SOURCES src/sweep_cli_test.cpp src/cli_support.cpp LIBS testbench_core LABELS cli)
 target_compile_definitions(sweep_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(sweep_cli_test testbench)
 # scripts/slurm/sweep.sbatch on a single-node Slurm the test starts (root).

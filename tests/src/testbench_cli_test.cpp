@@ -31,42 +31,18 @@
 #include "render/gl_context.hpp"
 #include "src/exit_status.hpp"
 #include "src/run_scenario.hpp"
+#include "tests/src/cli_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string output;  // stdout and stderr
-};
+using Result = nmpc::test::CommandResult;
+using nmpc::test::Slurp;
 
-Result RunTestbench(const std::string& args) {
-  const std::string cmd = std::string(TESTBENCH_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+Result RunTestbench(const std::string& args) { return nmpc::test::RunCommand(TESTBENCH_BINARY, args); }
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-fs::path Scratch(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / ("testbench_cli_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path Scratch(const std::string& name) { return nmpc::test::FreshFolder("testbench_cli_" + name); }
 
 TEST(TestbenchCli, HelpExitsZero) {
   const Result r = RunTestbench("run --help");

@@ -147,7 +147,9 @@ bool MeasureGaps(const nmpc::Scenario& sc, const std::vector<nmpc::LoopSample>& 
   const nmpc::NmpcConfig& c = sc.controller;
   const nmpc::LumpedConstants lc = nmpc::DeriveLumpedConstants(sc.parameters);
   nmpc::NmpcController replay(lc, c);
-  const nmpc::EulerModel model(lc, c.sample_s, c.euler_substeps);
+  // The NLP the controller solved: with the EKF it carries the estimated
+  // input bias as the model's input offset, so the reference does too.
+  nmpc::EulerModel model(lc, c.sample_s, c.euler_substeps);
   bool first = true;
   int controlled = 0;
   for (const nmpc::LoopSample& s : log) {
@@ -158,6 +160,7 @@ bool MeasureGaps(const nmpc::Scenario& sc, const std::vector<nmpc::LoopSample>& 
     const nmpc::ControlRecord& r = replay.Step(s.p_measured, s.theta_measured, dt);
     if (r.u != s.control.u) return false;
     if (controlled++ % every != 0) continue;
+    model.set_input_offset(r.input_bias);
     Gap g;
     g.t = s.t;
     g.x0 = r.estimate;

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Figures of a run folder, from its log.csv, timing.csv and scenario.yaml.
+"""Figures of a run folder, from its log.csv, timing.csv, prediction.csv and
+scenario.yaml, each drawn when its file is there.
 
     plot_run.py RUN_DIR
 
@@ -9,7 +10,10 @@ timing.png   -- histogram of solve times coloured by SQP iteration count, and
                 of cost-function evaluation times (the paper's Fig. 7);
 deadline.png -- for a run over UDP (deadline.csv, here or in controller/):
                 histograms of the frame-to-command latency and of the frame
-                period's deviation from the sample period, misses marked.
+                period's deviation from the sample period, misses marked;
+prediction.png -- the controller's model against the measurement h samples
+                later (prediction.csv): the signed p and theta errors against
+                the start sample's time, and their RMS and max against h.
 """
 import csv
 import math
@@ -127,6 +131,52 @@ def deadline(run_dir, rows, sample_s):
     plt.close(fig)
 
 
+def number(text):
+    return float(text) if text != "" else float("nan")
+
+
+def prediction(run_dir, rows):
+    horizons = [int(k[len("p_err_h"):]) for k in rows[0].keys() if k.startswith("p_err_h")] if rows else []
+    t = [float(r["t"]) for r in rows]
+    fig, ax = plt.subplots(3, 1, figsize=(9, 9))
+    stats = {"p": [], "theta": []}
+    for h in horizons:
+        for i, q in enumerate(("theta", "p")):
+            e = [number(r[f"{q}_err_h{h}"]) for r in rows]
+            ax[i].plot(t, e, lw=0.8, label=f"h = {h}")
+            v = [abs(x) for x in e if not math.isnan(x)]
+            stats[q].append((math.sqrt(sum(x * x for x in v) / len(v)) if v else float("nan"),
+                             max(v) if v else float("nan")))
+    ax[0].set_ylabel("theta error [rad]")
+    ax[1].set_ylabel("p error [m]")
+    ax[1].set_xlabel("t of the start sample [s]")
+    # Symmetric log: the errors span from encoder counts at one sample to
+    # a fall at sixty.
+    ax[0].set_yscale("symlog", linthresh=1e-3)
+    ax[1].set_yscale("symlog", linthresh=1e-4)
+    for a in ax[:2]:
+        a.axhline(0.0, color="tab:gray", lw=0.8)
+        if horizons:
+            a.legend(loc="upper right", fontsize=8)
+    ax2 = ax[2].twinx()
+    if horizons:
+        ax[2].plot(horizons, [s[0] for s in stats["theta"]], "o-", color="tab:green", label="theta RMS")
+        ax[2].plot(horizons, [s[1] for s in stats["theta"]], "s--", color="tab:green", label="theta max")
+        ax2.plot(horizons, [s[0] for s in stats["p"]], "o-", color="tab:blue", label="p RMS")
+        ax2.plot(horizons, [s[1] for s in stats["p"]], "s--", color="tab:blue", label="p max")
+        ax[2].legend(loc="upper left", fontsize=8)
+        ax2.legend(loc="lower right", fontsize=8)
+    ax[2].set_yscale("log")
+    ax2.set_yscale("log")
+    ax[2].set_xlabel("horizon h [samples]")
+    ax[2].set_ylabel("theta error [rad]")
+    ax2.set_ylabel("p error [m]")
+    fig.suptitle("prediction error: the controller's model under the applied inputs, minus the measurement")
+    fig.tight_layout()
+    fig.savefig(os.path.join(run_dir, "prediction.png"), dpi=110)
+    plt.close(fig)
+
+
 def sample_period(run_dir):
     try:
         with open(os.path.join(run_dir, "scenario.yaml")) as f:
@@ -146,9 +196,11 @@ def main():
         print(__doc__.strip())
         return 0 if len(sys.argv) == 2 else 2
     run_dir = sys.argv[1]
-    lim = scenario_limits(run_dir)
-    response(run_dir, read_csv(os.path.join(run_dir, "log.csv")), lim)
-    timing(run_dir, read_csv(os.path.join(run_dir, "timing.csv")))
+    if os.path.exists(os.path.join(run_dir, "log.csv")):
+        response(run_dir, read_csv(os.path.join(run_dir, "log.csv")), scenario_limits(run_dir))
+        timing(run_dir, read_csv(os.path.join(run_dir, "timing.csv")))
+    if os.path.exists(os.path.join(run_dir, "prediction.csv")):
+        prediction(run_dir, read_csv(os.path.join(run_dir, "prediction.csv")))
     for where in ("deadline.csv", os.path.join("controller", "deadline.csv")):
         if os.path.exists(os.path.join(run_dir, where)):
             deadline(run_dir, read_csv(os.path.join(run_dir, where)), sample_period(run_dir))

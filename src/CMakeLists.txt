@@ -33,6 +33,7 @@ add_library(testbench_core
   udp_socket.cpp
   udp_link.cpp
   udp_run.cpp
+  prediction_error.cpp
   run_report.cpp
   run_scenario.cpp
   sweep.cpp

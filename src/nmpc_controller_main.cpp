@@ -295,6 +295,7 @@ int RunController(const Args& a) {
   }
   nmpc::RunExtras extras;
   extras.figures = !a.no_figures;
+  extras.rig_log = true;
   // The run folder takes frames.csv as a second name (no copy on a full
   // disk); the file beside it goes only once the folder is complete, and
   // stays, complete, when the folder cannot be written.

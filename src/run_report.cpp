@@ -7,13 +7,25 @@
 #include <fmt/format.h>
 
 #include "controller/state_estimator.hpp"
+#include "plant/lumped_constants.hpp"
 #include "src/build_commit.hpp"
 #include "src/output_file.hpp"
 #include "src/rig_records.hpp"  // Percentile
 
 namespace nmpc {
 
-RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc) {
+std::vector<int> PredictionHorizons(const Expectations& e) {
+  std::vector<int> h = StandardPredictionHorizons();
+  for (const auto* limit : {&e.max_prediction_error_p_m, &e.max_prediction_error_theta_rad,
+                            &e.rms_prediction_error_p_m, &e.rms_prediction_error_theta_rad}) {
+    if (*limit) h.push_back((*limit)->horizon);
+  }
+  std::sort(h.begin(), h.end());
+  h.erase(std::unique(h.begin(), h.end()), h.end());
+  return h;
+}
+
+RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc, bool rig_log) {
   RunMetrics m;
   const double dt = sc.controller.sample_s;
   m.duration_s = static_cast<double>(log.size()) * dt;
@@ -93,6 +105,11 @@ RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc
   m.solve_max_ms = times.empty() ? 0.0 : *std::max_element(times.begin(), times.end());
   m.cost_eval_p50_us = Percentile(evals, 0.5);
   m.cost_eval_max_us = evals.empty() ? 0.0 : *std::max_element(evals.begin(), evals.end());
+  // The controller's own model: its parameter file, Delta and substeps.
+  const EulerModel model(DeriveLumpedConstants(sc.parameters), dt, sc.controller.euler_substeps);
+  m.prediction = ComputePredictionError(PredictionSamplesOf(log, dt, rig_log), model,
+                                        sc.controller.delay_compensation_s, PredictionHorizons(sc.expect));
+  m.prediction_truth = !rig_log;
   return m;
 }
 
@@ -140,6 +157,23 @@ nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass) 
     expectations.push_back({{"name", "stop_zero_within_s"}, {"value", m.stop_zero_after_s},
                             {"limit", *e.stop_zero_within_s}, {"kind", "at_most"}, {"pass", ok}});
   }
+  // A horizon with no sample to judge (a run too short) fails, value -1.
+  const auto prediction = [&](const char* name, const std::optional<PredictionLimit>& limit, bool rms, bool theta) {
+    if (!limit) return;
+    const HorizonError* h = m.prediction.At(limit->horizon);
+    const ErrorStats* s = h && h->measured.samples > 0 ? &h->measured : nullptr;
+    const double value = !s ? -1.0
+                         : theta ? (rms ? s->rms_theta : s->max_theta)
+                                 : (rms ? s->rms_p : s->max_p);
+    const bool ok = s && value <= limit->limit;
+    all = all && ok;
+    expectations.push_back({{"name", name}, {"horizon", limit->horizon}, {"value", value},
+                            {"limit", limit->limit}, {"kind", "at_most"}, {"pass", ok}});
+  };
+  prediction("max_prediction_error_p_m", e.max_prediction_error_p_m, false, false);
+  prediction("max_prediction_error_theta_rad", e.max_prediction_error_theta_rad, false, true);
+  prediction("rms_prediction_error_p_m", e.rms_prediction_error_p_m, true, false);
+  prediction("rms_prediction_error_theta_rad", e.rms_prediction_error_theta_rad, true, true);
   if (e.stop_within_s) {
     // No stop counts as later than any limit.
     const bool stopped = m.stop.reason != StopReason::kNone;
@@ -181,6 +215,7 @@ nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass) 
       {"end_stop_hits", m.end_stop_hits},
       {"max_driven_command_age_s", m.max_driven_command_age_s},
       {"non_finite_measurements", m.non_finite_measurements},
+      {"prediction_error", PredictionJson(m.prediction, m.prediction_truth)},
   };
   summary["plausibility"] = {
       {"enabled", sc.plausibility.enabled},

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "src/closed_loop.hpp"
+#include "src/prediction_error.hpp"
 #include "src/scenario.hpp"
 
 namespace nmpc {
@@ -42,9 +43,19 @@ struct RunMetrics {
   double solve_p50_ms = 0.0, solve_p90_ms = 0.0, solve_p99_ms = 0.0, solve_max_ms = 0.0;
   double cost_eval_p50_us = 0.0, cost_eval_max_us = 0.0;
   std::vector<int> sqp_iteration_counts;  // index i: samples that used i iterations
+  // The controller's model against what followed, at the standard horizons
+  // and those the expectations name; truth only in a simulated run.
+  PredictionReport prediction;
+  bool prediction_truth = false;
 };
 
-RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc);
+// `rig_log`: the rows are nmpc-controller's (no plant truth, no arrival
+// times at the board: PredictionSamplesOf).
+RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc, bool rig_log = false);
+
+// The horizons a run's prediction error is computed at: the standard ones
+// and every one an expectation names.
+std::vector<int> PredictionHorizons(const Expectations& e);
 
 // Evaluates the expectations; returns the summary document.
 nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass);

@@ -170,7 +170,7 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
 RunOutcome WriteRunFolder(const Scenario& sc, const std::vector<LoopSample>& log, const nlohmann::json& extra,
                           const std::string& out_dir, const RunExtras& extras,
                           const std::function<void(const std::string& dir)>& write_more) {
-  const RunMetrics metrics = ComputeMetrics(log, sc);
+  const RunMetrics metrics = ComputeMetrics(log, sc, extras.rig_log);
   RunOutcome outcome;
   outcome.summary = MakeSummary(sc, metrics, &outcome.pass);
   for (const auto& [key, value] : extra.items()) outcome.summary[key] = value;
@@ -197,6 +197,7 @@ RunOutcome WriteRunFolder(const Scenario& sc, const std::vector<LoopSample>& log
     WriteLogCsv((tmp / "log.csv").string(), log);
     WriteTimingCsv((tmp / "timing.csv").string(), log);
     WriteHorizonCsv((tmp / "horizon.csv").string(), log);
+    WritePredictionCsv((tmp / "prediction.csv").string(), metrics.prediction);
     WriteTextFile((tmp / "scenario.yaml").string(), ResolvedScenarioYaml(sc));
     fs::copy_file(sc.parameters_file, tmp / "parameters.yaml");
     if (write_more) write_more(tmp.string());

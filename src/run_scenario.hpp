@@ -30,7 +30,10 @@ struct RunOutcome {
 };
 
 struct RunExtras {
-  bool figures = true;  // response.png and timing.png by scripts/plot_run.py
+  bool figures = true;  // response.png, timing.png and prediction.png by scripts/plot_run.py
+  // The rows are nmpc-controller's: no plant truth, no command arrival
+  // times (ComputeMetrics).
+  bool rig_log = false;
   // Called with the temporary folder once everything is written (the video
   // goes there), before the rename.
   std::function<void(const std::string& dir, const RunOutcome&)> after_write;
@@ -49,7 +52,7 @@ std::vector<LoopSample> RunScenarioLoop(const Scenario& sc, NmpcController& cont
                                         const ProgressFn& progress = {});
 
 // Writes a run folder for the rows of a run (from any transport): log.csv,
-// timing.csv, horizon.csv, scenario.yaml, parameters.yaml, summary.json
+// timing.csv, horizon.csv, prediction.csv, scenario.yaml, parameters.yaml, summary.json
 // (with `extra` merged into it), the figures; then `write_more` with the
 // temporary folder for the transport's own files. Throws as RunScenario.
 RunOutcome WriteRunFolder(const Scenario& sc, const std::vector<LoopSample>& log, const nlohmann::json& extra,

@@ -639,6 +639,36 @@ const EventKind& EventKindOf(Kind kind) {
   return EventKinds().front();
 }
 
+// A prediction-error expectation: a mapping {horizon: H, limit: L}, both
+// required, nothing else.
+Field<Expectations> PredictionErrorField(const char* key, std::optional<PredictionLimit> Expectations::*at,
+                                         const char* unit, const std::string& doc) {
+  constexpr int kLongestHorizon = 1000;  // samples: 25 s at the paper's Delta
+  Field<Expectations> f;
+  f.key = key;
+  f.type = "mapping";
+  f.unit = unit;
+  f.default_text = "none";
+  f.values = fmt::format("`{{horizon: H, limit: L}}`: H samples ahead, integer in [1, {}]; L ≥ 0; {}",
+                         kLongestHorizon, doc);
+  f.load = [key, at](MapReader& r, Expectations& x, const Scenario&) {
+    if (!r.Has(key)) return;
+    MapReader m = r.Child(key);
+    if (!m.Has("horizon")) throw InputError(m.location(), fmt::format("missing required key '{}.horizon'", r.KeyPath(key)));
+    PredictionLimit p;
+    p.horizon = m.Integer("horizon", 1, 1, kLongestHorizon);
+    p.limit = m.Number("limit", Range::NonNegative());
+    m.Finish();
+    x.*at = p;
+  };
+  f.emit = [key, at](YAML::Emitter& y, const Expectations& x) {
+    if (!(x.*at)) return;
+    y << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "horizon" << YAML::Value
+      << (x.*at)->horizon << YAML::Key << "limit" << YAML::Value << (x.*at)->limit << YAML::EndMap;
+  };
+  return f;
+}
+
 const Fields<Expectations>& ExpectFields() {
   using X = Expectations;
   static const Fields<X> f = [] {
@@ -694,6 +724,16 @@ const Fields<Expectations>& ExpectFields() {
                                        "the controller stopped the motor by then (run time)"));
     v.push_back(OptionalNumberField<X>("stop_zero_within_s", &X::stop_zero_within_s, nn, "s",
                                        "the motor is at zero from this long after the stop's sample to the end"));
+    const char* against = "the controller's model run from each sample's estimate under the applied inputs, "
+                          "against the measurement H samples later (docs/prediction.md)";
+    v.push_back(PredictionErrorField("max_prediction_error_p_m", &X::max_prediction_error_p_m, "m",
+                                     fmt::format("the largest \\|p error\\|: {}", against)));
+    v.push_back(PredictionErrorField("max_prediction_error_theta_rad", &X::max_prediction_error_theta_rad, "rad",
+                                     "the largest \\|θ error\\| (wrapped), likewise"));
+    v.push_back(PredictionErrorField("rms_prediction_error_p_m", &X::rms_prediction_error_p_m, "m",
+                                     "the RMS p error, likewise"));
+    v.push_back(PredictionErrorField("rms_prediction_error_theta_rad", &X::rms_prediction_error_theta_rad, "rad",
+                                     "the RMS θ error, likewise"));
     return v;
   }();
   return f;

@@ -67,6 +67,13 @@ struct ScenarioEvent {
 
 const char* ToString(ScenarioEvent::Kind k);
 
+// A prediction-error expectation (docs/prediction.md): the error of the
+// controller's model `horizon` samples ahead is at most `limit`.
+struct PredictionLimit {
+  int horizon = 1;
+  double limit = 0.0;
+};
+
 struct Expectations {
   std::optional<double> upright_within_s;  // the final upright stretch starts by then
   std::optional<double> hold_upright_s;    // ... and lasts at least this long
@@ -87,6 +94,11 @@ struct Expectations {
   std::optional<StopReason> stop_reason;         // why the controller stopped the motor (none: it never did)
   std::optional<double> stop_within_s;           // ... and by when
   std::optional<double> stop_zero_within_s;      // the motor at zero from this long after the stop to the end
+  // Prediction error against the measurement (src/prediction_error.hpp).
+  std::optional<PredictionLimit> max_prediction_error_p_m;
+  std::optional<PredictionLimit> max_prediction_error_theta_rad;
+  std::optional<PredictionLimit> rms_prediction_error_p_m;
+  std::optional<PredictionLimit> rms_prediction_error_theta_rad;
 };
 
 struct Scenario {

@@ -90,7 +90,10 @@ int Run(const RunArgs& a, const VideoArgs& v) {
                  e["limit"].get<std::string>(), ok);
       continue;
     }
-    fmt::print("  {:<24} {:>12.6g} {} {:<10.6g} {}\n", e["name"].get<std::string>(),
+    const std::string name = e.contains("horizon")  // a prediction error's, at its horizon
+                                 ? fmt::format("{} h={}", e["name"].get<std::string>(), e["horizon"].get<int>())
+                                 : e["name"].get<std::string>();
+    fmt::print("  {:<24} {:>12.6g} {} {:<10.6g} {}\n", name,
                e["value"].get<double>(), e["kind"] == "at_least" ? ">=" : "<=",
                e["limit"].get<double>(), ok);
   }
@@ -123,7 +126,7 @@ int main(int argc, char** argv) {
   run->add_option("--out", args.out, "Run folder to write (default runs/<scenario name>)");
   run->add_option("--set", args.sets, "Override one scenario key, e.g. --set controller.horizon=80")
       ->type_name("KEY.PATH=VALUE");
-  run->add_flag("--no-figures", args.no_figures, "Skip response.png and timing.png");
+  run->add_flag("--no-figures", args.no_figures, "Skip response.png, timing.png and prediction.png");
   run->add_flag("--video", args.video, "Also render video.mp4 into the run folder");
   VideoArgs video;
   std::string render_dir, render_out;

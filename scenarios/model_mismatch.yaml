@@ -27,3 +27,8 @@ expect:
   max_abs_u: 0.5
   max_abs_p: 0.72
   max_position_violation: 0.02
+  # The controller's model 10 samples (0.25 s) ahead under the applied
+  # inputs, against the measured p: 0.0105 m RMS here, 0.0047 m with the
+  # plant's nominal parameters (docs/prediction.md). The limit fails a
+  # mismatch half again as large.
+  rms_prediction_error_p_m: {horizon: 10, limit: 0.015}

@@ -127,9 +127,24 @@ RunRecording LoadRunRecording(const std::string& dir) {
   const size_t ct = Column(log, "t", log_path), cp = Column(log, "p", log_path),
                cth = Column(log, "theta", log_path), cu = Column(log, "u_applied", log_path),
                cit = Column(log, "sqp_iterations", log_path);
+  // The controller's view: all five columns or none.
+  const char* view[] = {"p_meas", "theta_meas", "u", "set_point", "status"};
+  r.has_controller_view = true;
+  for (const char* c : view) r.has_controller_view = r.has_controller_view && log.columns.count(c) > 0;
+  size_t cv[5] = {};
+  if (r.has_controller_view) {
+    for (size_t j = 0; j < 5; ++j) cv[j] = Column(log, view[j], log_path);
+  }
   for (size_t i = 0; i < log.rows.size(); ++i) {
     const auto& row = log.rows[i];
     RecordedSample s;
+    if (r.has_controller_view) {
+      s.p_meas = ParseNumber(row[cv[0]], log_path, log.lines[i]);
+      s.theta_meas = ParseNumber(row[cv[1]], log_path, log.lines[i]);
+      s.u_command = ParseNumber(row[cv[2]], log_path, log.lines[i]);
+      s.set_point_m = ParseNumber(row[cv[3]], log_path, log.lines[i]);
+      s.status = row[cv[4]];
+    }
     s.t = ParseFinite(row[ct], log_path, log.lines[i]);
     s.p = ParseFinite(row[cp], log_path, log.lines[i]);
     s.theta = ParseFinite(row[cth], log_path, log.lines[i]);

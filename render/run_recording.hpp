@@ -1,7 +1,8 @@
 #pragma once
 // A plain snapshot of a run, all the renderer ever sees: the samples of
 // log.csv, the predicted horizons of horizon.csv, and the few facts of the
-// scenario and parameter files that the picture needs. It comes from a run
+// scenario and parameter files that the picture needs; and, for `testbench
+// replay`, the controller's view of each sample. It comes from a run
 // folder on disk (a simulated run, and later a log recorded on the rig).
 
 #include <string>
@@ -16,6 +17,13 @@ struct RecordedSample {
   double solve_ms = 0.0;
   int sqp_iterations = 0;
   std::vector<double> horizon_p, horizon_theta;  // predicted x_0..x_N; may be empty
+  // The controller's view (RunRecording::has_controller_view): the
+  // measurement (not necessarily finite), the command, the set-point and
+  // log.csv's status.
+  double p_meas = 0.0, theta_meas = 0.0;
+  double u_command = 0.0;
+  double set_point_m = 0.0;
+  std::string status;
 };
 
 struct DisturbanceWindow {
@@ -34,6 +42,9 @@ struct RunRecording {
   double rod_length_m = 0.35;
   double end_stop_m = 0.8;
   double pulley_radius_m = 0.03;
+  // log.csv has p_meas, theta_meas, u, set_point and status (every run
+  // folder this project writes; `testbench replay` needs them).
+  bool has_controller_view = false;
   double duration_s() const;
 };
 

@@ -34,6 +34,7 @@ add_library(testbench_core
   udp_link.cpp
   udp_run.cpp
   prediction_error.cpp
+  replay.cpp
   run_report.cpp
   run_scenario.cpp
   sweep.cpp

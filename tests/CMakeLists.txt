@@ -66,6 +66,7 @@ target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET
                            NMPC_PROGRAM_DIR="$<TARGET_FILE_DIR:nmpc-controller>")
 add_dependencies(testbench_cli_test testbench)
 nmpc_add_test(prediction_error_test SOURCES src/prediction_error_test.cpp LIBS testbench_core LABELS unit)
+nmpc_add_test(replay_test SOURCES src/replay_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(sweep_test SOURCES src/sweep_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(sweep_cli_test SOURCES src/sweep_cli_test.cpp LIBS testbench_core LABELS cli)
 target_compile_definitions(sweep_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")

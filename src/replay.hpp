@@ -1,0 +1,54 @@
+#pragma once
+// `testbench replay` (docs/prediction.md): a recorded run's measurements fed
+// to a fresh controller open loop, frame by frame as the controller's loop
+// handed them to it (the decoded p and theta after the scenario's
+// measurement faults, dt from the board's clock, the set-point in force),
+// and its commands compared with the recorded ones. Frames the loop never
+// stepped (lost, or after the plausibility stop) are not stepped here
+// either: the replay follows the recorded stop rather than judging the
+// measurements again.
+
+#include <string>
+#include <vector>
+
+#include "src/scenario.hpp"
+
+namespace nmpc {
+
+// One sample of the recorded run.
+struct ReplayFrame {
+  double t = 0.0;           // run time of the sample
+  bool handled = false;     // the loop had this frame
+  bool stepped = false;     // ... and stepped the controller on it (not after the plausibility stop)
+  double dt_s = 0.0;        // what the loop passed as dt (0 at the first frame)
+  double p = 0.0, theta = 0.0;  // the measurement as the controller got it
+  double set_point_m = 0.0;
+  double u_recorded = 0.0;  // the recorded command
+};
+
+struct ReplayResult {
+  std::vector<double> u_replayed;  // per frame; NaN where not stepped
+  long compared = 0;               // frames stepped
+  double max_abs_diff = 0.0, rms_diff = 0.0;  // PWM
+  long first_beyond = -1;          // the first frame whose difference exceeds the tolerance; -1: none
+  double tolerance = 0.0;
+  bool pass() const { return first_beyond < 0; }
+};
+
+// The frames of a testbench run's log.csv: dt from the sample times in the
+// board's whole microseconds, as the simulated board stamps its frames, and
+// the scenario's measurement_nan events applied to the measurement as the
+// loop applies them.
+struct LoggedSample {
+  double t = 0.0;
+  std::string status;  // log.csv's: a solver status, no_frame or stopped
+  double p_meas = 0.0, theta_meas = 0.0, set_point_m = 0.0, u = 0.0;
+};
+std::vector<ReplayFrame> ReplayFramesOf(const std::vector<LoggedSample>& log, const Scenario& sc);
+
+// A fresh controller of sc.controller on the model of sc.parameters,
+// stepped on every frame that was. A NaN on either side of a comparison
+// counts as beyond any tolerance.
+ReplayResult Replay(const Scenario& sc, const std::vector<ReplayFrame>& frames, double tolerance);
+
+}  // namespace nmpc

@@ -1,0 +1,96 @@
+// The replay (src/replay.hpp): a fresh controller fed a run's recorded
+// measurements reproduces the run's commands to the bit, through lost
+// frames, measurement faults and a plausibility stop; another controller
+// setting does not.
+
+#include "src/replay.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "plant/lumped_constants.hpp"
+#include "src/run_scenario.hpp"
+
+namespace nmpc {
+namespace {
+
+// log.csv's view of the rows (src/run_report.cpp writes these columns).
+std::vector<LoggedSample> Logged(const std::vector<LoopSample>& log) {
+  std::vector<LoggedSample> out;
+  for (const LoopSample& s : log) {
+    out.push_back({s.t, s.stopped ? "stopped" : s.controlled ? ToString(s.control.status) : "no_frame",
+                   s.p_measured, s.theta_measured, s.set_point_m, s.control.u});
+  }
+  return out;
+}
+
+struct Recorded {
+  Scenario sc;
+  std::vector<LoopSample> log;
+};
+
+Recorded Record(const std::string& file) {
+  Recorded r{LoadScenario(file), {}};
+  NmpcController controller(DeriveLumpedConstants(r.sc.parameters), r.sc.controller);
+  r.log = RunScenarioLoop(r.sc, controller);
+  return r;
+}
+
+TEST(Replay, ReproducesEveryCommandToTheBit) {
+  // packet_loss: lost frames (dt of 2 Delta); measurement_nan: faults
+  // applied to the measurement; model_mismatch:
+  // a set-point move; stuck_then_jump: the plausibility stop.
+  for (const char* file : {"scenarios/tip_disturbance.yaml", "scenarios/packet_loss.yaml",
+                           "scenarios/model_mismatch.yaml", "scenarios/faults/measurement_nan_ekf.yaml",
+                           "scenarios/faults/stuck_then_jump.yaml"}) {
+    SCOPED_TRACE(file);
+    const Recorded rec = Record(file);
+    const std::vector<ReplayFrame> frames = ReplayFramesOf(Logged(rec.log), rec.sc);
+    const ReplayResult r = Replay(rec.sc, frames, 0.0);
+    long stepped = 0, lost = 0, stopped = 0;
+    for (const LoopSample& s : rec.log) {
+      stepped += s.controlled && !s.stopped;
+      lost += !s.controlled;
+      stopped += s.stopped;
+    }
+    EXPECT_EQ(r.compared, stepped);
+    EXPECT_EQ(r.max_abs_diff, 0.0);
+    EXPECT_EQ(r.first_beyond, -1);
+    EXPECT_TRUE(r.pass());
+    for (size_t i = 0; i < rec.log.size(); ++i) {
+      if (!frames[i].stepped) continue;
+      ASSERT_EQ(r.u_replayed[i], rec.log[i].control.u) << "sample " << i;
+    }
+    if (std::string(file).find("packet_loss") != std::string::npos) {
+      EXPECT_GT(lost, 0);
+    }
+    if (std::string(file).find("stuck_then_jump") != std::string::npos) {
+      EXPECT_GT(stopped, 0);
+    }
+  }
+}
+
+TEST(Replay, AnotherHorizonDiffers) {
+  const Recorded rec = Record("scenarios/tip_disturbance.yaml");
+  Scenario other = rec.sc;
+  other.controller.horizon = 40;
+  const ReplayResult r = Replay(other, ReplayFramesOf(Logged(rec.log), rec.sc), 1e-9);
+  EXPECT_FALSE(r.pass());
+  EXPECT_GE(r.first_beyond, 0);
+  EXPECT_GT(r.max_abs_diff, 1e-3);
+}
+
+TEST(Replay, WithoutTheMeasurementFaultsItDiffers) {
+  // The faults are part of what the controller saw: replaying the board's
+  // readings without them gives other commands from the fault on.
+  const Recorded rec = Record("scenarios/faults/measurement_nan_ekf.yaml");
+  Scenario without = rec.sc;
+  without.events.clear();
+  const ReplayResult r = Replay(rec.sc, ReplayFramesOf(Logged(rec.log), without), 0.0);
+  ASSERT_GE(r.first_beyond, 0);
+  EXPECT_NEAR(rec.log[static_cast<size_t>(r.first_beyond)].t, 1.5, 1e-9);
+}
+
+}  // namespace
+}  // namespace nmpc

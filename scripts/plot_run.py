@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Figures of a run folder, from its log.csv, timing.csv, prediction.csv and
-scenario.yaml, each drawn when its file is there.
+scenario.yaml, and of a replay folder, from its replay.csv. Each figure is
+drawn when its file is there.
 
     plot_run.py RUN_DIR
 
@@ -13,7 +14,9 @@ deadline.png -- for a run over UDP (deadline.csv, here or in controller/):
                 period's deviation from the sample period, misses marked;
 prediction.png -- the controller's model against the measurement h samples
                 later (prediction.csv): the signed p and theta errors against
-                the start sample's time, and their RMS and max against h.
+                the start sample's time, and their RMS and max against h;
+replay.png   -- `testbench replay` (replay.csv): recorded and replayed
+                commands against time, and their difference.
 """
 import csv
 import math
@@ -177,6 +180,25 @@ def prediction(run_dir, rows):
     plt.close(fig)
 
 
+def replay(out_dir, rows):
+    t = [float(r["t"]) for r in rows]
+    rec = [number(r["u_recorded"]) for r in rows]
+    rep = [number(r["u_replayed"]) for r in rows]
+    diff = [b - a for a, b in zip(rec, rep)]
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    ax[0].step(t, rec, where="post", color="tab:purple", lw=1.6, label="recorded u")
+    ax[0].step(t, rep, where="post", color="tab:orange", lw=0.8, ls="--", label="replayed u")
+    ax[0].set_ylabel("u [PWM]")
+    ax[0].legend(loc="upper right", fontsize=8)
+    ax[1].step(t, diff, where="post", color="tab:red")
+    ax[1].set_ylabel("replayed - recorded [PWM]")
+    ax[1].set_xlabel("t [s]")
+    fig.suptitle("replay: the controller open loop on the recorded measurements")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, "replay.png"), dpi=110)
+    plt.close(fig)
+
+
 def sample_period(run_dir):
     try:
         with open(os.path.join(run_dir, "scenario.yaml")) as f:
@@ -201,6 +223,8 @@ def main():
         timing(run_dir, read_csv(os.path.join(run_dir, "timing.csv")))
     if os.path.exists(os.path.join(run_dir, "prediction.csv")):
         prediction(run_dir, read_csv(os.path.join(run_dir, "prediction.csv")))
+    if os.path.exists(os.path.join(run_dir, "replay.csv")):
+        replay(run_dir, read_csv(os.path.join(run_dir, "replay.csv")))
     for where in ("deadline.csv", os.path.join("controller", "deadline.csv")):
         if os.path.exists(os.path.join(run_dir, where)):
             deadline(run_dir, read_csv(os.path.join(run_dir, where)), sample_period(run_dir))

@@ -53,7 +53,7 @@ target_link_libraries(testbench_core
 add_library(testbench_cli exit_status.cpp)
 target_link_libraries(testbench_cli PUBLIC testbench_core render PRIVATE nmpc_warnings)
 
-add_executable(testbench testbench_main.cpp sweep_main.cpp)
+add_executable(testbench testbench_main.cpp sweep_main.cpp replay_main.cpp)
 target_link_libraries(testbench PRIVATE testbench_cli CLI11::CLI11 nmpc_warnings)
 
 

@@ -1,0 +1,126 @@
+// `testbench replay` as a user meets it: a virtual-time run folder replays
+// to the same commands (exit 0, replay.csv, replay.json, replay.png), a
+// different horizon does not (exit 1, the first differing sample named),
+// and a folder that is not a run folder is bad input (exit 2).
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+Result RunTestbench(const std::string& args) {
+  const std::string cmd = std::string(TESTBENCH_BINARY) + " " + args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path Scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("replay_cli_test_" + std::to_string(getpid())) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+nlohmann::json ReadJson(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+// One recorded run for the tests below (the figures too: replay.png needs
+// the same interpreter).
+const fs::path& RecordedRun() {
+  static const fs::path run = [] {
+    const fs::path dir = Scratch("recorded") / "run";
+    const Result r = RunTestbench("run scenarios/tip_disturbance.yaml --set duration_s=3 --set expect.hold_upright_s=0.5 --out " +
+                                    dir.string());
+    EXPECT_EQ(r.code, 0) << r.output;
+    return dir;
+  }();
+  return run;
+}
+
+TEST(ReplayCli, AVirtualTimeRunReplaysToTheSameCommands) {
+  const fs::path out = Scratch("same") / "replay";
+  const Result r = RunTestbench("replay " + RecordedRun().string() + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("PASS: replay of"), std::string::npos) << r.output;
+  const nlohmann::json j = ReadJson(out / "replay.json");
+  EXPECT_EQ(j["compared"].get<long>(), 120);
+  EXPECT_EQ(j["max_abs_difference"].get<double>(), 0.0);
+  EXPECT_TRUE(j["first_beyond_tolerance"].is_null());
+  EXPECT_TRUE(j["pass"].get<bool>());
+  EXPECT_TRUE(fs::exists(out / "replay.csv"));
+  EXPECT_GT(fs::file_size(out / "replay.png"), 10000u);
+}
+
+TEST(ReplayCli, AnotherHorizonDiffersAndNamesTheFirstSample) {
+  const fs::path out = Scratch("horizon") / "replay";
+  const Result r = RunTestbench("replay " + RecordedRun().string() +
+                                " --no-figures --set controller.horizon=40 --out " + out.string());
+  ASSERT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("first beyond the tolerance: sample "), std::string::npos) << r.output;
+  const nlohmann::json j = ReadJson(out / "replay.json");
+  EXPECT_FALSE(j["pass"].get<bool>());
+  EXPECT_GT(j["max_abs_difference"].get<double>(), 1e-3);
+  EXPECT_GE(j["first_beyond_tolerance"]["sample"].get<long>(), 0);
+}
+
+TEST(ReplayCli, TheDefaultFolderIsInsideTheRun) {
+  const fs::path run = Scratch("default") / "run";
+  fs::copy(RecordedRun(), run);
+  const Result r = RunTestbench("replay " + run.string() + " --no-figures");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(run / "replay" / "replay.json"));
+}
+
+TEST(ReplayCli, NotARunFolderIsBadInput) {
+  const fs::path dir = Scratch("bad");
+  Result r = RunTestbench("replay " + (dir / "none").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  // A run folder whose log.csv is cut short.
+  const fs::path run = dir / "run";
+  fs::copy(RecordedRun(), run);
+  std::ofstream(run / "log.csv", std::ios::app) << "1.0,2.0\n";
+  r = RunTestbench("replay " + run.string() + " --no-figures");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("log.csv:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("fields, the header has"), std::string::npos) << r.output;
+  // One without its scenario.
+  fs::remove(run / "scenario.yaml");
+  r = RunTestbench("replay " + run.string() + " --no-figures");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("scenario.yaml"), std::string::npos) << r.output;
+}
+
+TEST(ReplayCli, HelpDescribesIt) {
+  const Result r = RunTestbench("replay --help");
+  EXPECT_EQ(r.code, 0) << r.output;
+  for (const char* s : {"RUN_DIR", "--out", "--set", "--tolerance", "--no-figures"}) {
+    EXPECT_NE(r.output.find(s), std::string::npos) << s;
+  }
+}
+
+}  // namespace

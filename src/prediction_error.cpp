@@ -65,8 +65,10 @@ std::vector<PredictionSample> PredictionSamplesOf(const std::vector<LoopSample>&
       p.switch_s = std::clamp(s.compute_delay_s, 0.0, sample_s);
       p.measured = !s.frame_lost;
     } else {
-      p.switch_s = s.command_arrived && s.loop_delay_s >= 0.0 && s.loop_delay_s < sample_s ? s.loop_delay_s
-                                                                                            : sample_s;
+      // rig-emulator's truth.csv (a testbench run over UDP) has the loop
+      // delay of the commands that came, not the flag.
+      const bool arrived = s.command_arrived || (!s.frame_lost && !s.command_lost && s.loop_delay_s > 0.0);
+      p.switch_s = arrived && s.loop_delay_s >= 0.0 && s.loop_delay_s < sample_s ? s.loop_delay_s : sample_s;
       p.measured = true;
       p.has_truth = true;
       p.truth = s.x_true;

@@ -14,8 +14,8 @@
 
 namespace nmpc {
 
-std::vector<int> PredictionHorizons(const Expectations& e) {
-  std::vector<int> h = StandardPredictionHorizons();
+std::vector<int> PredictionHorizons(const Expectations& e, bool standard) {
+  std::vector<int> h = standard ? StandardPredictionHorizons() : std::vector<int>{};
   for (const auto* limit : {&e.max_prediction_error_p_m, &e.max_prediction_error_theta_rad,
                             &e.rms_prediction_error_p_m, &e.rms_prediction_error_theta_rad}) {
     if (*limit) h.push_back((*limit)->horizon);
@@ -25,7 +25,7 @@ std::vector<int> PredictionHorizons(const Expectations& e) {
   return h;
 }
 
-RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc, bool rig_log) {
+RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc, const MetricsOptions& options) {
   RunMetrics m;
   const double dt = sc.controller.sample_s;
   m.duration_s = static_cast<double>(log.size()) * dt;
@@ -107,9 +107,10 @@ RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc
   m.cost_eval_max_us = evals.empty() ? 0.0 : *std::max_element(evals.begin(), evals.end());
   // The controller's own model: its parameter file, Delta and substeps.
   const EulerModel model(DeriveLumpedConstants(sc.parameters), dt, sc.controller.euler_substeps);
-  m.prediction = ComputePredictionError(PredictionSamplesOf(log, dt, rig_log), model,
-                                        sc.controller.delay_compensation_s, PredictionHorizons(sc.expect));
-  m.prediction_truth = !rig_log;
+  m.prediction = ComputePredictionError(PredictionSamplesOf(log, dt, options.rig_log), model,
+                                        sc.controller.delay_compensation_s,
+                                        PredictionHorizons(sc.expect, options.standard_prediction_horizons));
+  m.prediction_truth = !options.rig_log;
   return m;
 }
 

@@ -49,13 +49,22 @@ struct RunMetrics {
   bool prediction_truth = false;
 };
 
-// `rig_log`: the rows are nmpc-controller's (no plant truth, no arrival
-// times at the board: PredictionSamplesOf).
-RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc, bool rig_log = false);
+struct MetricsOptions {
+  // The rows are nmpc-controller's (no plant truth, no arrival times at
+  // the board: PredictionSamplesOf).
+  bool rig_log = false;
+  // The prediction error at the standard horizons as well as at those the
+  // expectations name (a run folder's report), or only at the latter (a
+  // sweep's run, whose results.csv reports no more; none named: nothing
+  // to compute).
+  bool standard_prediction_horizons = true;
+};
 
-// The horizons a run's prediction error is computed at: the standard ones
-// and every one an expectation names.
-std::vector<int> PredictionHorizons(const Expectations& e);
+RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc, const MetricsOptions& options = {});
+
+// The horizons a run's prediction error is computed at: every one an
+// expectation names, and the standard ones when `standard`.
+std::vector<int> PredictionHorizons(const Expectations& e, bool standard = true);
 
 // Evaluates the expectations; returns the summary document.
 nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass);

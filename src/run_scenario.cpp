@@ -170,7 +170,7 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
 RunOutcome WriteRunFolder(const Scenario& sc, const std::vector<LoopSample>& log, const nlohmann::json& extra,
                           const std::string& out_dir, const RunExtras& extras,
                           const std::function<void(const std::string& dir)>& write_more) {
-  const RunMetrics metrics = ComputeMetrics(log, sc, extras.rig_log);
+  const RunMetrics metrics = ComputeMetrics(log, sc, {.rig_log = extras.rig_log});
   RunOutcome outcome;
   outcome.summary = MakeSummary(sc, metrics, &outcome.pass);
   for (const auto& [key, value] : extra.items()) outcome.summary[key] = value;

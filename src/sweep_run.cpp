@@ -43,7 +43,9 @@ RunResult RunOne(const SweepRun& run, const Scenario& sc,
                  const std::vector<std::string>& expectation_columns, const fs::path& tmp) {
   NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
   const std::vector<LoopSample> log = RunScenarioLoop(sc, controller);
-  const RunMetrics metrics = ComputeMetrics(log, sc);
+  // results.csv has no prediction error but the expectations': the
+  // standard horizons would be work for nothing.
+  const RunMetrics metrics = ComputeMetrics(log, sc, {.standard_prediction_horizons = false});
   bool pass = false;
   const json summary = MakeSummary(sc, metrics, &pass);
   long iterations = 0, steps = 0;

@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""Figures of a run folder, from its log.csv, timing.csv and scenario.yaml.
+"""Figures of a run folder, from its log.csv, timing.csv, prediction.csv and
+scenario.yaml, and of a replay folder, from its replay.csv. Each figure is
+drawn when its file is there.
 
     plot_run.py RUN_DIR
 
@@ -9,7 +11,12 @@ timing.png   -- histogram of solve times coloured by SQP iteration count, and
                 of cost-function evaluation times (the paper's Fig. 7);
 deadline.png -- for a run over UDP (deadline.csv, here or in controller/):
                 histograms of the frame-to-command latency and of the frame
-                period's deviation from the sample period, misses marked.
+                period's deviation from the sample period, misses marked;
+prediction.png -- the controller's model against the measurement h samples
+                later (prediction.csv): the signed p and theta errors against
+                the start sample's time, and their RMS and max against h;
+replay.png   -- `testbench replay` (replay.csv): recorded and replayed
+                commands against time, and their difference.
 """
 import csv
 import math
@@ -127,6 +134,71 @@ def deadline(run_dir, rows, sample_s):
     plt.close(fig)
 
 
+def number(text):
+    return float(text) if text != "" else float("nan")
+
+
+def prediction(run_dir, rows):
+    horizons = [int(k[len("p_err_h"):]) for k in rows[0].keys() if k.startswith("p_err_h")] if rows else []
+    t = [float(r["t"]) for r in rows]
+    fig, ax = plt.subplots(3, 1, figsize=(9, 9))
+    stats = {"p": [], "theta": []}
+    for h in horizons:
+        for i, q in enumerate(("theta", "p")):
+            e = [number(r[f"{q}_err_h{h}"]) for r in rows]
+            ax[i].plot(t, e, lw=0.8, label=f"h = {h}")
+            v = [abs(x) for x in e if not math.isnan(x)]
+            stats[q].append((math.sqrt(sum(x * x for x in v) / len(v)) if v else float("nan"),
+                             max(v) if v else float("nan")))
+    ax[0].set_ylabel("theta error [rad]")
+    ax[1].set_ylabel("p error [m]")
+    ax[1].set_xlabel("t of the start sample [s]")
+    # Symmetric log: the errors span from encoder counts at one sample to
+    # a fall at sixty.
+    ax[0].set_yscale("symlog", linthresh=1e-3)
+    ax[1].set_yscale("symlog", linthresh=1e-4)
+    for a in ax[:2]:
+        a.axhline(0.0, color="tab:gray", lw=0.8)
+        if horizons:
+            a.legend(loc="upper right", fontsize=8)
+    ax2 = ax[2].twinx()
+    if horizons:
+        ax[2].plot(horizons, [s[0] for s in stats["theta"]], "o-", color="tab:green", label="theta RMS")
+        ax[2].plot(horizons, [s[1] for s in stats["theta"]], "s--", color="tab:green", label="theta max")
+        ax2.plot(horizons, [s[0] for s in stats["p"]], "o-", color="tab:blue", label="p RMS")
+        ax2.plot(horizons, [s[1] for s in stats["p"]], "s--", color="tab:blue", label="p max")
+        ax[2].legend(loc="upper left", fontsize=8)
+        ax2.legend(loc="lower right", fontsize=8)
+    ax[2].set_yscale("log")
+    ax2.set_yscale("log")
+    ax[2].set_xlabel("horizon h [samples]")
+    ax[2].set_ylabel("theta error [rad]")
+    ax2.set_ylabel("p error [m]")
+    fig.suptitle("prediction error: the controller's model under the applied inputs, minus the measurement")
+    fig.tight_layout()
+    fig.savefig(os.path.join(run_dir, "prediction.png"), dpi=110)
+    plt.close(fig)
+
+
+def replay(out_dir, rows):
+    t = [float(r["t"]) for r in rows]
+    rec = [number(r["u_recorded"]) for r in rows]
+    rep = [number(r["u_replayed"]) for r in rows]
+    diff = [b - a for a, b in zip(rec, rep)]
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    ax[0].step(t, rec, where="post", color="tab:purple", lw=1.6, label="recorded u")
+    ax[0].step(t, rep, where="post", color="tab:orange", lw=0.8, ls="--", label="replayed u")
+    ax[0].set_ylabel("u [PWM]")
+    ax[0].legend(loc="upper right", fontsize=8)
+    ax[1].step(t, diff, where="post", color="tab:red")
+    ax[1].set_ylabel("replayed - recorded [PWM]")
+    ax[1].set_xlabel("t [s]")
+    fig.suptitle("replay: the controller open loop on the recorded measurements")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, "replay.png"), dpi=110)
+    plt.close(fig)
+
+
 def sample_period(run_dir):
     try:
         with open(os.path.join(run_dir, "scenario.yaml")) as f:
@@ -146,9 +218,13 @@ def main():
         print(__doc__.strip())
         return 0 if len(sys.argv) == 2 else 2
     run_dir = sys.argv[1]
-    lim = scenario_limits(run_dir)
-    response(run_dir, read_csv(os.path.join(run_dir, "log.csv")), lim)
-    timing(run_dir, read_csv(os.path.join(run_dir, "timing.csv")))
+    if os.path.exists(os.path.join(run_dir, "log.csv")):
+        response(run_dir, read_csv(os.path.join(run_dir, "log.csv")), scenario_limits(run_dir))
+        timing(run_dir, read_csv(os.path.join(run_dir, "timing.csv")))
+    if os.path.exists(os.path.join(run_dir, "prediction.csv")):
+        prediction(run_dir, read_csv(os.path.join(run_dir, "prediction.csv")))
+    if os.path.exists(os.path.join(run_dir, "replay.csv")):
+        replay(run_dir, read_csv(os.path.join(run_dir, "replay.csv")))
     for where in ("deadline.csv", os.path.join("controller", "deadline.csv")):
         if os.path.exists(os.path.join(run_dir, where)):
             deadline(run_dir, read_csv(os.path.join(run_dir, where)), sample_period(run_dir))

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "src/closed_loop.hpp"
+#include "src/prediction_error.hpp"
 #include "src/scenario.hpp"
 
 namespace nmpc {
@@ -42,9 +43,28 @@ struct RunMetrics {
   double solve_p50_ms = 0.0, solve_p90_ms = 0.0, solve_p99_ms = 0.0, solve_max_ms = 0.0;
   double cost_eval_p50_us = 0.0, cost_eval_max_us = 0.0;
   std::vector<int> sqp_iteration_counts;  // index i: samples that used i iterations
+  // The controller's model against what followed, at the standard horizons
+  // and those the expectations name; truth only in a simulated run.
+  PredictionReport prediction;
+  bool prediction_truth = false;
 };
 
-RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc);
+struct MetricsOptions {
+  // The rows are nmpc-controller's (no plant truth, no arrival times at
+  // the board: PredictionSamplesOf).
+  bool rig_log = false;
+  // The prediction error at the standard horizons as well as at those the
+  // expectations name (a run folder's report), or only at the latter (a
+  // sweep's run, whose results.csv reports no more; none named: nothing
+  // to compute).
+  bool standard_prediction_horizons = true;
+};
+
+RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc, const MetricsOptions& options = {});
+
+// The horizons a run's prediction error is computed at: every one an
+// expectation names, and the standard ones when `standard`.
+std::vector<int> PredictionHorizons(const Expectations& e, bool standard = true);
 
 // Evaluates the expectations; returns the summary document.
 nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass);

@@ -4,6 +4,7 @@
 //   testbench keys   (the scenario keys, as scenarios/README.md lists them)
 //   testbench sweep SWEEP.yaml [--out DIR] [--jobs N] [--shard K/N] [--no-figures]
 //   testbench sweep-merge DIR... --out DIR [--no-figures]
+//   testbench replay RUN_DIR [--out DIR] [--set key.path=value ...] [--tolerance X] [--no-figures]
 // Exit status: src/exit_status.hpp.
 
 #include <unistd.h>
@@ -21,6 +22,7 @@
 #include "src/exit_status.hpp"
 #include "src/run_scenario.hpp"
 #include "src/scenario.hpp"
+#include "src/replay_main.hpp"
 #include "src/sweep_main.hpp"
 
 namespace {
@@ -90,7 +92,10 @@ int Run(const RunArgs& a, const VideoArgs& v) {
                  e["limit"].get<std::string>(), ok);
       continue;
     }
-    fmt::print("  {:<24} {:>12.6g} {} {:<10.6g} {}\n", e["name"].get<std::string>(),
+    const std::string name = e.contains("horizon")  // a prediction error's, at its horizon
+                                 ? fmt::format("{} h={}", e["name"].get<std::string>(), e["horizon"].get<int>())
+                                 : e["name"].get<std::string>();
+    fmt::print("  {:<24} {:>12.6g} {} {:<10.6g} {}\n", name,
                e["value"].get<double>(), e["kind"] == "at_least" ? ">=" : "<=",
                e["limit"].get<double>(), ok);
   }
@@ -123,7 +128,7 @@ int main(int argc, char** argv) {
   run->add_option("--out", args.out, "Run folder to write (default runs/<scenario name>)");
   run->add_option("--set", args.sets, "Override one scenario key, e.g. --set controller.horizon=80")
       ->type_name("KEY.PATH=VALUE");
-  run->add_flag("--no-figures", args.no_figures, "Skip response.png and timing.png");
+  run->add_flag("--no-figures", args.no_figures, "Skip response.png, timing.png and prediction.png");
   run->add_flag("--video", args.video, "Also render video.mp4 into the run folder");
   VideoArgs video;
   std::string render_dir, render_out;
@@ -133,6 +138,7 @@ int main(int argc, char** argv) {
   render->add_option("--out", render_out, "Video file to write (default RUN_DIR/video.mp4)");
   CLI::App* keys = app.add_subcommand("keys", "Print every scenario key as markdown (scenarios/README.md)");
   nmpc::SweepCommands sweep_commands(app);
+  nmpc::ReplayCommand replay_command(app);
   for (CLI::App* sub : {run, render}) {
     sub->add_option("--width", video.width, "Video width in pixels (even)")->check(CLI::Range(64, 7680));
     sub->add_option("--height", video.height, "Video height in pixels (even)")->check(CLI::Range(64, 4320));
@@ -148,6 +154,7 @@ int main(int argc, char** argv) {
     if (*run) return Run(args, video);
     if (*render) return Render(render_dir, render_out, video);
     if (sweep_commands.parsed()) return sweep_commands.Run();
+    if (replay_command.parsed()) return replay_command.Run();
     if (*keys) {
       fmt::print("{}", nmpc::ScenarioKeyReference());
       return nmpc::kExitPass;

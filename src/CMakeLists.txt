@@ -21,6 +21,7 @@ target_link_libraries(board_state PUBLIC wire PRIVATE contract nmpc_warnings)
 add_library(testbench_core
   scenario.cpp
   scenario_events.cpp
+  excitation.cpp
   sim_link.cpp
   loop_records.cpp
   plausibility.cpp

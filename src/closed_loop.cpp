@@ -20,6 +20,7 @@ std::vector<LoopSample> RunClosedLoop(Plant& plant, EncoderPair& encoders,
   lo.rearm_after_frames = options.rearm_after_frames;
   lo.events = options.events;
   lo.plausibility = options.plausibility;
+  lo.excitation = options.excitation;
   ControllerLoop loop(controller, board, lo);
   loop.Connect();
   loop.Arm();

@@ -41,6 +41,7 @@ struct LoopOptions {
   double sensor_noise_p_counts = 0.0;  // initial noise, standard deviation in counts
   double sensor_noise_theta_counts = 0.0;
   PlausibilityLimits plausibility;  // the controller's check on its input
+  ExcitationConfig excitation;      // an experiment's open-loop input (signal none: the NMPC)
 };
 
 using ProgressFn = std::function<void(double fraction)>;

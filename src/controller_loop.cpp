@@ -230,16 +230,28 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
     tripped_run_ = 0;
   }
 
-  rec.control = controller_.Step(rec.p_measured, rec.theta_measured, rec.dt_s);
-  const Trajectory& pred = controller_.predicted();
-  rec.predicted_p.resize(static_cast<size_t>(pred.cols()));
-  rec.predicted_theta.resize(static_cast<size_t>(pred.cols()));
-  for (Eigen::Index i = 0; i < pred.cols(); ++i) {
-    rec.predicted_p[static_cast<size_t>(i)] = pred(kP, i);
-    rec.predicted_theta[static_cast<size_t>(i)] = pred(kTheta, i);
+  rec.open_loop = IsOpenLoop(options_.excitation);
+  if (rec.open_loop) {
+    // The experiment's input; a non-finite p (measurement_nan) gets no pull.
+    rec.control = ControlRecord{};
+    rec.control.u = ExcitationCommand(options_.excitation, t_run,
+                                      std::isfinite(rec.p_measured) ? rec.p_measured : 0.0);
+    rec.control.estimate << rec.p_measured, rec.theta_measured, 0.0, 0.0;
+    rec.predicted_p.clear();  // keeps its capacity: no allocation
+    rec.predicted_theta.clear();
+    rec.cost_eval_time_s = 0.0;
+  } else {
+    rec.control = controller_.Step(rec.p_measured, rec.theta_measured, rec.dt_s);
+    const Trajectory& pred = controller_.predicted();
+    rec.predicted_p.resize(static_cast<size_t>(pred.cols()));
+    rec.predicted_theta.resize(static_cast<size_t>(pred.cols()));
+    for (Eigen::Index i = 0; i < pred.cols(); ++i) {
+      rec.predicted_p[static_cast<size_t>(i)] = pred(kP, i);
+      rec.predicted_theta[static_cast<size_t>(i)] = pred(kTheta, i);
+    }
+    const int evals = controller_.sqp().cost_evals();
+    rec.cost_eval_time_s = evals > 0 ? controller_.sqp().cost_eval_time_s() / evals : 0.0;
   }
-  const int evals = controller_.sqp().cost_evals();
-  rec.cost_eval_time_s = evals > 0 ? controller_.sqp().cost_eval_time_s() / evals : 0.0;
 
   rec.command_sent = !tripped || rec.rearmed;
   rec.pwm = 0;

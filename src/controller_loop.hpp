@@ -19,6 +19,11 @@
 // loop still estimates and steps (so that the estimate stays current) but
 // sends no COMMAND.
 //
+// An identification experiment (options.excitation, src/excitation.hpp)
+// sends its open-loop input in place of the NMPC's command and steps no
+// controller; everything else (the re-arm policy, the plausibility check,
+// the records) is the same.
+//
 // Every frame's decoded measurement goes through the plausibility check
 // (src/plausibility.hpp) first: when it fails, the loop sends a COMMAND of 0
 // answering that frame, then DISARM, and from then on sends nothing and
@@ -35,6 +40,7 @@
 #include "controller/nmpc_controller.hpp"
 #include "plant/encoder.hpp"
 #include "src/device_link.hpp"
+#include "src/excitation.hpp"
 #include "src/loop_records.hpp"
 #include "src/plausibility.hpp"
 #include "src/scenario.hpp"
@@ -81,6 +87,10 @@ struct ControllerLoopOptions {
   // whose board time (from the first frame) is at or after their t_s.
   std::vector<ScenarioEvent> events;
   PlausibilityLimits plausibility;
+  // An identification experiment: the loop sends this input (run time from
+  // the first frame) in place of the NMPC's command, and does not step the
+  // controller (src/excitation.hpp).
+  ExcitationConfig excitation;
 };
 
 // Why and when the loop stopped the motor.

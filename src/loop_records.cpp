@@ -56,6 +56,7 @@ std::vector<LoopSample> MergeRecords(const std::vector<TruthRecord>& truth,
       s.measurement_finite = std::isfinite(f->p_measured) && std::isfinite(f->theta_measured);
       s.stop = f->stop;
       s.stopped = f->stopped;
+      s.open_loop = f->open_loop;
     }
     rows.push_back(std::move(s));
   }

@@ -62,6 +62,7 @@ struct FrameRecord {
   // (no command, no control step: `control` is zeroed).
   PlausibilityVerdict stop;
   bool stopped = false;
+  bool open_loop = false;  // the command is an experiment's input (src/excitation.hpp), no step ran
 };
 
 // One row of log.csv: the truth of tick k and, when the controller handled
@@ -85,6 +86,7 @@ struct LoopSample {
   bool measurement_finite = true;  // the controller's decoded p and theta (after measurement_nan)
   PlausibilityVerdict stop;      // as FrameRecord's
   bool stopped = false;
+  bool open_loop = false;        // as FrameRecord's
   double set_point_m = 0.0;
   double cost_eval_time_s = 0.0;  // mean time of one cost evaluation in this step
   // The plan's predicted p and theta over the horizon, x_0..x_N (empty when

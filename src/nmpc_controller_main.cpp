@@ -157,6 +157,7 @@ int RunController(const Args& a) {
   lo.start_when_armed = !a.no_arm;
   lo.events = sc.events;
   lo.plausibility = sc.plausibility;
+  lo.excitation = sc.excitation;
 
   InstallStopHandlers();
   nmpc::UdpDeviceLink link(board, {0, 0}, &g_stop);
@@ -342,7 +343,8 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("--config", a.config,
                  "Scenario-format file: its controller, timing, link.rearm_after_frames, plausibility, initial_state "
-                 "(the pose at count 0), set_point and measurement_nan events are used");
+                 "(the pose at count 0), excitation (an identification experiment's open-loop input), set_point and "
+                 "measurement_nan events are used");
   app.add_option("--duration", a.duration_s, "Seconds of board time from the first armed frame (default: until a signal)")
       ->check(CLI::PositiveNumber);
   app.add_option("--out", a.out, "Run folder to write (default runs/rig-DATE-TIME)");

@@ -216,7 +216,7 @@ void WriteLogCsv(const std::string& path, const std::vector<LoopSample>& log) {
             c.u, s.u_applied, s.set_point_m, s.compute_delay_s, s.loop_delay_s,
             s.frame_lost ? 1 : 0, s.command_lost ? 1 : 0, s.watchdog ? 1 : 0,
             c.sqp_iterations, c.qp_iterations,
-            s.stopped ? "stopped" : s.controlled ? ToString(c.status) : "no_frame",
+            s.stopped ? "stopped" : !s.controlled ? "no_frame" : s.open_loop ? "open_loop" : ToString(c.status),
             ToString(c.fallback), c.cost, c.max_violation);
   }
   f.Close();

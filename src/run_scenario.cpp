@@ -150,6 +150,7 @@ std::vector<LoopSample> RunScenarioLoop(const Scenario& sc, NmpcController& cont
   options.sensor_noise_p_counts = sc.sensor_noise ? sc.p_noise_counts : 0.0;
   options.sensor_noise_theta_counts = sc.sensor_noise ? sc.theta_noise_counts : 0.0;
   options.plausibility = sc.plausibility;
+  options.excitation = sc.excitation;
   return RunClosedLoop(*plant, encoders, controller, options, progress);
 }
 

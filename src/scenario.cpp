@@ -172,6 +172,14 @@ const std::vector<Named<StopReason>>& StopReasons() {
   return names;
 }
 
+const std::vector<Named<ExcitationSignal>>& ExcitationSignals() {
+  static const std::vector<Named<ExcitationSignal>> names = {
+      {ExcitationSignal::kNone, "none", "the NMPC controls"},
+      {ExcitationSignal::kChirp, "chirp", "a sine from f_start_hz rising linearly to f_end_hz over sweep_s"},
+      {ExcitationSignal::kPrbs, "prbs", "±amplitude by a 9-bit maximum-length sequence, a bit every bit_s, 511 bits"}};
+  return names;
+}
+
 using Kind = ScenarioEvent::Kind;
 
 struct EventKind {
@@ -478,6 +486,26 @@ const Fields<Scenario>& LinkFields() {
   return f;
 }
 
+const Fields<ExcitationConfig>& ExcitationFields() {
+  using X = ExcitationConfig;
+  static const Fields<X> f = [] {
+    Fields<X> v;
+    v.push_back(ChoiceField<X>("signal", &X::signal, ExcitationSignals(), "what the motor gets"));
+    v.push_back(NumberField<X>("amplitude", &X::amplitude, Range{0.0, 1.0, true, false}, "PWM",
+                               "the signal's peak; the command is clamped to controller.u_max"));
+    v.push_back(NumberField<X>("start_s", &X::start_s, Closed(0.0, 3600.0), "s", "0 before"));
+    v.push_back(NumberField<X>("f_start_hz", &X::f_start_hz, Range{0.0, 100.0, true, false}, "Hz", "chirp"));
+    v.push_back(NumberField<X>("f_end_hz", &X::f_end_hz, Range{0.0, 100.0, true, false}, "Hz", "chirp"));
+    v.push_back(NumberField<X>("sweep_s", &X::sweep_s, Range{0.0, 3600.0, true, false}, "s",
+                               "chirp: the sweep's length; 0 after it"));
+    v.push_back(NumberField<X>("bit_s", &X::bit_s, Range{0.0, 10.0, true, false}, "s", "prbs: each bit held this long"));
+    v.push_back(NumberField<X>("position_gain_per_m", &X::position_gain_per_m, Closed(0.0, 10.0), "PWM/m",
+                               "subtracted per metre of measured p: keeps the cart within the rail"));
+    return v;
+  }();
+  return f;
+}
+
 // A bound of the plausibility check: its default comes from the
 // controller's parameter file (set before the section is read).
 Field<Scenario> LimitField(const char* key, double PlausibilityLimits::*at, Range range, const char* unit,
@@ -767,6 +795,7 @@ Scenario LoadScenarioFrom(YAML::Node root, const std::string& path, const std::v
   if (std::abs(sc.initial_state[kP]) >= sc.plant_parameters.rail.end_stop_m) {
     throw InputError(top.LocationOfKey("initial_state"), "initial cart position is at or beyond the end stops");
   }
+  ReadSection(top, "excitation", ExcitationFields(), sc.excitation, sc);
   if (top.Has("events")) {
     const YAML::Node list = top.Raw("events");
     if (!list.IsSequence()) throw InputError(top.LocationOfKey("events"), "'events' must be a list");
@@ -835,6 +864,7 @@ std::string ResolvedScenarioYaml(const Scenario& sc) {
   EmitSection(y, "plausibility", PlausibilityFields(), sc);
   EmitSection(y, "sensors", SensorFields(), sc);
   EmitSection(y, "initial_state", InitialStateFields(), sc);
+  if (sc.excitation.signal != ExcitationSignal::kNone) EmitSection(y, "excitation", ExcitationFields(), sc.excitation);
   y << YAML::Key << "events" << YAML::Value << YAML::BeginSeq;
   for (const ScenarioEvent& e : sc.events) {
     y << YAML::BeginMap;
@@ -880,6 +910,12 @@ std::string ScenarioKeyReference() {
   s += FieldTable(SensorFields());
   section("`initial_state`", "");
   s += FieldTable(InitialStateFields());
+  section("`excitation`",
+          "An identification experiment (docs/identify.md, scenarios/excitation.yaml): with a `signal` other than "
+          "`none` the controller's loop sends the signal minus position_gain_per_m × the measured p in place of "
+          "the NMPC's command (the NMPC does not run; the log's status reads `open_loop`), through the same link, "
+          "watchdog and plausibility check. Left out of the resolved scenario.yaml when `none`.");
+  s += FieldTable(ExcitationFields());
   section("`events`", "A list; each entry has:");
   s += FieldTable(EventCommonFields());
   for (const EventKind& k : EventKinds()) {

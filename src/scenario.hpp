@@ -14,6 +14,7 @@
 #include "plant/cartpole_ode.hpp"
 #include "plant/input_error.hpp"
 #include "plant/physical_parameters.hpp"
+#include "src/excitation.hpp"
 #include "src/plausibility.hpp"
 #include "src/sim_link.hpp"
 
@@ -128,6 +129,9 @@ struct Scenario {
   double theta_noise_counts = 0.0;
 
   State initial_state = State::Zero();
+  // An identification experiment's open-loop input in place of the NMPC's
+  // command (src/excitation.hpp); signal none: the NMPC controls.
+  ExcitationConfig excitation;
   std::vector<ScenarioEvent> events;
   Expectations expect;
 };

@@ -127,6 +127,9 @@ RunRecording LoadRunRecording(const std::string& dir) {
   const size_t ct = Column(log, "t", log_path), cp = Column(log, "p", log_path),
                cth = Column(log, "theta", log_path), cu = Column(log, "u_applied", log_path),
                cit = Column(log, "sqp_iterations", log_path);
+  const bool measured = log.columns.count("p_meas") != 0 && log.columns.count("theta_meas") != 0;
+  const size_t cpm = measured ? Column(log, "p_meas", log_path) : cp;
+  const size_t cthm = measured ? Column(log, "theta_meas", log_path) : cth;
   for (size_t i = 0; i < log.rows.size(); ++i) {
     const auto& row = log.rows[i];
     RecordedSample s;
@@ -134,6 +137,8 @@ RunRecording LoadRunRecording(const std::string& dir) {
     s.p = ParseFinite(row[cp], log_path, log.lines[i]);
     s.theta = ParseFinite(row[cth], log_path, log.lines[i]);
     s.u = ParseFinite(row[cu], log_path, log.lines[i]);
+    s.p_measured = ParseNumber(row[cpm], log_path, log.lines[i]);
+    s.theta_measured = ParseNumber(row[cthm], log_path, log.lines[i]);
     s.sqp_iterations = ParseCount(row[cit], log_path, log.lines[i]);
     if (!r.samples.empty() && !(s.t > r.samples.back().t)) {
       throw RenderError(fmt::format("{}:{}: time does not increase", log_path, log.lines[i]));

@@ -12,6 +12,9 @@ namespace nmpc {
 struct RecordedSample {
   double t = 0.0;
   double p = 0.0, theta = 0.0;  // true (simulation) or measured (rig) state
+  // What the encoders read (log.csv's p_meas, theta_meas; p and theta when
+  // the log has no such columns). Not necessarily finite.
+  double p_measured = 0.0, theta_measured = 0.0;
   double u = 0.0;               // PWM on the motor
   double solve_ms = 0.0;
   int sqp_iterations = 0;

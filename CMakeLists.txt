@@ -39,6 +39,8 @@ pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
 find_package(Freetype REQUIRED)
+# testbench identify's least squares and covariance (docs/identify.md).
+find_package(Ceres REQUIRED)
 
 # SUNDIALS: Debian's exported targets reference every optional component, so
 # link the four libraries we use directly.

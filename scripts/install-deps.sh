@@ -11,6 +11,8 @@ packages=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   coinor-libipopt-dev
+  # testbench identify (docs/identify.md)
+  libceres-dev
   python3 python3-matplotlib python3-numpy
   libosmesa6-dev libavcodec-dev libavformat-dev libavutil-dev libswscale-dev
   libfreetype-dev fonts-dejavu-core

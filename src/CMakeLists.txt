@@ -52,8 +52,20 @@ target_link_libraries(testbench_core
 add_library(testbench_cli exit_status.cpp)
 target_link_libraries(testbench_cli PUBLIC testbench_core render PRIVATE nmpc_warnings)
 
-add_executable(testbench testbench_main.cpp sweep_main.cpp)
-target_link_libraries(testbench PRIVATE testbench_cli CLI11::CLI11 nmpc_warnings)
+# Parameter identification from run folders (docs/identify.md): Ceres.
+add_library(identify
+  parameter_keys.cpp
+  parameter_file_edit.cpp
+  identify.cpp
+  identify_report.cpp)
+target_include_directories(identify PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(identify PRIVATE NMPC_VERSION="${PROJECT_VERSION}")
+target_link_libraries(identify
+  PUBLIC testbench_core render Ceres::ceres nlohmann_json::nlohmann_json
+  PRIVATE fmt::fmt nmpc_warnings)
+
+add_executable(testbench testbench_main.cpp sweep_main.cpp identify_main.cpp)
+target_link_libraries(testbench PRIVATE testbench_cli identify CLI11::CLI11 nmpc_warnings)
 
 
 # The rig path's programs (docs/protocol.md): the controller over UDP and the

@@ -70,6 +70,12 @@ nmpc_add_test(sweep_cli_test SOURCES src/sweep_cli_test.cpp LIBS testbench_core 
 target_compile_definitions(sweep_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(sweep_cli_test testbench)
 nmpc_add_test(excitation_test SOURCES src/excitation_test.cpp LIBS testbench_core LABELS unit)
+nmpc_add_test(parameter_file_edit_test SOURCES src/parameter_file_edit_test.cpp LIBS identify LABELS unit)
+# Fits from excitation runs on the CVODE and Bullet plants (about 20 s).
+nmpc_add_test(identify_test SOURCES src/identify_test.cpp LIBS identify LABELS identify)
+nmpc_add_test(identify_cli_test SOURCES src/identify_cli_test.cpp LIBS plant_model nlohmann_json::nlohmann_json LABELS cli)
+target_compile_definitions(identify_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
+add_dependencies(identify_cli_test testbench)
 # scripts/slurm/sweep.sbatch on a single-node Slurm the test starts (root).
 add_test(NAME slurm.sweep
          COMMAND ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_sweep_test.sh $<TARGET_FILE:testbench> ${PROJECT_SOURCE_DIR})

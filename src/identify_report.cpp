@@ -1,0 +1,121 @@
+#include "src/identify_report.hpp"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "src/build_commit.hpp"
+
+namespace nmpc {
+namespace {
+
+nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json ErrorJson(const PredictionError& e) {
+  return {{"rms_p_m", e.rms_p_m}, {"rms_theta_rad", e.rms_theta_rad}};
+}
+
+}  // namespace
+
+std::string IdentifyJsonPath(const std::string& output_file) {
+  for (const char* ext : {".yaml", ".yml"}) {
+    const std::string e = ext;
+    if (output_file.size() > e.size() && output_file.compare(output_file.size() - e.size(), e.size(), e) == 0) {
+      return output_file.substr(0, output_file.size() - e.size()) + ".json";
+    }
+  }
+  return output_file + ".json";
+}
+
+std::string IdentifyTable(const IdentifyResult& r) {
+  std::string s = fmt::format("  {:<38} {:>12} {:>12} {:>11} {:>8} {:>8}  {}\n", "parameter", "nominal", "estimate",
+                              "std", "std %", "change %", "");
+  for (const ParameterEstimate& e : r.parameters) {
+    const bool has_std = std::isfinite(e.std_dev);
+    const std::string sd = has_std ? fmt::format("{:.4g}", e.std_dev) : std::string("-");
+    const std::string rel = has_std && e.estimate != 0.0 ? fmt::format("{:.2f}", 100.0 * e.std_dev / std::abs(e.estimate))
+                                                         : std::string("-");
+    const std::string change =
+        e.nominal != 0.0 ? fmt::format("{:+.2f}", 100.0 * (e.estimate / e.nominal - 1.0)) : std::string("-");
+    s += fmt::format("  {:<38} {:>12.6g} {:>12.6g} {:>11} {:>8} {:>8}  {}\n", e.key, e.nominal, e.estimate, sd, rel,
+                     change, e.determination == Determination::kDetermined ? "" : ToString(e.determination));
+  }
+  const size_t k = r.parameters.size();
+  if (k > 1) {
+    s += "  correlation:\n";
+    for (size_t i = 0; i < k; ++i) {
+      s += fmt::format("    {:<38}", r.parameters[i].key);
+      for (size_t j = 0; j < k; ++j) {
+        const double c = r.correlation(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+        s += std::isfinite(c) ? fmt::format(" {:+6.3f}", c) : std::string("      -");
+      }
+      s += "\n";
+    }
+  }
+  if (!r.covariance_note.empty()) s += "  note: " + r.covariance_note + "\n";
+  s += fmt::format("  prediction error (RMS over {} segments, {} samples): p {:.4g} -> {:.4g} mm, theta {:.4g} -> {:.4g} mrad\n",
+                   r.segments, r.samples, 1e3 * r.before.rms_p_m, 1e3 * r.after.rms_p_m, 1e3 * r.before.rms_theta_rad,
+                   1e3 * r.after.rms_theta_rad);
+  return s;
+}
+
+nlohmann::json IdentifyJson(const IdentifyResult& r, const IdentifyInputs& in) {
+  nlohmann::json j;
+  j["version"] = NMPC_VERSION;
+  j["commit"] = BuildCommit();
+  j["runs"] = in.runs;
+  j["parameters_file"] = in.parameters_file;
+  j["output"] = in.output_file;
+  j["model"] = {{"equations", "eq. (17), lumped constants from the parameter file (docs/model.md)"},
+                {"integrator", "RK4"},
+                {"substeps_per_sample", in.options.substeps},
+                {"segment_s", in.options.segment_s}};
+  j["segments"] = r.segments;
+  j["samples"] = r.samples;
+  j["residuals"] = r.residuals;
+  j["weights"] = {{"sigma_p_m", r.sigma_p_m}, {"sigma_theta_rad", r.sigma_theta_rad}};
+  j["residual_variance_factor"] = r.residual_variance_factor;
+  j["solver"] = {{"iterations", r.iterations}, {"converged", r.converged}, {"termination", r.termination}};
+  nlohmann::json params = nlohmann::json::array();
+  nlohmann::json keys = nlohmann::json::array();
+  for (const ParameterEstimate& e : r.parameters) {
+    keys.push_back(e.key);
+    params.push_back({{"key", e.key},
+                      {"nominal", e.nominal},
+                      {"estimate", e.estimate},
+                      {"std", NumberOrNull(e.std_dev)},
+                      {"relative_std", NumberOrNull(e.estimate != 0.0 ? e.std_dev / std::abs(e.estimate) : NAN)},
+                      {"determination", ToString(e.determination)}});
+  }
+  j["parameters"] = params;
+  nlohmann::json matrix = nlohmann::json::array();
+  for (Eigen::Index a = 0; a < r.correlation.rows(); ++a) {
+    nlohmann::json row = nlohmann::json::array();
+    for (Eigen::Index b = 0; b < r.correlation.cols(); ++b) row.push_back(NumberOrNull(r.correlation(a, b)));
+    matrix.push_back(row);
+  }
+  j["correlation"] = {{"keys", keys}, {"matrix", matrix}};
+  j["prediction_error"] = {{"before", ErrorJson(r.before)}, {"after", ErrorJson(r.after)}};
+  j["covariance_note"] = r.covariance_note;
+  return j;
+}
+
+std::vector<std::string> IdentifyHeader(const IdentifyResult& r, const IdentifyInputs& in) {
+  std::vector<std::string> h;
+  std::string runs;
+  for (const std::string& d : in.runs) runs += " " + d;
+  h.push_back(fmt::format("Identified by testbench identify from{}", runs));
+  h.push_back(fmt::format("(nominal set {}; report {}).", in.parameters_file, IdentifyJsonPath(in.output_file)));
+  for (const ParameterEstimate& e : r.parameters) {
+    h.push_back(std::isfinite(e.std_dev)
+                    ? fmt::format("  {}: {:.6g} +- {:.3g} (nominal {:.6g})", e.key, e.estimate, e.std_dev, e.nominal)
+                    : fmt::format("  {}: not determined by the data, kept at {:.6g}", e.key, e.estimate));
+  }
+  h.push_back(fmt::format("Prediction error, RMS: p {:.4g} -> {:.4g} mm, theta {:.4g} -> {:.4g} mrad.",
+                          1e3 * r.before.rms_p_m, 1e3 * r.after.rms_p_m, 1e3 * r.before.rms_theta_rad,
+                          1e3 * r.after.rms_theta_rad));
+  h.push_back("");
+  return h;
+}
+
+}  // namespace nmpc

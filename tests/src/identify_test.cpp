@@ -1,0 +1,173 @@
+// testbench identify's fit (src/identify.cpp) against independent truths:
+// its integrator against the CVODE reference plant, the parameters of
+// plants whose values differ from the nominal file by known factors (the
+// exact model on the CVODE plant; the Bullet plant, with its belt, Coulomb
+// friction and motor inductance that eq. (17) leaves out), through the run
+// folders the testbench writes and the reader the command uses.
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <random>
+
+#include <fmt/format.h>
+
+#include "plant/lumped_constants.hpp"
+#include "plant/reference_plant.hpp"
+#include "render/run_recording.hpp"
+#include "src/identify.hpp"
+#include "src/run_scenario.hpp"
+#include "src/scenario.hpp"
+
+namespace nmpc {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The Bullet fit's stated accuracy: each estimate within this fraction of
+// the plant's value (docs/identify.md has the figures).
+constexpr double kBulletTolerance = 0.01;
+
+// The excitation scenario with the plant's parameters scaled, run into a
+// run folder; its segments as the command cuts them.
+std::vector<RecordedSegment> ExcitationRun(const std::string& model, const std::map<std::string, double>& plant,
+                                           int seed, const fs::path& dir) {
+  std::vector<SetOverride> sets{{"plant.model", model}, {"seed", std::to_string(seed)}};
+  for (const auto& [key, v] : plant) sets.push_back({"plant.overrides." + key, fmt::format("{}", v)});
+  const Scenario sc = LoadScenario("scenarios/excitation.yaml", sets);
+  RunExtras extras;
+  extras.figures = false;
+  const RunOutcome r = RunScenario(sc, dir.string(), {}, extras);
+  EXPECT_TRUE(r.pass) << dir;  // within the rail and u_max
+  return CutSegments(LoadRunRecording(dir.string()), 2.0);
+}
+
+fs::path TempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / fmt::format("identify_test_{}_{}", name, ::getpid());
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// The perturbation of issue 17: pendulum mass +20 % (rod and tip), cart
+// friction x1.5, motor torque constant -10 %.
+std::map<std::string, double> Perturbed() {
+  return {{"pendulum.rod_mass_kg", 0.12 * 1.2},
+          {"pendulum.tip_mass_kg", 0.03 * 1.2},
+          {"cart.viscous_friction_Ns_per_m", 0.6 * 1.5},
+          {"motor.torque_constant_Nm_per_A", 0.06 * 0.9}};
+}
+
+TEST(IdentifySimulation, MatchesTheCvodePlant) {
+  const PhysicalParameters p = LoadPhysicalParameters("scenarios/params/rig.yaml");
+  const LumpedConstants c = DeriveLumpedConstants(p);
+  RecordedSegment seg;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  for (int j = 0; j < 80; ++j) {
+    seg.dt.push_back(0.025);
+    seg.u.push_back(u(rng));
+    seg.p.push_back(0.0);
+    seg.theta.push_back(0.0);
+  }
+  State x0;
+  x0 << 0.1, 2.5, -0.3, 1.5;
+  ReferencePlant plant(c);
+  plant.Reset(x0);
+  std::vector<double> ps, ths;
+  SimulateSegment(c, seg, x0, 4, &ps, &ths);
+  for (size_t j = 0; j < seg.size(); ++j) {
+    EXPECT_NEAR(ps[j], plant.state()[kP], 2e-6) << j;
+    EXPECT_NEAR(ths[j], plant.state()[kTheta], 2e-5) << j;
+    plant.Advance(seg.dt[j], seg.u[j]);
+  }
+}
+
+TEST(Identify, RecoversTheExactModelsParametersFromTheCvodePlant) {
+  const PhysicalParameters nominal = LoadPhysicalParameters("scenarios/params/rig.yaml");
+  const std::map<std::string, double> truth = Perturbed();
+  const fs::path dir = TempDir("cvode");
+  const std::vector<RecordedSegment> segments = ExcitationRun("reference", truth, 1, dir / "run");
+  IdentifyOptions o;
+  for (const auto& [key, v] : truth) o.free_keys.push_back(key);
+  const IdentifyResult r = Identify(segments, nominal, o);
+  // The model is the plant's; what differs is the encoders' quantisation
+  // in the data (about white), which the standard deviations describe.
+  for (const ParameterEstimate& e : r.parameters) {
+    const double want = truth.at(e.key);
+    EXPECT_EQ(e.determination, Determination::kDetermined) << e.key;
+    EXPECT_LE(std::abs(e.estimate - want), 3.0 * e.std_dev) << e.key << " " << e.estimate << " +- " << e.std_dev;
+    EXPECT_LE(std::abs(e.estimate / want - 1.0), 1e-3) << e.key << " " << e.estimate;
+  }
+  // A count of either encoder is 4.6e-5 m and 1.5e-3 rad.
+  EXPECT_LT(r.after.rms_p_m, 4.6e-5);
+  EXPECT_LT(r.after.rms_theta_rad, 1.5e-3);
+  EXPECT_GT(r.before.rms_p_m, 10 * r.after.rms_p_m);
+  fs::remove_all(dir);
+}
+
+const char* const kNoInfluence = "drive.belt_stiffness_N_per_m";  // not in eq. (17)
+
+IdentifyOptions FreeOptions() {
+  IdentifyOptions o;
+  for (const auto& [key, v] : Perturbed()) o.free_keys.push_back(key);
+  o.free_keys.push_back(kNoInfluence);
+  return o;
+}
+
+// The Bullet plant with its belt, motor inductance and 5 kHz physics, the
+// encoders' quantisation in the data; without Coulomb friction, which eq.
+// (17) has no term for (the next test has it).
+TEST(Identify, RecoversPerturbedParametersFromABulletRun) {
+  const PhysicalParameters nominal = LoadPhysicalParameters("scenarios/params/rig.yaml");
+  std::map<std::string, double> plant = Perturbed();
+  plant["cart.coulomb_friction_N"] = 0.0;
+  plant["pendulum.coulomb_friction_Nm"] = 0.0;
+  const fs::path dir = TempDir("bullet");
+  const std::vector<RecordedSegment> segments = ExcitationRun("bullet", plant, 1, dir / "run");
+  const IdentifyResult r = Identify(segments, nominal, FreeOptions());
+  const std::map<std::string, double> truth = Perturbed();
+  for (const ParameterEstimate& e : r.parameters) {
+    if (e.key == kNoInfluence) {
+      EXPECT_EQ(e.determination, Determination::kNotDetermined);
+      EXPECT_TRUE(std::isnan(e.std_dev));
+      EXPECT_EQ(e.estimate, e.nominal);
+      continue;
+    }
+    // Within the stated fraction. Not within 3 standard deviations: those
+    // describe the encoders' quantisation, and the Bullet plant's own
+    // error (its first-order physics step, the belt's stretch seen by the
+    // cart encoder on the motor shaft) is larger (docs/identify.md).
+    const double want = truth.at(e.key);
+    EXPECT_EQ(e.determination, Determination::kDetermined) << e.key;
+    EXPECT_LE(std::abs(e.estimate / want - 1.0), kBulletTolerance) << e.key << " " << e.estimate;
+  }
+  EXPECT_NE(r.covariance_note.find(kNoInfluence), std::string::npos) << r.covariance_note;
+  EXPECT_LT(r.after.rms_p_m, 0.1 * r.before.rms_p_m);
+  EXPECT_LT(r.after.rms_theta_rad, 0.1 * r.before.rms_theta_rad);
+  fs::remove_all(dir);
+}
+
+// With the rig's Coulomb friction (0.2 N on the cart) the model cannot
+// match the plant: the viscous friction absorbs it (docs/identify.md has the
+// figures), and the prediction error still falls.
+TEST(Identify, WithCoulombFrictionThePredictionErrorStillFalls) {
+  const PhysicalParameters nominal = LoadPhysicalParameters("scenarios/params/rig.yaml");
+  const fs::path dir = TempDir("coulomb");
+  const std::vector<RecordedSegment> segments = ExcitationRun("bullet", Perturbed(), 1, dir / "run");
+  const IdentifyResult r = Identify(segments, nominal, FreeOptions());
+  EXPECT_LT(r.after.rms_p_m, 0.5 * r.before.rms_p_m);
+  EXPECT_LT(r.after.rms_theta_rad, 0.5 * r.before.rms_theta_rad);
+  for (const ParameterEstimate& e : r.parameters)
+    if (e.key == "cart.viscous_friction_Ns_per_m") {
+      EXPECT_GT(e.estimate, 0.9);
+    }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace nmpc

@@ -2,13 +2,17 @@
 // it must be: the chirp's zero crossings count the integral of its
 // frequency; the PRBS is a maximum-length sequence (balanced, and its
 // circular autocorrelation is -1 at every shift but 0); the pull on the
-// cart subtracts gain x p.
+// cart subtracts gain x p; and a scenario's loop sends exactly that, with
+// no controller step (scenarios/excitation.yaml on the CVODE plant).
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "plant/lumped_constants.hpp"
 #include "src/excitation.hpp"
+#include "src/run_scenario.hpp"
+#include "src/scenario.hpp"
 
 namespace nmpc {
 namespace {
@@ -74,6 +78,28 @@ TEST(Excitation, PullsTheCartTowardsTheCentre) {
   EXPECT_DOUBLE_EQ(ExcitationCommand(c, t, -0.2), ExcitationSignalValue(c, t) + 0.06);
   EXPECT_FALSE(IsOpenLoop(ExcitationConfig{}));
   EXPECT_TRUE(IsOpenLoop(c));
+}
+
+TEST(Excitation, TheLoopSendsItInPlaceOfTheNmpc) {
+  const Scenario sc = LoadScenario("scenarios/excitation.yaml", {{"plant.model", "reference"}, {"duration_s", "4"}});
+  ASSERT_TRUE(IsOpenLoop(sc.excitation));
+  NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
+  const std::vector<LoopSample> log = RunScenarioLoop(sc, controller);
+  ASSERT_EQ(log.size(), 160u);
+  double largest = 0.0;
+  for (size_t k = 0; k + 1 < log.size(); ++k) {
+    const LoopSample& s = log[k];
+    ASSERT_TRUE(s.controlled && s.open_loop) << k;
+    // The loop's time is the board's microseconds, t_k to rounding.
+    EXPECT_NEAR(s.control.u, ExcitationCommand(sc.excitation, s.t, s.p_measured), 1e-12) << k;
+    EXPECT_EQ(s.control.sqp_iterations, 0) << k;
+    EXPECT_TRUE(s.predicted_p.empty()) << k;
+    // The board applies it from the next tick's report on, to the PWM's resolution.
+    EXPECT_NEAR(log[k + 1].u_applied, s.control.u, 0.5 / sc.pwm_full_scale) << k;
+    largest = std::max(largest, std::abs(s.control.u));
+  }
+  EXPECT_GT(largest, 0.1);
+  EXPECT_EQ(controller.counters().steps, 0);
 }
 
 }  // namespace

@@ -22,6 +22,11 @@ constexpr double kInitialSigmaTheta = 1e-2;
 // A parameter whose column of the reduced information matrix is below this
 // fraction of the largest has no influence on the data.
 constexpr double kNoInfluence = 1e-14;
+// The reduced information matrix, scaled to a unit diagonal, is rank-
+// deficient when its smallest eigenvalue is below this fraction of its
+// largest: a combination of the parameters has no influence (Ceres'
+// covariance refuses such a matrix at 1e-14 of the full problem's).
+constexpr double kDependent = 1e-12;
 
 // The free parameters as Ceres sees them: x_i = value_i / scale_i, scale the
 // nominal value (1 for a nominal 0), so that every coordinate is of order 1.
@@ -281,6 +286,34 @@ IdentifyResult Identify(const std::vector<RecordedSegment>& segments, const Phys
   std::vector<int> held;
   for (int i = 0; i < k; ++i)
     if (!(S(i, i) > kNoInfluence * largest)) held.push_back(i);
+  std::string no_influence;
+  for (int i : held) no_influence += fmt::format("{}{}", no_influence.empty() ? "" : ", ", free.keys[i]->name);
+  // Dependent keys: while the others' matrix is singular, hold the key that
+  // weighs most in its null direction.
+  std::vector<std::string> dependent;
+  for (;;) {
+    std::vector<int> kept;
+    for (int i = 0; i < k; ++i)
+      if (std::find(held.begin(), held.end(), i) == held.end()) kept.push_back(i);
+    if (kept.size() < 2) break;
+    const Eigen::Index n = static_cast<Eigen::Index>(kept.size());
+    Eigen::MatrixXd R(n, n);
+    for (Eigen::Index a = 0; a < n; ++a)
+      for (Eigen::Index b = 0; b < n; ++b)
+        R(a, b) = S(kept[a], kept[b]) / std::sqrt(S(kept[a], kept[a]) * S(kept[b], kept[b]));
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(R);
+    if (eig.eigenvalues()[0] >= kDependent * eig.eigenvalues()[n - 1]) break;
+    const Eigen::VectorXd null = eig.eigenvectors().col(0);
+    Eigen::Index worst = 0;
+    null.cwiseAbs().maxCoeff(&worst);
+    std::string names;
+    for (Eigen::Index a = 0; a < n; ++a)
+      if (std::abs(null[a]) > 0.1) names += fmt::format("{}{}", names.empty() ? "" : ", ", free.keys[kept[a]]->name);
+    dependent.push_back(fmt::format("only a combination of {} is determined: {} held at the fit's value, the "
+                                    "others' standard deviations given it",
+                                    names, free.keys[kept[worst]]->name));
+    held.push_back(kept[worst]);
+  }
   const int unknowns = (k - static_cast<int>(held.size())) + 4 * result.segments;
   result.residual_variance_factor =
       result.residuals > unknowns ? 2.0 * summary.final_cost / (result.residuals - unknowns) : 1.0;
@@ -295,11 +328,10 @@ IdentifyResult Identify(const std::vector<RecordedSegment>& segments, const Phys
     e.std_dev = std::numeric_limits<double>::quiet_NaN();
     e.determination = Determination::kNotDetermined;
   }
-  if (!held.empty()) {
-    std::string names;
-    for (int i : held) names += fmt::format("{}{}", names.empty() ? "" : ", ", free.keys[i]->name);
-    result.covariance_note = fmt::format("no influence on the data: {} (held at the nominal value)", names);
+  if (!no_influence.empty()) {
+    result.covariance_note = fmt::format("no influence on the data: {} (held at the nominal value)", no_influence);
   }
+  for (const std::string& d : dependent) result.covariance_note += (result.covariance_note.empty() ? "" : "; ") + d;
   if (static_cast<int>(held.size()) == k) return result;
   if (!held.empty()) fit.problem.SetManifold(fit.x.data(), new ceres::SubsetManifold(k, held));
 

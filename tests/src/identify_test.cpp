@@ -107,6 +107,26 @@ TEST(Identify, RecoversTheExactModelsParametersFromTheCvodePlant) {
   EXPECT_LT(r.after.rms_p_m, 4.6e-5);
   EXPECT_LT(r.after.rms_theta_rad, 1.5e-3);
   EXPECT_GT(r.before.rms_p_m, 10 * r.after.rms_p_m);
+
+  // The torque constant and the winding's resistance act only as their
+  // ratio (c1 and c2 both scale with K_t / R): one is held, reported not
+  // determined, the others keep their standard deviations.
+  o.free_keys = {"motor.torque_constant_Nm_per_A", "motor.resistance_ohm", "pendulum.rod_mass_kg",
+                 "pendulum.tip_mass_kg", "cart.viscous_friction_Ns_per_m"};
+  const IdentifyResult d = Identify(segments, nominal, o);
+  int undetermined = 0;
+  for (const ParameterEstimate& e : d.parameters) undetermined += e.determination == Determination::kNotDetermined;
+  EXPECT_EQ(undetermined, 1);
+  for (size_t i = 2; i < d.parameters.size(); ++i) {
+    const ParameterEstimate& e = d.parameters[i];
+    EXPECT_EQ(e.determination, Determination::kDetermined) << e.key;
+    EXPECT_LE(std::abs(e.estimate - truth.at(e.key)), 3.0 * e.std_dev) << e.key << " " << e.estimate;
+  }
+  EXPECT_NE(d.covariance_note.find("only a combination of motor.torque_constant_Nm_per_A, motor.resistance_ohm"),
+            std::string::npos)
+      << d.covariance_note;
+  // The ratio itself is the plant's.
+  EXPECT_NEAR(d.parameters[0].estimate / d.parameters[1].estimate, 0.054 / 2.6, 1e-3 * 0.054 / 2.6);
   fs::remove_all(dir);
 }
 

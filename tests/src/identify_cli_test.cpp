@@ -49,8 +49,10 @@ std::string Slurp(const fs::path& p) {
   return s.str();
 }
 
+// Per process: ctest runs each test of this file as a process of its own,
+// side by side.
 fs::path Scratch(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / ("identify_cli_" + name);
+  const fs::path d = fs::path(::testing::TempDir()) / ("identify_cli_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

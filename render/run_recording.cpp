@@ -127,6 +127,9 @@ RunRecording LoadRunRecording(const std::string& dir) {
   const size_t ct = Column(log, "t", log_path), cp = Column(log, "p", log_path),
                cth = Column(log, "theta", log_path), cu = Column(log, "u_applied", log_path),
                cit = Column(log, "sqp_iterations", log_path);
+  const bool measured = log.columns.count("p_meas") != 0 && log.columns.count("theta_meas") != 0;
+  const size_t cpm = measured ? Column(log, "p_meas", log_path) : cp;
+  const size_t cthm = measured ? Column(log, "theta_meas", log_path) : cth;
   // The controller's view: all five columns or none.
   const char* view[] = {"p_meas", "theta_meas", "u", "set_point", "status"};
   r.has_controller_view = true;
@@ -139,8 +142,6 @@ RunRecording LoadRunRecording(const std::string& dir) {
     const auto& row = log.rows[i];
     RecordedSample s;
     if (r.has_controller_view) {
-      s.p_meas = ParseNumber(row[cv[0]], log_path, log.lines[i]);
-      s.theta_meas = ParseNumber(row[cv[1]], log_path, log.lines[i]);
       s.u_command = ParseNumber(row[cv[2]], log_path, log.lines[i]);
       s.set_point_m = ParseNumber(row[cv[3]], log_path, log.lines[i]);
       s.status = row[cv[4]];
@@ -149,6 +150,8 @@ RunRecording LoadRunRecording(const std::string& dir) {
     s.p = ParseFinite(row[cp], log_path, log.lines[i]);
     s.theta = ParseFinite(row[cth], log_path, log.lines[i]);
     s.u = ParseFinite(row[cu], log_path, log.lines[i]);
+    s.p_measured = ParseNumber(row[cpm], log_path, log.lines[i]);
+    s.theta_measured = ParseNumber(row[cthm], log_path, log.lines[i]);
     s.sqp_iterations = ParseCount(row[cit], log_path, log.lines[i]);
     if (!r.samples.empty() && !(s.t > r.samples.back().t)) {
       throw RenderError(fmt::format("{}:{}: time does not increase", log_path, log.lines[i]));

@@ -13,14 +13,16 @@ namespace nmpc {
 struct RecordedSample {
   double t = 0.0;
   double p = 0.0, theta = 0.0;  // true (simulation) or measured (rig) state
+  // What the encoders read (log.csv's p_meas, theta_meas; p and theta when
+  // the log has no such columns). Not necessarily finite.
+  double p_measured = 0.0, theta_measured = 0.0;
   double u = 0.0;               // PWM on the motor
   double solve_ms = 0.0;
   int sqp_iterations = 0;
   std::vector<double> horizon_p, horizon_theta;  // predicted x_0..x_N; may be empty
-  // The controller's view (RunRecording::has_controller_view): the
-  // measurement (not necessarily finite), the command, the set-point and
-  // log.csv's status.
-  double p_meas = 0.0, theta_meas = 0.0;
+  // The rest of the controller's view (RunRecording::has_controller_view,
+  // with the measurement above): the command, the set-point and log.csv's
+  // status.
   double u_command = 0.0;
   double set_point_m = 0.0;
   std::string status;

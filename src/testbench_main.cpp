@@ -5,6 +5,7 @@
 //   testbench sweep SWEEP.yaml [--out DIR] [--jobs N] [--shard K/N] [--no-figures]
 //   testbench sweep-merge DIR... --out DIR [--no-figures]
 //   testbench replay RUN_DIR [--out DIR] [--set key.path=value ...] [--tolerance X] [--no-figures]
+//   testbench identify RUN_DIR... --parameters FILE --free KEY,... --out FILE
 // Exit status: src/exit_status.hpp.
 
 #include <unistd.h>
@@ -22,6 +23,7 @@
 #include "src/exit_status.hpp"
 #include "src/run_scenario.hpp"
 #include "src/scenario.hpp"
+#include "src/identify_main.hpp"
 #include "src/replay_main.hpp"
 #include "src/sweep_main.hpp"
 
@@ -139,6 +141,7 @@ int main(int argc, char** argv) {
   CLI::App* keys = app.add_subcommand("keys", "Print every scenario key as markdown (scenarios/README.md)");
   nmpc::SweepCommands sweep_commands(app);
   nmpc::ReplayCommand replay_command(app);
+  nmpc::IdentifyCommand identify_command(app);
   for (CLI::App* sub : {run, render}) {
     sub->add_option("--width", video.width, "Video width in pixels (even)")->check(CLI::Range(64, 7680));
     sub->add_option("--height", video.height, "Video height in pixels (even)")->check(CLI::Range(64, 4320));
@@ -155,6 +158,7 @@ int main(int argc, char** argv) {
     if (*render) return Render(render_dir, render_out, video);
     if (sweep_commands.parsed()) return sweep_commands.Run();
     if (replay_command.parsed()) return replay_command.Run();
+    if (identify_command.parsed()) return identify_command.Run();
     if (*keys) {
       fmt::print("{}", nmpc::ScenarioKeyReference());
       return nmpc::kExitPass;

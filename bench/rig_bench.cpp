@@ -110,7 +110,7 @@ int RoundTrip(int n) {
   });
   Pin(0);
   nmpc::wire::DatagramBuffer buf{};
-  const std::size_t size = nmpc::wire::Encode({1, nmpc::wire::Command{1, 100}}, buf);
+  const std::size_t size = nmpc::wire::Encode({1, nmpc::wire::SingleCommand(1, 100)}, buf);
   std::vector<double> rtt;
   nmpc::Endpoint from;
   for (int i = 0; i < n + 100; ++i) {

@@ -63,6 +63,9 @@ struct EkfSettings {
   double bias_max = 0.15;            // PWM: the estimate is kept within +-bias_max
 };
 
+// The most plan inputs a command carries (wire::kMaxPlanInputs).
+inline constexpr int kMaxPlanInputsSent = 16;
+
 struct NmpcConfig {
   int horizon = 60;            // N
   double sample_s = 0.025;     // Delta
@@ -82,6 +85,11 @@ struct NmpcConfig {
   // ahead under the previous command; 0 plans from the sample itself, as
   // the paper does.
   double delay_compensation_s = 0.0;
+  // K, the plan's inputs u_0..u_{K-1} each command carries: the board
+  // applies them while commands are lost (docs/protocol.md, "The plan
+  // buffer"). 1 sends the first input only. At most kMaxPlanInputsSent and
+  // the horizon.
+  int plan_inputs_sent = 8;
   WarmStart warm_start = WarmStart::kFeedback;
   double feedback_angle_rad = 0.6;
   int max_sqp_iterations = 4;   // 1 = real-time iteration; large = until converged

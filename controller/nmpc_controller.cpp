@@ -71,6 +71,13 @@ void NmpcController::Reset() {
   counters_ = ControllerCounters{};
 }
 
+const ControlRecord& NmpcController::Step(double p_measured, double theta_measured, double dt,
+                                          const AppliedInputs& applied) noexcept {
+  previous_u_ = applied.before;
+  last_u_ = applied.now;
+  return Step(p_measured, theta_measured, dt);
+}
+
 const ControlRecord& NmpcController::Step(double p_measured, double theta_measured,
                                           double dt) noexcept {
   const auto t_start = std::chrono::steady_clock::now();

@@ -47,6 +47,16 @@ struct ControllerCounters {
   long non_finite = 0;
 };
 
+// The inputs the board reports it applied (SENSOR_FRAME: the command and
+// the entry of its plan in force), as the loop reconstructs them from the
+// plans it sent: the one in force at the previous handled frame's tick and
+// the one in force at this frame's tick (on the motor until this step's
+// command arrives).
+struct AppliedInputs {
+  double before = 0.0;
+  double now = 0.0;
+};
+
 class NmpcController {
  public:
   // Throws std::invalid_argument if the configuration is unusable. Runs two
@@ -59,6 +69,11 @@ class NmpcController {
   // lost on the way makes it 2 Delta: the estimate differences over it and
   // the warm start shifts by as many samples.
   const ControlRecord& Step(double p_measured, double theta_measured, double dt = 0.0) noexcept;
+  // The same with the inputs the board applied, which the estimator and the
+  // delay compensation take instead of the step's own last two commands
+  // (which they equal while every command arrives in time).
+  const ControlRecord& Step(double p_measured, double theta_measured, double dt,
+                            const AppliedInputs& applied) noexcept;
   // Cart set-point: the cost penalises p - set_point instead of p.
   void set_set_point(double p_ref) {
     sqp_.set_set_point(p_ref);
@@ -115,8 +130,10 @@ class NmpcController {
   Trajectory planned_;                     // the last plan's predicted states
   bool has_plan_ = false;
   bool has_gains_ = false;
+  // The input on the motor at this sample and at the one before: the last
+  // two commands, or what the board reported (Step with AppliedInputs).
   double last_u_ = 0.0;
-  double previous_u_ = 0.0;  // the command before last_u_
+  double previous_u_ = 0.0;
   ControlRecord record_;
   ControllerCounters counters_;
 };

@@ -1,5 +1,6 @@
 #include "src/board_state.hpp"
 
+#include <cstdlib>
 #include <limits>
 #include <type_traits>
 
@@ -98,6 +99,9 @@ wire::Message BoardState::Tick(std::uint64_t now_us, const BoardInputs& inputs) 
     Trip();
     ++counters_.fault_trips;
   }
+  // The plan buffer: no answer to frame k - 1 has arrived when the plan in
+  // force answers an older one, and its entry for k takes over.
+  if (mode_ == BoardMode::kArmed && applied_command_seq_ != 0) SelectPlanEntry(next_frame_seq_);
   wire::SensorFrame f;
   f.applied_command_seq = applied_command_seq_;
   f.board_time_us = now_us;
@@ -108,6 +112,7 @@ wire::Message BoardState::Tick(std::uint64_t now_us, const BoardInputs& inputs) 
   f.status = status();
   f.commands_ignored = Saturate32(counters_.ignored());
   f.packets_rejected = Saturate32(counters_.rejected_total());
+  f.plan_index = plan_index_;
   return wire::Message{next_frame_seq_++, f};
 }
 
@@ -142,9 +147,33 @@ void BoardState::RunWatchdog(std::uint64_t now_us) {
 
 void BoardState::Trip() {
   mode_ = BoardMode::kTripped;
+  ClearCommand();
+}
+
+void BoardState::ClearCommand() {
   pwm_ = 0;
   applied_command_seq_ = 0;
   applied_sensor_seq_ = 0;
+  plan_ = wire::Command{};
+  plan_index_ = 0;
+}
+
+void BoardState::SelectPlanEntry(std::int64_t j) {
+  const std::int64_t i = j - static_cast<std::int64_t>(applied_sensor_seq_);
+  // Entry 0 stays in force through tick a + 1: the answer to frame a + 1
+  // is not due before tick a + 2.
+  if (i < 2 || i <= static_cast<std::int64_t>(plan_index_)) return;
+  const auto length = static_cast<std::int64_t>(plan_.plan_length);
+  if (plan_index_ == plan_.plan_length) return;  // already run out
+  if (i < length) {
+    plan_index_ = static_cast<std::uint32_t>(i);
+    pwm_ = plan_.pwm[plan_index_];
+    ++counters_.plan_steps;
+  } else {
+    plan_index_ = plan_.plan_length;
+    pwm_ = 0;
+    ++counters_.plans_run_out;
+  }
 }
 
 Disposition BoardState::OnHello(std::uint32_t seq, Endpoint source) {
@@ -174,9 +203,7 @@ Disposition BoardState::OnArm(std::uint32_t seq, Endpoint source, std::uint64_t 
   mode_ = BoardMode::kArmed;
   peer_ = source;
   last_seq_ = seq;
-  pwm_ = 0;
-  applied_command_seq_ = 0;
-  applied_sensor_seq_ = 0;
+  ClearCommand();
   last_valid_us_ = now_us;
   return Disposition::kArmed;
 }
@@ -184,9 +211,7 @@ Disposition BoardState::OnArm(std::uint32_t seq, Endpoint source, std::uint64_t 
 Disposition BoardState::OnDisarm(std::uint32_t seq, Endpoint source) {
   // Obeyed from any source in any state: stopping never needs ownership.
   mode_ = BoardMode::kDisarmed;
-  pwm_ = 0;
-  applied_command_seq_ = 0;
-  applied_sensor_seq_ = 0;
+  ClearCommand();
   if (peer_.has_value() && *peer_ == source && seq > last_seq_) last_seq_ = seq;
   return Disposition::kDisarmed;
 }
@@ -205,16 +230,34 @@ Disposition BoardState::OnCommand(std::uint32_t seq, const wire::Command& comman
     ++counters_.stale;
     return Disposition::kIgnoredStale;
   }
-  const std::int64_t magnitude = command.pwm < 0 ? -static_cast<std::int64_t>(command.pwm) : command.pwm;
-  if (magnitude > static_cast<std::int64_t>(info_.pwm_limit)) {
-    ++counters_.out_of_range;
-    return Disposition::kIgnoredOutOfRange;
+  for (std::uint32_t i = 0; i < command.plan_length; ++i) {
+    const std::int64_t magnitude = std::abs(static_cast<std::int64_t>(command.pwm[i]));
+    if (magnitude > static_cast<std::int64_t>(info_.pwm_limit)) {
+      ++counters_.out_of_range;
+      return Disposition::kIgnoredOutOfRange;
+    }
   }
   last_seq_ = seq;
-  pwm_ = command.pwm;
+  plan_ = command;
+  plan_index_ = 0;
+  pwm_ = command.pwm[0];
   applied_command_seq_ = seq;
   applied_sensor_seq_ = command.answers_sensor_seq;
   last_valid_us_ = now_us;
+  // A late answer: after tick j (the last frame sent) it starts at its
+  // entry for j.
+  if (next_frame_seq_ > 0) {
+    const std::int64_t j = static_cast<std::int64_t>(next_frame_seq_) - 1;
+    const std::int64_t i = j - static_cast<std::int64_t>(command.answers_sensor_seq);
+    if (i >= static_cast<std::int64_t>(command.plan_length)) {
+      plan_index_ = command.plan_length;
+      pwm_ = 0;
+      ++counters_.plans_run_out;
+    } else if (i > 0) {
+      plan_index_ = static_cast<std::uint32_t>(i);
+      pwm_ = command.pwm[plan_index_];
+    }
+  }
   ++counters_.applied;
   return Disposition::kApplied;
 }

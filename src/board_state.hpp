@@ -9,9 +9,17 @@
 //
 // A COMMAND is applied only while ARMED, only from the address that armed
 // the board, only with a seq newer than the last accepted one, and only
-// within the PWM limit; every other one is ignored and counted. Datagrams
-// that do not decode, or that only a board sends, are rejected and counted.
-// Nothing here allocates after construction.
+// with every entry of its plan within the PWM limit; every other one is
+// ignored and counted. Datagrams that do not decode, or that only a board
+// sends, are rejected and counted. Nothing here allocates after
+// construction.
+//
+// The plan buffer: the board keeps the newest applied COMMAND's plan
+// (answering frame a, K entries). Its entry 0 applies on arrival; at tick
+// j >= a + 2 (no answer to frame j - 1 has arrived) entry j - a, and from
+// j = a + K on PWM 0: the plan has run out. A plan arriving after tick j
+// starts at entry j - a (a late answer). The watchdog runs as before: it
+// trips T_wd after the last applied COMMAND, whatever the plan holds.
 
 #include <array>
 #include <cstdint>
@@ -68,6 +76,8 @@ struct BoardCounters {
   std::uint64_t applied = 0;
   std::uint64_t watchdog_trips = 0;
   std::uint64_t fault_trips = 0;
+  std::uint64_t plan_steps = 0;      // ticks that moved to a later entry of the plan in force
+  std::uint64_t plans_run_out = 0;   // plans that ran out (PWM 0 until the next COMMAND)
   // What SENSOR_FRAME reports as commands_ignored and packets_rejected.
   std::uint64_t ignored() const { return not_armed + wrong_source + stale + out_of_range + fault_refused; }
   std::uint64_t rejected_total() const;
@@ -97,6 +107,8 @@ class BoardState {
   // closed end switch.
   std::int32_t pwm_applied() const;
   std::uint32_t status() const;
+  // The entry of the plan in force (SensorFrame::plan_index).
+  std::uint32_t plan_index() const { return plan_index_; }
   // Where frames go: the last HELLO's source while DISARMED, the address
   // that armed the board after an ARM; none before the first HELLO or ARM.
   const std::optional<Endpoint>& peer() const { return peer_; }
@@ -108,6 +120,10 @@ class BoardState {
   // COMMAND (or the ARM).
   void RunWatchdog(std::uint64_t now_us);
   void Trip();
+  // No command in force: PWM 0, no plan.
+  void ClearCommand();
+  // Puts the plan's entry for tick j in force (PWM 0 past its end).
+  void SelectPlanEntry(std::int64_t j);
   Disposition OnHello(std::uint32_t seq, Endpoint source);
   Disposition OnArm(std::uint32_t seq, Endpoint source, std::uint64_t now_us);
   Disposition OnDisarm(std::uint32_t seq, Endpoint source);
@@ -118,8 +134,10 @@ class BoardState {
   std::optional<Endpoint> peer_;
   std::uint32_t last_seq_ = 0;  // the newest seq accepted from peer_ (valid with peer_)
   std::int32_t pwm_ = 0;        // the command in force, before the end-switch interlock
-  std::uint32_t applied_command_seq_ = 0;
-  std::uint32_t applied_sensor_seq_ = 0;
+  std::uint32_t applied_command_seq_ = 0;  // 0: no plan in force
+  std::uint32_t applied_sensor_seq_ = 0;   // a, the frame the plan answers
+  wire::Command plan_;                     // the applied COMMAND's plan
+  std::uint32_t plan_index_ = 0;           // its entry in force; plan_.plan_length: run out
   std::uint64_t last_valid_us_ = 0;  // time of the ARM or the last applied COMMAND
   BoardInputs inputs_;
   std::uint32_t next_frame_seq_ = 0;

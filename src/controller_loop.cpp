@@ -65,13 +65,21 @@ void ControllerLoop::SendMessage(const wire::Payload& payload) {
 }
 
 const wire::BoardInfo& ControllerLoop::Connect() {
+  static_assert(kMaxPlanInputsSent == static_cast<int>(wire::kMaxPlanInputs));
   for (int attempt = 0; attempt < options_.hello_attempts; ++attempt) {
     const std::uint32_t hello_seq = next_seq_;
     SendMessage(wire::Hello{wire::kVersion, options_.sample_period_us});
+    // A board of the previous version drops this version's HELLO unread:
+    // the probe makes it answer in its own.
+    if (attempt > 0) link_.SendVersionProbe(next_seq_++, options_.sample_period_us);
     const double deadline = link_.Now() + options_.hello_timeout_s;
     wire::Message m;
     for (;;) {
       const ReceiveResult r = link_.Receive(m, deadline);
+      if (const std::uint8_t v = link_.foreign_version(); v != 0) {
+        throw HandshakeError(fmt::format(
+            "refusing to arm: the board speaks protocol version {}, this controller version {}", v, wire::kVersion));
+      }
       if (r == ReceiveResult::kClosed) throw HandshakeError("the link closed before the board answered HELLO");
       if (r == ReceiveResult::kTimeout) break;
       const auto* info = std::get_if<wire::BoardInfo>(&m.payload);
@@ -230,7 +238,11 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
     tripped_run_ = 0;
   }
 
-  rec.control = controller_.Step(rec.p_measured, rec.theta_measured, rec.dt_s);
+  // The inputs the board applied, as the frames report them.
+  const double applied_now = AppliedInput(f);
+  rec.control = controller_.Step(rec.p_measured, rec.theta_measured, rec.dt_s,
+                                 AppliedInputs{have_frame_ ? applied_last_ : 0.0, applied_now});
+  applied_last_ = applied_now;
   const Trajectory& pred = controller_.predicted();
   rec.predicted_p.resize(static_cast<size_t>(pred.cols()));
   rec.predicted_theta.resize(static_cast<size_t>(pred.cols()));
@@ -245,9 +257,7 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
   rec.pwm = 0;
   rec.command_seq = 0;
   if (rec.command_sent) {
-    rec.pwm = ToPwm(rec.control.u);
-    rec.command_seq = next_seq_;
-    SendMessage(wire::Command{message.seq, rec.pwm});
+    SendPlan(message.seq, rec);
     ++counters_.commands;
   }
   rec.latency_s = WallSeconds() - wall_in;
@@ -255,6 +265,37 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
   last_frame_seq_ = message.seq;
   last_board_time_us_ = f.board_time_us;
   sink.Push(rec);
+}
+
+void ControllerLoop::SendPlan(std::uint32_t frame_seq, FrameRecord& rec) {
+  const int k = controller_.config().plan_inputs_sent;
+  const double u_max = controller_.config().u_max;
+  const Eigen::VectorXd& plan = controller_.plan();
+  wire::Command c;
+  c.answers_sensor_seq = frame_seq;
+  c.plan_length = static_cast<std::uint32_t>(k);
+  SentPlan& kept = sent_[next_seq_ % kSentPlans];
+  kept.seq = next_seq_;
+  kept.length = c.plan_length;
+  for (int i = 0; i < k; ++i) {
+    // u_0 is the step's bounded command; the later inputs bounded alike.
+    const double p = i == 0 ? rec.control.u : plan[i];
+    const double u = std::isfinite(p) ? std::clamp(p, -u_max, u_max) : 0.0;
+    kept.u[static_cast<size_t>(i)] = u;
+    c.pwm[static_cast<size_t>(i)] = ToPwm(u);
+  }
+  rec.pwm = c.pwm[0];
+  rec.command_seq = next_seq_;
+  SendMessage(c);
+}
+
+double ControllerLoop::AppliedInput(const wire::SensorFrame& f) const {
+  if (f.applied_command_seq == 0 || (f.status & wire::kStatusArmed) == 0) return 0.0;
+  // A closed end switch holds the motor at zero whatever the plan says.
+  if (f.pwm_applied == 0 && (f.status & (wire::kStatusLeftEndSwitch | wire::kStatusRightEndSwitch)) != 0) return 0.0;
+  const SentPlan& kept = sent_[f.applied_command_seq % kSentPlans];
+  if (kept.seq != f.applied_command_seq) return static_cast<double>(f.pwm_applied) / info_.pwm_full_scale;
+  return f.plan_index < kept.length ? kept.u[f.plan_index] : 0.0;
 }
 
 void ControllerLoop::InjectMeasurementFaults(double t_run, FrameRecord& rec) const {
@@ -278,13 +319,13 @@ void ControllerLoop::StopMotor(const wire::Message& message, double t_run, const
   rec.command_sent = true;
   rec.pwm = 0;
   rec.command_seq = next_seq_;
-  SendMessage(wire::Command{message.seq, 0});
+  SendMessage(wire::SingleCommand(message.seq, 0));
   ++counters_.commands;
   SendMessage(wire::Disarm{});
 }
 
 void ControllerLoop::Stop() {
-  if (have_frame_) SendMessage(wire::Command{last_frame_seq_, 0});
+  if (have_frame_) SendMessage(wire::SingleCommand(last_frame_seq_, 0));
   SendMessage(wire::Disarm{});
 }
 

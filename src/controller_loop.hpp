@@ -19,6 +19,13 @@
 // loop still estimates and steps (so that the estimate stays current) but
 // sends no COMMAND.
 //
+// Each COMMAND carries the plan's first controller.plan_inputs_sent inputs
+// (the board's plan buffer rides out lost commands with them). The loop
+// keeps the plans it sent, and gives the controller the inputs the frames
+// report in force (the COMMAND and the entry of its plan) for its
+// estimator and delay compensation: zero while the board is TRIPPED or
+// DISARMED or the plan has run out.
+//
 // Every frame's decoded measurement goes through the plausibility check
 // (src/plausibility.hpp) first: when it fails, the loop sends a COMMAND of 0
 // answering that frame, then DISARM, and from then on sends nothing and
@@ -26,6 +33,7 @@
 // stop() says why. measurement_nan events act here, on the decoded
 // measurement, before the check and the controller see it.
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <limits>
@@ -113,7 +121,9 @@ class ControllerLoop {
   // HELLO until a BOARD_INFO answers it; checks the protocol version, the
   // sample period and both encoders' counts per revolution. Throws
   // HandshakeError, naming both values, on a mismatch or when no board
-  // answers.
+  // answers. From the second attempt on each HELLO goes with a probe of the
+  // previous version, so that a board of that version answers and is
+  // refused by name.
   const wire::BoardInfo& Connect();
   void Arm();
   // Handles frames until the duration has passed, `stop` turns true, the
@@ -137,6 +147,22 @@ class ControllerLoop {
   // The frame that fails the plausibility check: a zero COMMAND, DISARM.
   void StopMotor(const wire::Message& message, double t_run, const PlausibilityVerdict& verdict, FrameRecord& rec);
   void SendMessage(const wire::Payload& payload);
+  // The COMMAND answering `frame_seq`: the plan's first K inputs, u_0 the
+  // step's command; kept in sent_.
+  void SendPlan(std::uint32_t frame_seq, FrameRecord& rec);
+  // The input the frame reports in force, from the plan sent with that
+  // COMMAND (the frame's PWM when the plan is no longer kept).
+  double AppliedInput(const wire::SensorFrame& f) const;
+
+  // The plans of the last kSentPlans COMMANDs, by seq modulo kSentPlans.
+  struct SentPlan {
+    std::uint32_t seq = 0;
+    std::uint32_t length = 0;
+    std::array<double, wire::kMaxPlanInputs> u{};
+  };
+  static constexpr std::size_t kSentPlans = 64;
+  std::array<SentPlan, kSentPlans> sent_{};
+  double applied_last_ = 0.0;  // the input in force at the last handled frame
 
   NmpcController& controller_;
   DeviceLink& link_;

@@ -28,6 +28,13 @@ class DeviceLink {
   virtual ReceiveResult Receive(wire::Message& out, double deadline_s) = 0;
   // Sends one controller message: HELLO, ARM, DISARM or COMMAND.
   virtual void Send(const wire::Message& message) = 0;
+  // The handshake's probe (wire::EncodeVersionProbe): a HELLO of the
+  // previous protocol version. A link to a board that can only speak this
+  // version may leave it out.
+  virtual void SendVersionProbe(std::uint32_t /*seq*/, std::uint32_t /*sample_period_us*/) {}
+  // The protocol version of the last datagram from the board that was
+  // well formed but of another version (wire::ForeignBoardVersion); 0: none.
+  virtual std::uint8_t foreign_version() const { return 0; }
 };
 
 }  // namespace nmpc

@@ -28,6 +28,9 @@ bool UdpDeviceLink::Drain(wire::Message& out) {
         *n > buffer.size() ? wire::DecodeStatus::kSizeMismatch : wire::Decode({buffer.data(), *n}, m);
     if (status != wire::DecodeStatus::kOk) {
       ++counters_.rejected[static_cast<size_t>(status)];
+      if (status == wire::DecodeStatus::kBadVersion) {
+        if (const std::uint8_t v = wire::ForeignBoardVersion({buffer.data(), *n}); v != 0) foreign_version_ = v;
+      }
       continue;
     }
     if ((static_cast<std::uint8_t>(wire::TypeOf(m.payload)) & 0x80u) == 0) {
@@ -67,6 +70,12 @@ ReceiveResult UdpDeviceLink::Receive(wire::Message& out, double deadline_s) {
 void UdpDeviceLink::Send(const wire::Message& message) {
   wire::DatagramBuffer buffer{};
   const std::size_t n = wire::Encode(message, buffer);
+  if (n == 0 || !socket_.SendTo({buffer.data(), n}, board_)) ++counters_.send_failures;
+}
+
+void UdpDeviceLink::SendVersionProbe(std::uint32_t seq, std::uint32_t sample_period_us) {
+  wire::DatagramBuffer buffer{};
+  const std::size_t n = wire::EncodeVersionProbe(seq, sample_period_us, buffer);
   if (n == 0 || !socket_.SendTo({buffer.data(), n}, board_)) ++counters_.send_failures;
 }
 

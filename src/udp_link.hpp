@@ -38,6 +38,8 @@ class UdpDeviceLink final : public DeviceLink {
   double Now() override { return MonotonicSeconds(); }
   ReceiveResult Receive(wire::Message& out, double deadline_s) override;
   void Send(const wire::Message& message) override;
+  void SendVersionProbe(std::uint32_t seq, std::uint32_t sample_period_us) override;
+  std::uint8_t foreign_version() const override { return foreign_version_; }
 
   const UdpLinkCounters& counters() const { return counters_; }
   Endpoint local() const { return socket_.local(); }
@@ -51,6 +53,7 @@ class UdpDeviceLink final : public DeviceLink {
   Endpoint board_;
   const std::atomic<bool>* interrupted_;
   UdpLinkCounters counters_;
+  std::uint8_t foreign_version_ = 0;
 };
 
 }  // namespace nmpc

@@ -86,10 +86,12 @@ void Write(const SensorFrame& m, std::span<std::uint8_t> p) {
   Put32(p, 28, m.status);
   Put32(p, 32, m.commands_ignored);
   Put32(p, 36, m.packets_rejected);
+  Put32(p, 40, m.plan_index);
 }
 void Write(const Command& m, std::span<std::uint8_t> p) {
   Put32(p, 0, m.answers_sensor_seq);
-  PutI32(p, 4, m.pwm);
+  Put32(p, 4, m.plan_length);
+  for (std::size_t i = 0; i < kMaxPlanInputs; ++i) PutI32(p, 8 + 4 * i, m.pwm[i]);
 }
 
 Payload Read(MessageType type, std::span<const std::uint8_t> p) {
@@ -105,9 +107,14 @@ Payload Read(MessageType type, std::span<const std::uint8_t> p) {
       return Disarm{};
     case MessageType::kSensorFrame:
       return SensorFrame{Get32(p, 0),  Get64(p, 4),  GetI32(p, 12), GetI32(p, 16), GetI32(p, 20),
-                         Get32(p, 24), Get32(p, 28), Get32(p, 32),  Get32(p, 36)};
-    case MessageType::kCommand:
-      return Command{Get32(p, 0), GetI32(p, 4)};
+                         Get32(p, 24), Get32(p, 28), Get32(p, 32),  Get32(p, 36), Get32(p, 40)};
+    case MessageType::kCommand: {
+      Command c;
+      c.answers_sensor_seq = Get32(p, 0);
+      c.plan_length = Get32(p, 4);
+      for (std::size_t i = 0; i < kMaxPlanInputs; ++i) c.pwm[i] = GetI32(p, 8 + 4 * i);
+      return c;
+    }
   }
   return Arm{};  // unreachable: the caller has checked the type
 }
@@ -122,9 +129,16 @@ bool Valid(const Arm&) { return true; }
 bool Valid(const Disarm&) { return true; }
 bool Valid(const SensorFrame& m) {
   const bool armed = (m.status & kStatusArmed) != 0, tripped = (m.status & kStatusTripped) != 0;
-  return (m.status & ~kStatusDefinedBits) == 0 && !(armed && tripped) && m.pwm_applied != kForbiddenPwm;
+  return (m.status & ~kStatusDefinedBits) == 0 && !(armed && tripped) && m.pwm_applied != kForbiddenPwm &&
+         m.plan_index <= kMaxPlanInputs && (m.applied_command_seq != 0 || m.plan_index == 0);
 }
-bool Valid(const Command& m) { return m.pwm != kForbiddenPwm; }
+bool Valid(const Command& m) {
+  if (m.plan_length < 1 || m.plan_length > kMaxPlanInputs) return false;
+  for (std::size_t i = 0; i < kMaxPlanInputs; ++i) {
+    if (i < m.plan_length ? m.pwm[i] == kForbiddenPwm : m.pwm[i] != 0) return false;
+  }
+  return true;
+}
 
 }  // namespace
 
@@ -238,6 +252,29 @@ DecodeStatus Decode(std::span<const std::uint8_t> d, Message& out) {
   out.seq = Get32(d, kSeqAt);
   out.payload = payload;
   return DecodeStatus::kOk;
+}
+
+std::size_t EncodeVersionProbe(std::uint32_t seq, std::uint32_t sample_period_us, std::span<std::uint8_t> out) {
+  // Version 1's HELLO: the same header and payload layout as this version's.
+  constexpr std::size_t kSize = kHeaderSize + kHelloPayloadSize + kTrailerSize;
+  if (out.size() < kSize || sample_period_us == 0) return 0;
+  const std::span<std::uint8_t> d = out.first(kSize);
+  Put32(d, kMagicAt, kMagic);
+  Put8(d, kVersionAt, kPreviousVersion);
+  Put8(d, kTypeAt, static_cast<std::uint8_t>(MessageType::kHello));
+  Put16(d, kLengthAt, static_cast<std::uint16_t>(kHelloPayloadSize));
+  Put32(d, kSeqAt, seq);
+  Write(Hello{kPreviousVersion, sample_period_us}, d.subspan(kHeaderSize, kHelloPayloadSize));
+  Put32(d, kHeaderSize + kHelloPayloadSize, Crc32c(d.first(kHeaderSize + kHelloPayloadSize)));
+  return kSize;
+}
+
+std::uint8_t ForeignBoardVersion(std::span<const std::uint8_t> d) {
+  if (d.size() < kMinDatagramSize || Get32(d, kMagicAt) != kMagic || d[kVersionAt] == kVersion) return 0;
+  if ((d[kTypeAt] & 0x80u) == 0) return 0;
+  const std::size_t covered = d.size() - kTrailerSize;
+  if (Get32(d, covered) != Crc32c(d.first(covered))) return 0;
+  return d[kVersionAt];
 }
 
 }  // namespace nmpc::wire

@@ -1,5 +1,5 @@
 #pragma once
-// The wire protocol between the controller and the board, version 1
+// The wire protocol between the controller and the board, version 2
 // (docs/protocol.md is the specification; this file is its C++ form).
 //
 // One message a UDP datagram, little-endian, fixed-size layouts, integers
@@ -25,7 +25,14 @@ namespace nmpc::wire {
 
 // ASCII "NMPC" in the datagram's first four bytes (4E 4D 50 43).
 inline constexpr std::uint32_t kMagic = 0x43504D4Eu;
-inline constexpr std::uint8_t kVersion = 1;
+inline constexpr std::uint8_t kVersion = 2;
+// The version before this one: the handshake sends one HELLO of it as a
+// probe, so that a board that speaks only it answers and can be refused by
+// name (EncodeVersionProbe, ForeignBoardVersion).
+inline constexpr std::uint8_t kPreviousVersion = 1;
+// The most inputs a COMMAND's plan carries; the layout always has room for
+// this many (the unused entries are 0).
+inline constexpr std::size_t kMaxPlanInputs = 16;
 inline constexpr std::size_t kHeaderSize = 12;
 inline constexpr std::size_t kTrailerSize = 4;
 
@@ -40,7 +47,7 @@ enum class MessageType : std::uint8_t {
   kSensorFrame = 0x82,
 };
 
-// Status bits of a SENSOR_FRAME. The other bits are zero in version 1.
+// Status bits of a SENSOR_FRAME. The other bits are zero in version 2.
 inline constexpr std::uint32_t kStatusArmed = 1u << 0;
 inline constexpr std::uint32_t kStatusTripped = 1u << 1;
 inline constexpr std::uint32_t kStatusLeftEndSwitch = 1u << 2;
@@ -88,15 +95,32 @@ struct SensorFrame {
   std::uint32_t status = 0;               // kStatus* bits
   std::uint32_t commands_ignored = 0;     // saturating count since power-up
   std::uint32_t packets_rejected = 0;     // saturating count since power-up
+  // The entry of that COMMAND's plan in force, 0 .. plan_length - 1, or
+  // plan_length once the plan has run out (PWM 0); 0 when none is in force.
+  std::uint32_t plan_index = 0;
   bool operator==(const SensorFrame&) const = default;
 };
 
-// COMMAND (controller -> board): the answer to one SENSOR_FRAME.
+// COMMAND (controller -> board): the answer to one SENSOR_FRAME, with the
+// next inputs of the plan it came from. pwm[0] applies when it arrives;
+// pwm[i] (i >= 2) at tick answers_sensor_seq + i when no newer COMMAND has
+// arrived by then (docs/protocol.md, "The plan buffer").
 struct Command {
   std::uint32_t answers_sensor_seq = 0;  // the SENSOR_FRAME's seq
-  std::int32_t pwm = 0;                  // signed, in units of pwm_full_scale; never INT32_MIN
+  // Signed, in units of pwm_full_scale; never INT32_MIN; 0 from
+  // plan_length on.
+  std::array<std::int32_t, kMaxPlanInputs> pwm{};
+  std::uint32_t plan_length = 1;  // K, 1 .. kMaxPlanInputs
   bool operator==(const Command&) const = default;
 };
+
+// A COMMAND of one input (a plan of length 1).
+inline Command SingleCommand(std::uint32_t answers_sensor_seq, std::int32_t pwm) {
+  Command c;
+  c.answers_sensor_seq = answers_sensor_seq;
+  c.pwm[0] = pwm;
+  return c;
+}
 
 using Payload = std::variant<Hello, BoardInfo, Arm, Disarm, SensorFrame, Command>;
 
@@ -111,9 +135,9 @@ inline constexpr std::size_t kHelloPayloadSize = 8;
 inline constexpr std::size_t kBoardInfoPayloadSize = 32;
 inline constexpr std::size_t kArmPayloadSize = 0;
 inline constexpr std::size_t kDisarmPayloadSize = 0;
-inline constexpr std::size_t kSensorFramePayloadSize = 40;
-inline constexpr std::size_t kCommandPayloadSize = 8;
-inline constexpr std::size_t kMaxPayloadSize = 40;
+inline constexpr std::size_t kSensorFramePayloadSize = 44;
+inline constexpr std::size_t kCommandPayloadSize = 8 + 4 * kMaxPlanInputs;  // 72
+inline constexpr std::size_t kMaxPayloadSize = kCommandPayloadSize;
 inline constexpr std::size_t kMinDatagramSize = kHeaderSize + kTrailerSize;
 inline constexpr std::size_t kMaxDatagramSize = kHeaderSize + kMaxPayloadSize + kTrailerSize;
 using DatagramBuffer = std::array<std::uint8_t, kMaxDatagramSize>;
@@ -160,5 +184,18 @@ std::size_t Encode(const Message& message, std::span<std::uint8_t> out);
 // Reads one datagram. On kOk, `out` holds the message; otherwise `out` is
 // left as it was.
 DecodeStatus Decode(std::span<const std::uint8_t> datagram, Message& out);
+
+// The handshake's probe: a HELLO of kPreviousVersion (its header with
+// version byte 1, and protocol_version 1), which a board of that version
+// answers with its BOARD_INFO. Returns its size (24), or 0 when `out` is too
+// small or the period is 0.
+std::size_t EncodeVersionProbe(std::uint32_t seq, std::uint32_t sample_period_us, std::span<std::uint8_t> out);
+
+// The version byte of a board's datagram of another protocol version, as
+// far as this version can check one without knowing its layout: at least a
+// header and a trailer, the magic, a version other than kVersion, bit 7 of
+// the type set (a board's message), and the last four bytes the CRC-32C of
+// the others. 0 for anything else.
+std::uint8_t ForeignBoardVersion(std::span<const std::uint8_t> datagram);
 
 }  // namespace nmpc::wire

@@ -2,13 +2,15 @@
 // hand-made schedules of datagrams and ticks, all sent as encoded bytes
 // through OnDatagram: ownership by source address, stale seqs, the watchdog
 // time plus at most one tick, no resume without ARM, DISARM from every
-// state, the counters, the PWM limit, the end switches and the fault input;
-// then invariants over random schedules, and no allocation.
+// state, the counters, the PWM limit, the end switches and the fault input,
+// the plan buffer against hand-made schedules of arrivals and losses; then
+// invariants over random schedules, and no allocation.
 
 #include "src/board_state.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <limits>
 #include <random>
@@ -46,9 +48,17 @@ Message Hello(std::uint32_t seq) { return {seq, wire::Hello{wire::kVersion, kPer
 Message Arm(std::uint32_t seq) { return {seq, wire::Arm{}}; }
 Message Disarm(std::uint32_t seq) { return {seq, wire::Disarm{}}; }
 Message Cmd(std::uint32_t seq, std::int32_t pwm, std::uint32_t answers = 0) {
-  return {seq, wire::Command{answers, pwm}};
+  return {seq, wire::SingleCommand(answers, pwm)};
 }
 const wire::SensorFrame& FrameOf(const Message& m) { return std::get<wire::SensorFrame>(m.payload); }
+// A COMMAND answering frame `answers` with the plan first, first + 1, ...
+Message PlanCmd(std::uint32_t seq, std::uint32_t answers, std::uint32_t length, std::int32_t first) {
+  wire::Command c;
+  c.answers_sensor_seq = answers;
+  c.plan_length = length;
+  for (std::uint32_t i = 0; i < length; ++i) c.pwm[i] = first + static_cast<std::int32_t>(i);
+  return {seq, c};
+}
 
 // A board armed by kController with ARM seq 1 at t = 0.
 BoardState ArmedBoard() {
@@ -158,6 +168,7 @@ TEST_P(Watchdog, TripsWithinItsTimePlusOneTickAndStaysAtZeroUntilArm) {
   std::uint32_t seq = 3;
   std::uint64_t last_applied = 0;
   std::uint64_t trip_time = 0;
+  std::uint32_t last_frame = 0;
   for (int k = 0; k < 200; ++k) {
     const std::uint64_t t = static_cast<std::uint64_t>(k) * c.period_us;
     const Message frame = b.Tick(t, {});
@@ -185,6 +196,7 @@ TEST_P(Watchdog, TripsWithinItsTimePlusOneTickAndStaysAtZeroUntilArm) {
     const std::uint64_t t = trip_time + static_cast<std::uint64_t>(k) * c.period_us;
     EXPECT_EQ(Send(b, Cmd(seq++, 2000), kController, t - 1), Disposition::kIgnoredNotArmed);
     const Message frame = b.Tick(t, {});
+    last_frame = frame.seq;
     ASSERT_EQ(FrameOf(frame).pwm_applied, 0);
     ASSERT_EQ(FrameOf(frame).status, wire::kStatusTripped);
   }
@@ -193,7 +205,7 @@ TEST_P(Watchdog, TripsWithinItsTimePlusOneTickAndStaysAtZeroUntilArm) {
   const std::uint64_t t_arm = trip_time + 51 * static_cast<std::uint64_t>(c.period_us);
   EXPECT_EQ(Send(b, Arm(seq++), kController, t_arm), Disposition::kArmed);
   EXPECT_EQ(b.pwm_applied(), 0);
-  EXPECT_EQ(Send(b, Cmd(seq++, -2500), kController, t_arm + 10), Disposition::kApplied);
+  EXPECT_EQ(Send(b, Cmd(seq++, -2500, last_frame), kController, t_arm + 10), Disposition::kApplied);
   EXPECT_EQ(b.pwm_applied(), -2500);
 }
 
@@ -324,7 +336,7 @@ TEST(BoardState, EndSwitchesHoldThePwmIntoThemAtZero) {
   f = FrameOf(b.Tick(2 * kPeriodUs, at_right));
   EXPECT_EQ(f.pwm_applied, 0);
   EXPECT_EQ(f.status, wire::kStatusArmed | wire::kStatusRightEndSwitch);
-  Send(b, Cmd(4, -3000), kController, 2 * kPeriodUs + 1);  // away from the right switch
+  Send(b, Cmd(4, -3000, 1), kController, 2 * kPeriodUs + 1);  // away from the right switch
   EXPECT_EQ(FrameOf(b.Tick(3 * kPeriodUs, at_right)).pwm_applied, -3000);
   EXPECT_EQ(b.mode(), BoardMode::kArmed);  // a switch alone does not trip
 }
@@ -385,6 +397,103 @@ TEST(BoardState, RefusesAnInvalidBoardInfo) {
 // invariants checked after every step: a non-zero PWM only while ARMED and
 // within the limit, never ARMED past the watchdog time at a tick, TRIPPED
 // left only by ARM or DISARM, the counters accounting for every datagram.
+// What the board applies at each tick of a hand-made schedule: which
+// commands arrive (on time, late, stale) and which are lost.
+struct Expected {
+  std::int32_t pwm;
+  std::uint32_t command_seq;
+  std::uint32_t plan_index;
+};
+void ExpectFrame(BoardState& b, std::uint64_t k, const Expected& e, std::uint32_t watchdog_trips = 0) {
+  const wire::SensorFrame f = FrameOf(b.Tick(k * kPeriodUs, {}));
+  EXPECT_EQ(f.pwm_applied, e.pwm) << "tick " << k;
+  EXPECT_EQ(f.applied_command_seq, e.command_seq) << "tick " << k;
+  EXPECT_EQ(f.plan_index, e.plan_index) << "tick " << k;
+  EXPECT_EQ(b.counters().watchdog_trips, watchdog_trips) << "tick " << k;
+}
+
+TEST(BoardState, PlanBufferRidesOutLostCommandsThenHoldsZero) {
+  // A watchdog long enough for the whole plan of 4.
+  BoardState b(Info(300000));
+  Send(b, Hello(0), kController, 0);
+  ASSERT_EQ(Send(b, Arm(1), kController, 0), Disposition::kArmed);
+  ExpectFrame(b, 0, {0, 0, 0});
+  ASSERT_EQ(Send(b, PlanCmd(2, 0, 4, 100), kController, 3000), Disposition::kApplied);  // answers frame 0
+  EXPECT_EQ(b.pwm_applied(), 100);
+  ExpectFrame(b, 1, {100, 2, 0});  // the answer to frame 1 is not due yet
+  ASSERT_EQ(Send(b, PlanCmd(3, 1, 4, 200), kController, kPeriodUs + 3000), Disposition::kApplied);
+  ExpectFrame(b, 2, {200, 3, 0});
+  // The answers to frames 2 and 3 are lost: entries 2 and 3 of plan 3.
+  ExpectFrame(b, 3, {202, 3, 2});
+  ExpectFrame(b, 4, {203, 3, 3});
+  // The plan has run out: zero, still reported as plan 3, past its end.
+  ExpectFrame(b, 5, {0, 3, 4});
+  EXPECT_EQ(b.mode(), BoardMode::kArmed);
+  ExpectFrame(b, 6, {0, 3, 4});
+  EXPECT_EQ(b.counters().plan_steps, 2u);
+  EXPECT_EQ(b.counters().plans_run_out, 1u);
+  // A new plan answering frame 6 takes over at once.
+  ASSERT_EQ(Send(b, PlanCmd(8, 6, 4, 600), kController, 6 * kPeriodUs + 3000), Disposition::kApplied);
+  ExpectFrame(b, 7, {600, 8, 0});
+  // The answer to frame 7 is late: at tick 8 plan 8's entry 2, then the late
+  // plan (answering 7) from its entry for tick 8, 1.
+  ExpectFrame(b, 8, {602, 8, 2});
+  ASSERT_EQ(Send(b, PlanCmd(9, 7, 4, 700), kController, 8 * kPeriodUs + 1000), Disposition::kApplied);
+  EXPECT_EQ(b.pwm_applied(), 701);
+  ExpectFrame(b, 9, {702, 9, 2});
+  // An older plan (a delayed copy, a smaller seq) never replaces it.
+  EXPECT_EQ(Send(b, PlanCmd(7, 6, 4, 900), kController, 9 * kPeriodUs + 2000), Disposition::kIgnoredStale);
+  EXPECT_EQ(Send(b, PlanCmd(9, 7, 4, 900), kController, 9 * kPeriodUs + 2000), Disposition::kIgnoredStale);
+  ExpectFrame(b, 10, {703, 9, 3});
+  ExpectFrame(b, 11, {0, 9, 4});
+  // The watchdog counts from the last applied COMMAND (t = 201 ms): it trips
+  // at the first tick 300 ms after it, whatever the plan held.
+  for (std::uint64_t k = 12; k <= 20; ++k) ExpectFrame(b, k, {0, 9, 4});
+  ExpectFrame(b, 21, {0, 0, 0}, 1);
+  EXPECT_EQ(b.mode(), BoardMode::kTripped);
+}
+
+TEST(BoardState, APlanOfOneInputHoldsZeroAfterOneMissedAnswer) {
+  BoardState b = ArmedBoard();
+  ExpectFrame(b, 0, {0, 0, 0});
+  ASSERT_EQ(Send(b, PlanCmd(2, 0, 1, 50), kController, 3000), Disposition::kApplied);
+  ExpectFrame(b, 1, {50, 2, 0});
+  ExpectFrame(b, 2, {0, 2, 1});  // the answer to frame 1 did not come
+  // A late answer (to frame 1, after tick 2) starts at its entry for tick 2.
+  ASSERT_EQ(Send(b, PlanCmd(3, 1, 2, 60), kController, 2 * kPeriodUs + 500), Disposition::kApplied);
+  EXPECT_EQ(b.pwm_applied(), 61);
+  // One whose plan has already run out (answering frame 0 after tick 2:
+  // entry 2 of 2) is applied as 0.
+  ASSERT_EQ(Send(b, PlanCmd(4, 0, 2, 70), kController, 2 * kPeriodUs + 900), Disposition::kApplied);
+  EXPECT_EQ(b.pwm_applied(), 0);
+  ExpectFrame(b, 3, {0, 4, 2});
+}
+
+TEST(BoardState, RefusesAPlanWithAnyEntryAboveTheLimit) {
+  BoardState b = ArmedBoard();
+  ExpectFrame(b, 0, {0, 0, 0});
+  Message m = PlanCmd(2, 0, 5, 10);
+  std::get<wire::Command>(m.payload).pwm[4] = static_cast<std::int32_t>(kPwmLimit) + 1;
+  EXPECT_EQ(Send(b, m, kController, 1000), Disposition::kIgnoredOutOfRange);
+  std::get<wire::Command>(m.payload).pwm[4] = -static_cast<std::int32_t>(kPwmLimit);
+  EXPECT_EQ(Send(b, m, kController, 2000), Disposition::kApplied);
+  EXPECT_EQ(b.counters().out_of_range, 1u);
+}
+
+TEST(BoardState, ArmDisarmAndTripClearThePlan) {
+  BoardState b = ArmedBoard();
+  ExpectFrame(b, 0, {0, 0, 0});
+  ASSERT_EQ(Send(b, PlanCmd(2, 0, 8, 10), kController, 1000), Disposition::kApplied);
+  ExpectFrame(b, 1, {10, 2, 0});
+  ExpectFrame(b, 2, {12, 2, 2});
+  ASSERT_EQ(Send(b, Arm(3), kController, 2 * kPeriodUs + 10), Disposition::kArmed);
+  ExpectFrame(b, 3, {0, 0, 0});
+  ExpectFrame(b, 4, {0, 0, 0});
+  ASSERT_EQ(Send(b, PlanCmd(4, 4, 8, 40), kController, 4 * kPeriodUs + 10), Disposition::kApplied);
+  ASSERT_EQ(Send(b, Disarm(5), kController, 4 * kPeriodUs + 20), Disposition::kDisarmed);
+  for (std::uint64_t k = 5; k <= 8; ++k) ExpectFrame(b, k, {0, 0, 0});
+}
+
 TEST(BoardState, KeepsItsInvariantsOverRandomSchedules) {
   std::mt19937_64 rng(18);
   const Endpoint sources[] = {kController, kOtherHost, kOtherPort};
@@ -393,12 +502,15 @@ TEST(BoardState, KeepsItsInvariantsOverRandomSchedules) {
     std::uint64_t t = 0, next_tick = 0, last_armed_or_applied = 0;
     std::uint32_t seq[3] = {1, 1, 1};
     std::uint64_t datagrams = 0, accepted = 0;
+    Message last_applied;
+    std::uint32_t frames = 0;
     for (int step = 0; step < 400; ++step) {
       t += rng() % 20000;
       while (next_tick <= t) {
         const BoardMode before = b.mode();
         const bool fault = rng() % 200 == 0;
         const wire::SensorFrame f = FrameOf(b.Tick(next_tick, {0, 0, rng() % 50 == 0, rng() % 50 == 0, fault}));
+        ++frames;
         if (b.mode() == BoardMode::kArmed) {
           ASSERT_LT(next_tick - last_armed_or_applied, kWatchdogUs);
         }
@@ -407,6 +519,16 @@ TEST(BoardState, KeepsItsInvariantsOverRandomSchedules) {
         }
         if (b.mode() != BoardMode::kArmed) {
           ASSERT_EQ(f.pwm_applied, 0);
+          ASSERT_EQ(f.applied_command_seq, 0u);
+        }
+        if (f.applied_command_seq != 0) {
+          // The plan in force is the last applied COMMAND's; past its end, 0.
+          ASSERT_EQ(f.applied_command_seq, last_applied.seq);
+          const auto& c = std::get<wire::Command>(last_applied.payload);
+          ASSERT_LE(f.plan_index, c.plan_length);
+          if (!(f.status & (wire::kStatusLeftEndSwitch | wire::kStatusRightEndSwitch))) {
+            ASSERT_EQ(f.pwm_applied, f.plan_index < c.plan_length ? c.pwm[f.plan_index] : 0);
+          }
         }
         ASSERT_LE(std::abs(static_cast<std::int64_t>(f.pwm_applied)), std::int64_t{kPwmLimit});
         next_tick += kPeriodUs;
@@ -426,7 +548,17 @@ TEST(BoardState, KeepsItsInvariantsOverRandomSchedules) {
         buf[rng() % n] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
         d = b.OnDatagram(std::span<const std::uint8_t>(buf.data(), n), sources[who], t);
       } else {
-        d = Send(b, Cmd(s, static_cast<std::int32_t>(rng() % 20001) - 10000), sources[who], t);
+        // Plans of 1 to 16 entries answering a recent frame, some entries
+        // above the limit.
+        const auto length = static_cast<std::uint32_t>(1 + rng() % 16);
+        wire::Command c;
+        c.answers_sensor_seq = frames > 0 ? frames - 1 - static_cast<std::uint32_t>(rng() % std::min(frames, 3u)) : 0;
+        c.plan_length = length;
+        for (std::uint32_t i = 0; i < length; ++i)
+          c.pwm[i] = static_cast<std::int32_t>(rng() % (i == 0 ? 20001 : 16401)) - (i == 0 ? 10000 : 8200);
+        const Message m{s, c};
+        d = Send(b, m, sources[who], t);
+        if (d == Disposition::kApplied) last_applied = m;
       }
       ++datagrams;
       if (d == Disposition::kArmed || d == Disposition::kApplied) last_armed_or_applied = t;

@@ -6,8 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
+#include <utility>
 
 #include "plant/lumped_constants.hpp"
 #include "src/frame_ring.hpp"
@@ -31,6 +33,12 @@ class ScriptedLink final : public DeviceLink {
     now_ += 0.001;
     return ReceiveResult::kMessage;
   }
+  void SendVersionProbe(std::uint32_t seq, std::uint32_t) override {
+    probes.push_back(seq);
+    if (answer_probe_as_version != 0) foreign = answer_probe_as_version;
+  }
+  std::uint8_t foreign_version() const override { return foreign; }
+  void Push(const wire::Message& m) { script_.push_back(m); }
   void Send(const wire::Message& m) override {
     sent.push_back(m);
     // Answer a HELLO with the scripted info.
@@ -57,6 +65,9 @@ class ScriptedLink final : public DeviceLink {
   bool answer_hello = true;
   bool closed_when_done = true;
   std::vector<wire::Message> sent;
+  std::vector<std::uint32_t> probes;
+  std::uint8_t answer_probe_as_version = 0;  // a board of that version answers the probe
+  std::uint8_t foreign = 0;
 
  private:
   std::deque<wire::Message> script_;
@@ -107,6 +118,112 @@ TEST(ControllerLoopHandshake, GivesUpAfterItsHellosWhenNoBoardAnswers) {
   const auto hellos = f.link.SentOf<wire::Hello>();
   ASSERT_EQ(hellos.size(), 3u);
   EXPECT_EQ(std::get<wire::Hello>(hellos[0].payload).sample_period_us, 25000u);
+}
+
+TEST(ControllerLoopHandshake, RefusesABoardOfThePreviousVersionNamingBoth) {
+  Fixture f;
+  f.link.answer_hello = false;  // a version-1 board drops version 2's HELLO
+  f.link.closed_when_done = false;
+  f.link.answer_probe_as_version = 1;
+  ControllerLoop loop(f.controller, f.link, f.options);
+  try {
+    loop.Connect();
+    FAIL() << "no refusal";
+  } catch (const HandshakeError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("protocol version 1, this controller version 2"), std::string::npos) << what;
+  }
+  // The probe goes with the second HELLO, under a seq of its own.
+  const auto hellos = f.link.SentOf<wire::Hello>();
+  ASSERT_EQ(hellos.size(), 2u);
+  ASSERT_EQ(f.link.probes.size(), 1u);
+  EXPECT_EQ(f.link.probes[0], hellos[1].seq + 1);
+  EXPECT_TRUE(f.link.SentOf<wire::Arm>().empty());
+}
+
+TEST(ControllerLoopHandshake, ABoardOfThisVersionGetsNoProbe) {
+  Fixture f;
+  ControllerLoop loop(f.controller, f.link, f.options);
+  EXPECT_NO_THROW(loop.Connect());
+  EXPECT_TRUE(f.link.probes.empty());
+}
+
+// Each COMMAND carries the plan's first K inputs, bounded as the first; the
+// controller gets the inputs the frames report in force, looked up in the
+// plans sent: checked against a twin controller stepped by hand with the
+// inputs this test reads off its own schedule.
+TEST(ControllerLoop, SendsThePlanAndStepsWithTheInputsTheBoardApplied) {
+  NmpcConfig config;
+  config.plan_inputs_sent = 5;
+  config.delay_compensation_s = 0.005;  // the input now moves the prediction too
+  Fixture f(config);
+  NmpcController twin(DeriveLumpedConstants(PhysicalParameters{}), config);
+  ControllerLoop loop(f.controller, f.link, f.options);
+  loop.Connect();
+  loop.Arm();
+  auto frame = [&](std::uint32_t k, std::uint32_t status, std::uint32_t command, std::uint32_t index,
+                   std::int32_t pwm) {
+    wire::SensorFrame fr;
+    fr.board_time_us = 1000000 + 25000ull * k;
+    fr.cart_count = static_cast<std::int32_t>(3 * k);
+    fr.pendulum_count = static_cast<std::int32_t>(2 * k) - 5;
+    fr.status = status;
+    fr.applied_command_seq = command;
+    fr.plan_index = index;
+    fr.pwm_applied = pwm;
+    return wire::Message{k, fr};
+  };
+  // HELLO 1, ARM 2; then the commands answering frames 10, 11 and 13 are
+  // seqs 3, 4 and 5.
+  f.link.Push(frame(10, wire::kStatusArmed, 0, 0, 0));
+  f.link.Push(frame(11, wire::kStatusArmed, 3, 0, 0));
+  f.link.Push(frame(13, wire::kStatusArmed, 4, 2, 0));  // 12 lost: entry 2 of plan 4
+  f.link.Push(frame(14, wire::kStatusArmed, 5, 5, 0));  // plan 5 has run out
+  f.link.Push(frame(15, wire::kStatusTripped, 0, 0, 0));
+  f.link.Push(frame(16, wire::kStatusArmed, 77, 0, 2500));  // a plan not sent: the frame's PWM
+  VectorFrameSink sink;
+  loop.Run(sink);
+  ASSERT_EQ(sink.records.size(), 6u);
+  const auto commands = f.link.SentOf<wire::Command>();
+  ASSERT_EQ(commands.size(), 5u);  // none while TRIPPED
+
+  // The twin, with the plans the loop's controller made, as the test keeps them.
+  std::vector<std::vector<double>> plans;
+  auto bounded = [&](double u) { return std::clamp(u, -config.u_max, config.u_max); };
+  const double full_scale = f.link.info.pwm_full_scale;
+  const std::vector<std::pair<double, double>> applied = {
+      {0.0, 0.0}, {0.0, -1.0 /* plan 3, entry 0 */}, {-1.0, -2.0 /* plan 4, entry 2 */}, {-2.0, 0.0},
+      {0.0, 0.0}, {0.0, 0.25}};
+  double plan3_0 = 0.0, plan4_2 = 0.0;
+  for (size_t i = 0; i < 6; ++i) {
+    const FrameRecord& r = sink.records[i];
+    auto value = [&](double v) { return v == -1.0 ? plan3_0 : v == -2.0 ? plan4_2 : v; };
+    const ControlRecord& t = twin.Step(r.p_measured, r.theta_measured, r.dt_s,
+                                       AppliedInputs{value(applied[i].first), value(applied[i].second)});
+    EXPECT_EQ(t.u, r.control.u) << "frame " << r.seq;
+    EXPECT_EQ(t.estimate, r.control.estimate) << "frame " << r.seq;
+    if (i == 0) plan3_0 = t.u;
+    if (i == 1) plan4_2 = bounded(twin.plan()[2]);
+    if (!r.command_sent) continue;
+    // The command: K entries, each the bounded plan input's PWM, 0 beyond.
+    const auto& c = std::get<wire::Command>(commands[plans.size()].payload);
+    EXPECT_EQ(c.answers_sensor_seq, r.seq);
+    ASSERT_EQ(c.plan_length, 5u);
+    EXPECT_EQ(c.pwm[0], loop.ToPwm(t.u));
+    for (int j = 1; j < 5; ++j) EXPECT_EQ(c.pwm[static_cast<size_t>(j)], loop.ToPwm(bounded(twin.plan()[j])));
+    for (size_t j = 5; j < wire::kMaxPlanInputs; ++j) EXPECT_EQ(c.pwm[j], 0);
+    plans.emplace_back();
+  }
+  EXPECT_EQ(full_scale, 10000.0);  // 2500 is a duty of 0.25
+  // The inputs in force mattered: the same frames stepped as if every
+  // command had arrived give another estimate at frame 13.
+  NmpcController naive(DeriveLumpedConstants(PhysicalParameters{}), config);
+  State naive_estimate = State::Zero();
+  for (size_t i = 0; i < 3; ++i) {
+    const FrameRecord& r = sink.records[i];
+    naive_estimate = naive.Step(r.p_measured, r.theta_measured, r.dt_s).estimate;
+  }
+  EXPECT_NE(naive_estimate, sink.records[2].control.estimate);
 }
 
 TEST(ControllerLoop, LossIsTheSeqGapAndDtTheBoardTimeDifference) {
@@ -171,12 +288,13 @@ TEST(ControllerLoop, StopSendsAZeroCommandThenDisarm) {
   f.link.Frame(3, 75000, 0, 50);  // tilted: a nonzero command
   VectorFrameSink sink;
   loop.Run(sink);
-  ASSERT_NE(std::get<wire::Command>(f.link.sent.back().payload).pwm, 0);
+  ASSERT_NE(std::get<wire::Command>(f.link.sent.back().payload).pwm[0], 0);
   loop.Stop();
   ASSERT_GE(f.link.sent.size(), 2u);
   const wire::Message& zero = f.link.sent[f.link.sent.size() - 2];
   ASSERT_TRUE(std::holds_alternative<wire::Command>(zero.payload));
-  EXPECT_EQ(std::get<wire::Command>(zero.payload).pwm, 0);
+  // A plan of one zero input: 0 now and after.
+  EXPECT_EQ(std::get<wire::Command>(zero.payload), wire::SingleCommand(3, 0));
   EXPECT_EQ(std::get<wire::Command>(zero.payload).answers_sensor_seq, 3u);
   EXPECT_TRUE(std::holds_alternative<wire::Disarm>(f.link.sent.back().payload));
   EXPECT_GT(f.link.sent.back().seq, zero.seq);
@@ -210,7 +328,7 @@ TEST(ControllerLoop, AnImplausibleJumpStopsTheMotorForGood) {
   const auto commands = f.link.SentOf<wire::Command>();
   ASSERT_EQ(commands.size(), 4u);
   EXPECT_EQ(std::get<wire::Command>(commands[3].payload).answers_sensor_seq, 4u);
-  EXPECT_EQ(std::get<wire::Command>(commands[3].payload).pwm, 0);
+  EXPECT_EQ(std::get<wire::Command>(commands[3].payload), wire::SingleCommand(4, 0));
   ASSERT_TRUE(std::holds_alternative<wire::Disarm>(f.link.sent.back().payload));
   EXPECT_EQ(f.link.sent.back().seq, commands[3].seq + 1);
   EXPECT_EQ(f.link.SentOf<wire::Arm>().size(), 1u);

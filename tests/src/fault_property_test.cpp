@@ -6,6 +6,10 @@
 //   - the motor is at zero at every tick by which no command has reached the
 //     board for the watchdog time (from the link's own arrival times, not
 //     the board's bookkeeping), and whenever the board is TRIPPED;
+//   - the motor is at zero at every tick k by which the newest command to
+//     have arrived answers a frame a with k - a >= max(K, 2): its plan has
+//     run out
+//     (a quarter of the runs send K = 3, the others the default 8);
 //   - the log has one row per sample, at t_k = k Delta;
 //   - nothing is lost: every frame outside a blackout is handled, every
 //     command answering one reaches the board with the modelled delay
@@ -25,6 +29,7 @@
 #include <map>
 #include <random>
 #include <string>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -112,7 +117,7 @@ ScenarioEvent DrawFault(std::mt19937_64& rng, double sample_s, bool* jump_big) {
 struct Tally {
   long runs = 0, samples = 0, violations = 0, starved_runs = 0;
   std::map<std::string, long> faults, stops;
-  long fallbacks = 0, trips = 0, deadline_misses = 0, end_stop_hits = 0;
+  long fallbacks = 0, trips = 0, deadline_misses = 0, end_stop_hits = 0, plan_run_out = 0;
 };
 
 class RunChecker {
@@ -127,9 +132,19 @@ class RunChecker {
     const auto steps = static_cast<size_t>(std::lround(std::floor(sc_.duration_s / dt + 1e-9)));
     Expect(log_.size() == steps, fmt::format("{} rows for {} samples", log_.size(), steps));
     std::vector<double> arrivals;
-    for (const LoopSample& s : log_)
-      if (s.command_arrived) arrivals.push_back(s.t + s.loop_delay_s);
+    std::vector<std::pair<double, size_t>> answers;  // (arrival, the frame answered)
+    for (size_t a = 0; a < log_.size(); ++a) {
+      const LoopSample& s = log_[a];
+      if (!s.command_arrived) continue;
+      arrivals.push_back(s.t + s.loop_delay_s);
+      answers.emplace_back(s.t + s.loop_delay_s, a);
+    }
     std::sort(arrivals.begin(), arrivals.end());
+    std::sort(answers.begin(), answers.end());
+    // Entry 0 stays in force through tick a + 1 whatever K is.
+    const size_t run_out = std::max<size_t>(static_cast<size_t>(sc_.controller.plan_inputs_sent), 2);
+    size_t next_answer = 0;
+    long newest_answer = -1;
     size_t next = 0;
     double newest = -std::numeric_limits<double>::infinity();
     long stop_row = -1;
@@ -151,6 +166,16 @@ class RunChecker {
         Expect(s.u_applied == 0.0, fmt::format("{}: u = {} with no command for {} s", at, s.u_applied, s.t - newest));
       }
       if (s.watchdog) Expect(s.u_applied == 0.0, at + ": TRIPPED with the motor driven");
+      // The plan buffer: the newest plan to have arrived (a larger frame
+      // answered is a larger seq) has run out by k = a + K.
+      while (next_answer < answers.size() && answers[next_answer].first < s.t) {
+        newest_answer = std::max(newest_answer, static_cast<long>(answers[next_answer++].second));
+      }
+      if (newest_answer >= 0 && k - static_cast<size_t>(newest_answer) >= run_out) {
+        ++tally_.plan_run_out;
+        Expect(s.u_applied == 0.0, fmt::format("{}: u = {} after the plan answering t = {} ran out", at, s.u_applied,
+                                               log_[static_cast<size_t>(newest_answer)].t));
+      }
       // Nothing lost.
       const bool dark = Covered(Kind::kBlackout, s.t);
       Expect(s.frame_lost == dark, fmt::format("{}: frame_lost {} in blackout {}", at, s.frame_lost, dark));
@@ -268,6 +293,9 @@ TEST(FaultProperty, InvariantsHoldEverySampleOverRandomFaults) {
   NmpcController starved(model, starved_base.controller);
   NmpcController nominal_fd(model, fd_base.controller);
   NmpcController starved_fd(model, fd_starved_base.controller);
+  Scenario short_plan_base = base;
+  short_plan_base.controller.plan_inputs_sent = 3;
+  NmpcController short_plan(model, short_plan_base.controller);
   Tally tally;
   const int runs = Runs();
   for (int run = 0; run < runs; ++run) {
@@ -276,7 +304,8 @@ TEST(FaultProperty, InvariantsHoldEverySampleOverRandomFaults) {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     const bool use_starved = unit(rng) < 0.25;
     const bool fd = run % 2 == 1;
-    Scenario sc = use_starved ? (fd ? fd_starved_base : starved_base) : (fd ? fd_base : base);
+    const bool short_k = !use_starved && run % 4 == 2;
+    Scenario sc = use_starved ? (fd ? fd_starved_base : starved_base) : short_k ? short_plan_base : (fd ? fd_base : base);
     sc.seed = seed % 2147483647ULL;
     const int rearm[] = {0, 1, 2, 4};
     sc.rearm_after_frames = rearm[std::uniform_int_distribution<int>(0, 3)(rng)];
@@ -292,7 +321,8 @@ TEST(FaultProperty, InvariantsHoldEverySampleOverRandomFaults) {
       big.push_back(b);
       ++tally.faults[ToString(sc.events.back().kind)];
     }
-    NmpcController& controller = use_starved ? (fd ? starved_fd : starved) : (fd ? nominal_fd : nominal);
+    NmpcController& controller =
+        use_starved ? (fd ? starved_fd : starved) : short_k ? short_plan : (fd ? nominal_fd : nominal);
     controller.Reset();
     const std::vector<LoopSample> log = RunScenarioLoop(sc, controller);
     const long before = tally.violations;
@@ -314,9 +344,10 @@ TEST(FaultProperty, InvariantsHoldEverySampleOverRandomFaults) {
   }
   for (const auto& [k, n] : tally.stops) stops += fmt::format(" {} {}", k, n);
   fmt::print("fault property: {} runs ({} starved), {} faults injected:{}; {} samples checked; {} fallbacks, {} "
-             "tripped samples, {} deadline misses, {} end-stop hits; stops:{}; {} violations\n",
+             "tripped samples, {} deadline misses, {} end-stop hits, {} samples after a plan ran out; stops:{}; {} "
+             "violations\n",
              tally.runs, tally.starved_runs, injected, faults, tally.samples, tally.fallbacks, tally.trips,
-             tally.deadline_misses, tally.end_stop_hits, stops.empty() ? " none" : stops, tally.violations);
+             tally.deadline_misses, tally.end_stop_hits, tally.plan_run_out, stops.empty() ? " none" : stops, tally.violations);
   EXPECT_EQ(tally.violations, 0);
 }
 

@@ -231,11 +231,11 @@ class FakeController {
         if ((f->status & wire::kStatusArmed) == 0) continue;
         const std::int32_t pwm = 100 + static_cast<std::int32_t>(commands % 500);
         pwm_by_seq[seq_] = pwm;
-        Send({seq_++, wire::Command{m.seq, pwm}});
+        Send({seq_++, wire::SingleCommand(m.seq, pwm)});
         ++commands;
         if (foreign != nullptr) {
           wire::DatagramBuffer fb{};
-          const std::size_t k = wire::Encode({seq_ + 1000000u, wire::Command{m.seq, kForeignPwm}}, fb);
+          const std::size_t k = wire::Encode({seq_ + 1000000u, wire::SingleCommand(m.seq, kForeignPwm)}, fb);
           foreign->SendTo({fb.data(), k}, board_);
           ++foreign_commands;
         }
@@ -286,7 +286,8 @@ nlohmann::json RunEmulatorAgainst(const std::string& name, const std::vector<std
 }
 
 // What the frames say the board applied: the COMMAND in force never goes
-// back to an older one, and its PWM is the one that COMMAND carried.
+// back to an older one, and its PWM is the one that COMMAND carried (a plan
+// of one input), or 0 once it has run out (plan index 1).
 void ExpectAppliedInOrderAsSent(const FakeController& c) {
   std::uint32_t last = 0;
   long applied_frames = 0;
@@ -297,7 +298,8 @@ void ExpectAppliedInOrderAsSent(const FakeController& c) {
     last = std::max(last, f.applied_command_seq);
     const auto it = c.pwm_by_seq.find(f.applied_command_seq);
     ASSERT_NE(it, c.pwm_by_seq.end()) << f.applied_command_seq;
-    EXPECT_EQ(f.pwm_applied, it->second);
+    EXPECT_LE(f.plan_index, 1u);
+    EXPECT_EQ(f.pwm_applied, f.plan_index == 0 ? it->second : 0);
     ++applied_frames;
   }
   EXPECT_GT(applied_frames, 20);
@@ -379,12 +381,12 @@ TEST(RigPrograms, SigtermSendsAZeroCommandThenDisarmAndExitsZero) {
   const wire::Message& zero = board.received[board.received.size() - 2];
   ASSERT_TRUE(std::holds_alternative<wire::Disarm>(last.payload));
   ASSERT_TRUE(std::holds_alternative<wire::Command>(zero.payload));
-  EXPECT_EQ(std::get<wire::Command>(zero.payload).pwm, 0);
+  EXPECT_EQ(std::get<wire::Command>(zero.payload).pwm, wire::Command{}.pwm);
   EXPECT_GT(last.seq, zero.seq);
   // Before the signal the commands were not zero: the zero is the stop's.
   bool nonzero = false;
   for (size_t i = 0; i + 2 < board.received.size(); ++i) {
-    if (const auto* cmd = std::get_if<wire::Command>(&board.received[i].payload)) nonzero = nonzero || cmd->pwm != 0;
+    if (const auto* cmd = std::get_if<wire::Command>(&board.received[i].payload)) nonzero = nonzero || cmd->pwm[0] != 0;
   }
   EXPECT_TRUE(nonzero);
   EXPECT_TRUE(fs::exists(dir / "run" / "summary.json"));
@@ -452,11 +454,11 @@ TEST(RigPrograms, AGarbageFloodIsNeverAcceptedAndCausesNoMisses) {
         for (std::size_t j = 0; j < n; ++j) b[j] = static_cast<std::uint8_t>(rng());
         break;
       case 1:
-        n = wire::Encode({1000000u + static_cast<std::uint32_t>(i), wire::Command{0, 10000}}, b);
+        n = wire::Encode({1000000u + static_cast<std::uint32_t>(i), wire::SingleCommand(0, 10000)}, b);
         b[n - 1] ^= 0x01;  // the CRC
         break;
       default:
-        n = wire::Encode({1000000u + static_cast<std::uint32_t>(i), wire::Command{0, 10000}}, b);
+        n = wire::Encode({1000000u + static_cast<std::uint32_t>(i), wire::SingleCommand(0, 10000)}, b);
         break;
     }
     flood.SendTo({b.data(), n}, board);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -56,9 +57,9 @@ TEST(SimulatedLink, SameSeedSameDraws) {
 }
 
 // The controller on the reference plant from a tilted rest state, through `o`.
-std::vector<LoopSample> RunTilted(double theta0, const LoopOptions& o) {
+std::vector<LoopSample> RunTilted(double theta0, const LoopOptions& o, const NmpcConfig& config = NmpcConfig{}) {
   const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
-  NmpcController ctl(lc, NmpcConfig{});
+  NmpcController ctl(lc, config);
   ReferencePlant plant(lc);
   State x0;
   x0 << 0.0, theta0, 0.0, 0.0;
@@ -83,30 +84,53 @@ TEST(ClosedLoopWatchdog, ZeroesThePwmWhenCommandsStopArriving) {
   }
 }
 
-TEST(ClosedLoopWatchdog, HoldsTheLastCommandUntilTheTimeout) {
+// The plan buffer in the closed loop, from the link's own arrival times: at
+// tick k the newest command to have arrived answers frame a; through tick
+// a + 1 its first input is on the motor, and from tick a + K on (K >= 2) the
+// plan has run out and the motor is at zero. With K = 1 that is every tick
+// after a + 1 without a newer answer.
+void ExpectThePlanBuffer(int k_sent, int* held, int* run_out) {
   LoopOptions o;
   o.duration_s = 0.5;
-  o.watchdog_timeout_s = 0.06;
+  o.watchdog_timeout_s = 0.3;  // longer than any plan: only the plan decides
   o.link.uplink.loss_probability = 0.5;  // many samples without a new command
   o.seed = 3;
-  o.rearm_after_frames = 1;  // a trip does not end the test
-  const std::vector<LoopSample> log = RunTilted(0.2, o);
-  int held = 0;
-  double last_u = 0.0, last_cmd_t = 0.0;
-  for (size_t k = 0; k + 1 < log.size(); ++k) {
-    const LoopSample& s = log[k];
-    // The board applies the command as the wire carries it: round(u * full scale).
-    const double fs = o.pwm_full_scale;
-    if (s.controlled && !s.command_lost) { last_u = static_cast<double>(std::lround(s.control.u * fs)) / fs; last_cmd_t = s.t; }
-    const LoopSample& next = log[k + 1];
-    if (!next.controlled || next.command_lost) {
-      // At t_{k+1} the device still applies the newest command, unless it timed out.
-      if (next.t - last_cmd_t < o.watchdog_timeout_s) {
-        if (!log[k + 1].controlled) { EXPECT_EQ(log[k + 1].u_applied, last_u) << next.t; ++held; }
-      }
+  NmpcConfig config;
+  config.plan_inputs_sent = k_sent;
+  const std::vector<LoopSample> log = RunTilted(0.2, o, config);
+  const double fs = o.pwm_full_scale;
+  const auto run_out_at = static_cast<size_t>(std::max(k_sent, 2));
+  for (size_t k = 1; k < log.size(); ++k) {
+    // The newest answer to have arrived before t_k (the one at t_k itself
+    // comes after the tick).
+    long a = -1;
+    for (size_t j = 0; j < k; ++j)
+      if (log[j].command_arrived && log[j].t + log[j].loop_delay_s < log[k].t) a = static_cast<long>(j);
+    if (a < 0 || log[k].watchdog) continue;
+    const auto gap = k - static_cast<size_t>(a);
+    if (gap == 1) {
+      const double u = static_cast<double>(std::lround(log[static_cast<size_t>(a)].control.u * fs)) / fs;
+      EXPECT_EQ(log[k].u_applied, u) << log[k].t;
+    } else if (gap >= run_out_at) {
+      EXPECT_EQ(log[k].u_applied, 0.0) << log[k].t;
+      ++*run_out;
+    } else {
+      ++*held;
     }
   }
-  EXPECT_GT(held, 5);
+}
+
+TEST(ClosedLoopPlanBuffer, APlanOfOneInputHoldsZeroAfterAMissingAnswer) {
+  int held = 0, run_out = 0;
+  ExpectThePlanBuffer(1, &held, &run_out);
+  EXPECT_EQ(held, 0);
+  EXPECT_GT(run_out, 5);
+}
+
+TEST(ClosedLoopPlanBuffer, APlanOfFourRunsOutAfterFourTicks) {
+  int held = 0, run_out = 0;
+  ExpectThePlanBuffer(4, &held, &run_out);
+  EXPECT_GT(held, 5);  // ticks 2 and 3 after an answer: entries of the plan
 }
 
 // No automatic resume: once tripped, the board holds 0 to the end while the

@@ -8,7 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -186,6 +188,59 @@ TEST(ControllerLoopOverUdp, DuplicatedOldCorruptedAndForeignFramesAreNeverAnswer
   std::uint64_t rejected = 0;
   for (const std::uint64_t r : f.link.counters().rejected) rejected += r;
   EXPECT_EQ(rejected, 1u);
+}
+
+// A board of protocol version 1 (its BOARD_INFO built here from version 1's
+// byte table: version byte 1, L = 32, the CRC-32C over the rest) answers
+// only version-1 HELLOs: the controller's probe. The handshake refuses it,
+// naming both versions, and never arms.
+TEST(ControllerLoopOverUdp, RefusesABoardOfVersionOneNamingBothVersions) {
+  UdpSocket board(kAnyLoopback);
+  UdpDeviceLink link(board.local());
+  NmpcController controller(DeriveLumpedConstants(PhysicalParameters{}), NmpcConfig{});
+  ControllerLoopOptions o;
+  o.hello_timeout_s = 0.05;
+  ControllerLoop loop(controller, link, o);
+  std::atomic<bool> done{false};
+  int v2_hellos = 0, probes = 0, arms = 0;
+  std::thread v1_board([&] {
+    while (!done.load()) {
+      if (board.WaitReadable(MonotonicSeconds() + 0.01) != UdpSocket::Wait::kReadable) continue;
+      std::array<std::uint8_t, 256> b{};
+      Endpoint from;
+      while (const auto n = board.ReceiveFrom(b, from)) {
+        if (*n < 16) continue;
+        std::uint32_t seq = 0;
+        for (std::size_t i = 0; i < 4; ++i) seq |= static_cast<std::uint32_t>(b[8 + i]) << (8 * i);
+        if (b[4] == 2 && b[5] == 0x02) ++arms;
+        if (b[4] == 2 && b[5] == 0x01) ++v2_hellos;
+        if (b[4] != 1 || b[5] != 0x01) continue;  // version 1 drops the rest as bad_version
+        ++probes;
+        std::array<std::uint8_t, 48> info{0x4E, 0x4D, 0x50, 0x43, 1, 0x81, 32, 0};
+        for (std::size_t i = 0; i < 4; ++i) info[8 + i] = static_cast<std::uint8_t>(seq >> (8 * i));
+        const std::uint32_t fields[8] = {1, 25000, 100000, 4096, 4096, 10000, 10000, 0};
+        for (std::size_t f = 0; f < 8; ++f)
+          for (std::size_t i = 0; i < 4; ++i) info[12 + 4 * f + i] = static_cast<std::uint8_t>(fields[f] >> (8 * i));
+        const std::uint32_t crc = wire::Crc32c({info.data(), 44});
+        for (std::size_t i = 0; i < 4; ++i) info[44 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+        board.SendTo({info.data(), info.size()}, from);
+      }
+    }
+  });
+  std::string what;
+  try {
+    loop.Connect();
+  } catch (const HandshakeError& e) {
+    what = e.what();
+  }
+  done = true;
+  v1_board.join();
+  EXPECT_NE(what.find("the board speaks protocol version 1, this controller version 2"), std::string::npos) << what;
+  EXPECT_EQ(v2_hellos, 2);
+  EXPECT_EQ(probes, 1);
+  EXPECT_EQ(arms, 0);
+  EXPECT_EQ(link.foreign_version(), 1u);
+  EXPECT_EQ(link.counters().rejected[static_cast<size_t>(wire::DecodeStatus::kBadVersion)], 1u);
 }
 
 }  // namespace

@@ -442,6 +442,36 @@ const Fields<Scenario>& TimingFields() {
   return f;
 }
 
+// link.*.burst: the Gilbert-Elliott channel, a map of its three
+// probabilities, each required.
+Field<LinkDirection> BurstField() {
+  Field<LinkDirection> f;
+  f.key = "burst";
+  f.type = "map";
+  f.default_text = "none";
+  f.values =
+      "`{p_good_bad, p_bad_good, loss_in_bad}`, each required: burst loss, a two-state (Gilbert–Elliott) chain "
+      "stepped once a datagram, from good to bad with p_good_bad ∈ [0, 1] and back with p_bad_good ∈ (0, 1], "
+      "losing with loss_in_bad ∈ [0, 1] in the bad state and with loss_probability in the good one; bursts last "
+      "1 / p_bad_good datagrams on average, p_good_bad / (p_good_bad + p_bad_good) of the time";
+  f.load = [](MapReader& r, LinkDirection& d, const Scenario&) {
+    if (!r.Has("burst")) return;
+    MapReader b = r.Child("burst");
+    d.burst.enabled = true;
+    d.burst.p_good_bad = b.Number("p_good_bad", Closed(0.0, 1.0));
+    d.burst.p_bad_good = b.Number("p_bad_good", Range{0.0, 1.0, true, false});
+    d.burst.loss_in_bad = b.Number("loss_in_bad", Closed(0.0, 1.0));
+    b.Finish();
+  };
+  f.emit = [](YAML::Emitter& y, const LinkDirection& d) {
+    if (!d.burst.enabled) return;
+    y << YAML::Key << "burst" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "p_good_bad"
+      << YAML::Value << d.burst.p_good_bad << YAML::Key << "p_bad_good" << YAML::Value << d.burst.p_bad_good
+      << YAML::Key << "loss_in_bad" << YAML::Value << d.burst.loss_in_bad << YAML::EndMap;
+  };
+  return f;
+}
+
 const Fields<LinkDirection>& LinkDirectionFields() {
   using D = LinkDirection;
   static const Fields<D> f = [] {
@@ -457,6 +487,7 @@ const Fields<LinkDirection>& LinkDirectionFields() {
     v.push_back(NumberField<D>("reorder_delay_s", &D::reorder_delay_s, Closed(0.0, 1.0), "s", ""));
     v.push_back(NumberField<D>("corrupt_probability", &D::corrupt_probability, Closed(0.0, 1.0), "",
                                "one bit of the datagram flips (the receiver's CRC check drops it)"));
+    v.push_back(BurstField());
     return v;
   }();
   return f;

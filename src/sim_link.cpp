@@ -16,6 +16,12 @@ const LinkDirection& Checked(const LinkDirection& d, const char* which) {
                   probability(d.reorder_probability) && probability(d.corrupt_probability),
               "SimulatedLink: the {}'s loss {}, duplicate {}, reorder {} and corrupt {} probabilities must be in [0, 1]",
               which, d.loss_probability, d.duplicate_probability, d.reorder_probability, d.corrupt_probability);
+  const BurstLoss& b = d.burst;
+  NMPC_DEMAND(!b.enabled || (probability(b.p_good_bad) && probability(b.p_bad_good) && b.p_bad_good > 0.0 &&
+                             probability(b.loss_in_bad)),
+              "SimulatedLink: the {}'s burst probabilities good->bad {}, bad->good {} (> 0) and loss in bad {} must "
+              "be in [0, 1]",
+              which, b.p_good_bad, b.p_bad_good, b.loss_in_bad);
   return d;
 }
 const LinkConfig& Checked(const LinkConfig& c) {
@@ -26,9 +32,12 @@ const LinkConfig& Checked(const LinkConfig& c) {
 }  // namespace
 
 SimulatedLink::SimulatedLink(const LinkConfig& config, std::uint64_t seed)
-    : config_(Checked(config)), rng_(seed), impairment_rng_(seed ^ 0xC2B2AE3D27D4EB4FULL) {}
+    : config_(Checked(config)),
+      rng_(seed),
+      impairment_rng_(seed ^ 0xC2B2AE3D27D4EB4FULL),
+      burst_rng_(seed ^ 0x9E3779B97F4A7C15ULL) {}
 
-double SimulatedLink::Draw(const LinkDirection& d) {
+double SimulatedLink::Draw(const LinkDirection& d, bool& bad) {
   // Always draw the same number of variates, so that changing one
   // probability does not reshuffle every other random choice of the run.
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -39,6 +48,12 @@ double SimulatedLink::Draw(const LinkDirection& d) {
     case LinkDirection::Jitter::kNone: break;
     case LinkDirection::Jitter::kUniform: jitter = d.jitter_s * j; break;
     case LinkDirection::Jitter::kExponential: jitter = -d.jitter_s * std::log1p(-j); break;
+  }
+  if (d.burst.enabled) {
+    // The chain steps, then the packet is lost with its state's probability.
+    const double step = unit(burst_rng_), burst_lost = unit(burst_rng_);
+    bad = bad ? !(step < d.burst.p_bad_good) : step < d.burst.p_good_bad;
+    if (bad) return burst_lost < d.burst.loss_in_bad ? -1.0 : d.latency_s + jitter;
   }
   if (lost < d.loss_probability) return -1.0;
   return d.latency_s + jitter;

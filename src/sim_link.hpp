@@ -1,13 +1,27 @@
 #pragma once
 // The simulated network between device and controller, in virtual time: each
 // packet is delayed by a fixed latency plus a random jitter, or lost, all
-// drawn from one seeded generator so that a run is reproducible.
+// drawn from one seeded generator so that a run is reproducible. Burst loss
+// is a Gilbert-Elliott channel: a two-state Markov chain stepped once a
+// packet, losing packets with loss_probability in its good state and
+// loss_in_bad in its bad one.
 
 #include <cstdint>
 #include <cmath>
 #include <random>
 
 namespace nmpc {
+
+// The Gilbert-Elliott channel of one direction. Its mean burst in the bad
+// state lasts 1 / p_bad_good packets, and the chain spends
+// p_good_bad / (p_good_bad + p_bad_good) of the packets there.
+struct BurstLoss {
+  bool enabled = false;
+  double p_good_bad = 0.0;   // good -> bad, per packet
+  double p_bad_good = 1.0;   // bad -> good, per packet
+  double loss_in_bad = 1.0;  // loss probability in the bad state
+  bool operator==(const BurstLoss&) const = default;
+};
 
 struct LinkDirection {
   enum class Jitter { kNone, kUniform, kExponential };
@@ -21,6 +35,9 @@ struct LinkDirection {
   double reorder_probability = 0.0;    // the datagram is held back by reorder_delay_s
   double reorder_delay_s = 0.03;
   double corrupt_probability = 0.0;    // one bit of the datagram flips (the receiver's CRC check drops it)
+  // With burst.enabled, loss_probability is the good state's; the chain's
+  // draws come from a stream of their own too.
+  BurstLoss burst{};
 };
 
 // The rarer impairments of one datagram.
@@ -42,17 +59,19 @@ class SimulatedLink {
   // contract).
   SimulatedLink(const LinkConfig& config, std::uint64_t seed);
   // Delay of one packet, or a negative value when it is lost.
-  double Uplink() { return Draw(config_.uplink); }
-  double Downlink() { return Draw(config_.downlink); }
+  double Uplink() { return Draw(config_.uplink, uplink_bad_); }
+  double Downlink() { return Draw(config_.downlink, downlink_bad_); }
   Impairment UplinkImpairment() { return DrawImpairment(config_.uplink); }
   Impairment DownlinkImpairment() { return DrawImpairment(config_.downlink); }
 
  private:
-  double Draw(const LinkDirection& d);
+  double Draw(const LinkDirection& d, bool& bad);
   Impairment DrawImpairment(const LinkDirection& d);
   LinkConfig config_;
   std::mt19937_64 rng_;
   std::mt19937_64 impairment_rng_;
+  std::mt19937_64 burst_rng_;
+  bool uplink_bad_ = false, downlink_bad_ = false;  // the chains start good
 };
 
 }  // namespace nmpc

@@ -43,6 +43,59 @@ TEST(SimulatedLink, LossRateAndLatencyDistributionsMatchTheirDefinitions) {
   EXPECT_NEAR(down_sum / n, 0.001 + 0.0005, 1e-5);       // exponential mean
 }
 
+// The Gilbert-Elliott channel against its own definition: the chain's
+// stationary share of the bad state p_gb / (p_gb + p_bg), geometric bursts of
+// mean 1 / p_bg, and the good state's independent loss; other draws of the
+// run as without it.
+TEST(SimulatedLink, BurstLossMatchesTheGilbertElliottChain) {
+  LinkConfig c;
+  c.downlink.latency_s = 0.002;
+  c.downlink.jitter = LinkDirection::Jitter::kUniform;
+  c.downlink.jitter_s = 0.001;
+  c.downlink.burst = {true, 0.0625, 0.25, 1.0};
+  const int n = 400000;
+  auto measure = [&](const LinkConfig& config, double* mean_run) {
+    SimulatedLink link(config, 7);
+    long lost = 0, runs = 0, run = 0;
+    for (int i = 0; i < n; ++i) {
+      if (link.Downlink() < 0.0) {
+        ++lost;
+        ++run;
+      } else if (run > 0) {
+        ++runs;
+        run = 0;
+      }
+    }
+    *mean_run = static_cast<double>(lost) / static_cast<double>(runs);
+    return static_cast<double>(lost) / n;
+  };
+  // Everything lost in the bad state, nothing in the good one: the losses
+  // are the bad state's 20 %, in geometric runs of mean 4 (standard error
+  // of the mean about 0.025).
+  double mean_run = 0.0;
+  EXPECT_NEAR(measure(c, &mean_run), 0.0625 / (0.0625 + 0.25), 0.01);
+  EXPECT_NEAR(mean_run, 4.0, 0.15);
+  // The good state loses with loss_probability: 2 % of its 80 % more.
+  LinkConfig good_loss = c;
+  good_loss.downlink.loss_probability = 0.02;
+  EXPECT_NEAR(measure(good_loss, &mean_run), 0.2 + 0.8 * 0.02, 0.01);
+  // loss_in_bad = 0: nothing lost in the bad state, and every delay as
+  // without the chain (its draws are a stream of their own).
+  LinkConfig quiet = c, none = c;
+  quiet.downlink.loss_probability = 0.0;
+  quiet.downlink.burst.loss_in_bad = 0.0;
+  none.downlink.loss_probability = 0.0;
+  none.downlink.burst = BurstLoss{};
+  SimulatedLink a(quiet, 9), b(none, 9);
+  for (int i = 0; i < 1000; ++i) {
+    ASSERT_EQ(a.Uplink(), b.Uplink());
+    ASSERT_EQ(a.Downlink(), b.Downlink());
+  }
+  LinkConfig never = c;
+  never.downlink.burst.p_bad_good = 0.0;
+  EXPECT_CONTRACT_VIOLATION(SimulatedLink(never, 1), "SimulatedLink: the downlink's burst probabilities");
+}
+
 TEST(SimulatedLink, SameSeedSameDraws) {
   LinkConfig c;
   c.uplink = {0.002, LinkDirection::Jitter::kUniform, 0.001, 0.2};

@@ -1,6 +1,5 @@
 #include "controller/nmpc_config.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -42,9 +41,8 @@ std::string ValidateNmpcConfig(const NmpcConfig& c) {
   if (!finite_pos(c.p_max)) return "p_max must be positive";
   if (!finite_pos(c.slack_l1)) return "slack_l1 must be positive";
   if (!finite_pos(c.slack_l2)) return "slack_l2 must be positive";
-  if (c.plan_inputs_sent < 1 || c.plan_inputs_sent > std::min(kMaxPlanInputsSent, c.horizon))
-    return fmt::format("plan_inputs_sent {} outside [1, {}] (at most {} and the horizon)", c.plan_inputs_sent,
-                       std::min(kMaxPlanInputsSent, c.horizon), kMaxPlanInputsSent);
+  if (c.plan_inputs_sent < 1 || c.plan_inputs_sent > kMaxPlanInputsSent)
+    return fmt::format("plan_inputs_sent {} outside [1, {}]", c.plan_inputs_sent, kMaxPlanInputsSent);
   if (!(c.delay_compensation_s >= 0.0 && c.delay_compensation_s < c.sample_s)) return "delay_compensation_s outside [0, sample_s)";
   if (!(c.feedback_angle_rad > 0.0 && c.feedback_angle_rad <= std::numbers::pi)) return "feedback_angle_rad outside (0, pi]";
   if (c.max_sqp_iterations < 1 || c.max_sqp_iterations > kMaxSqpIterations)

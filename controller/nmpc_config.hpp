@@ -87,8 +87,8 @@ struct NmpcConfig {
   double delay_compensation_s = 0.0;
   // K, the plan's inputs u_0..u_{K-1} each command carries: the board
   // applies them while commands are lost (docs/protocol.md, "The plan
-  // buffer"). 1 sends the first input only. At most kMaxPlanInputsSent and
-  // the horizon.
+  // buffer"). 1 sends the first input only. At most kMaxPlanInputsSent; a
+  // shorter horizon sends all of its inputs.
   int plan_inputs_sent = 8;
   WarmStart warm_start = WarmStart::kFeedback;
   double feedback_angle_rad = 0.6;

@@ -268,7 +268,7 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
 }
 
 void ControllerLoop::SendPlan(std::uint32_t frame_seq, FrameRecord& rec) {
-  const int k = controller_.config().plan_inputs_sent;
+  const int k = std::min(controller_.config().plan_inputs_sent, controller_.config().horizon);
   const double u_max = controller_.config().u_max;
   const Eigen::VectorXd& plan = controller_.plan();
   wire::Command c;

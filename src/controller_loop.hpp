@@ -147,8 +147,8 @@ class ControllerLoop {
   // The frame that fails the plausibility check: a zero COMMAND, DISARM.
   void StopMotor(const wire::Message& message, double t_run, const PlausibilityVerdict& verdict, FrameRecord& rec);
   void SendMessage(const wire::Payload& payload);
-  // The COMMAND answering `frame_seq`: the plan's first K inputs, u_0 the
-  // step's command; kept in sent_.
+  // The COMMAND answering `frame_seq`: the plan's first K inputs (all of a
+  // shorter horizon), u_0 the step's command; kept in sent_.
   void SendPlan(std::uint32_t frame_seq, FrameRecord& rec);
   // The input the frame reports in force, from the plan sent with that
   // COMMAND (the frame's PWM when the plan is no longer kept).

@@ -381,8 +381,8 @@ const Fields<NmpcConfig>& ControllerFields() {
         "s", "plan from the state predicted this far ahead"));
     v.push_back(IntegerField("plan_inputs_sent", &C::plan_inputs_sent, 1, kMaxPlanInputsSent, "inputs",
                              "K, the plan's inputs each COMMAND carries, which the board applies while commands "
-                             "are lost (docs/protocol.md, \"The plan buffer\"); at most the horizon; 1: the "
-                             "first input only"));
+                             "are lost (docs/protocol.md, \"The plan buffer\"); a shorter horizon sends all its "
+                             "inputs; 1: the first input only"));
     v.push_back(ChoiceField<C>("warm_start", &C::warm_start, WarmStarts(), "see docs/controller.md"));
     v.push_back(NumberField<C>("feedback_angle_rad", &C::feedback_angle_rad,
                                Range{0.0, std::numbers::pi, true, false}, "rad",

@@ -1,0 +1,84 @@
+// The picture against a truth the renderer cannot move: its frames at
+// 1280x720 against reference frames of the video the renderer made at
+// commit f29f99c (tests/render/write_reference_frames.cpp says how they were
+// made), by SSIM.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <vector>
+
+#include "render/render_video.hpp"
+#include "tests/render/reference_frames.hpp"
+#include "tests/render/ssim.hpp"
+#include "tests/render/video_probe.hpp"
+
+namespace nmpc {
+namespace {
+
+const char* kFixture = "tests/render/data/swing_up_4s";
+const char* kReferences = "tests/render/data/reference_frames";
+
+RgbImage LoadPng(const std::string& path) {
+  VideoProbe p = ProbeVideo(path, {0});
+  if (p.frames.count(0) == 0) {
+    ADD_FAILURE() << "cannot read " << path;
+    return {};
+  }
+  return std::move(p.frames[0]);
+}
+
+TEST(Ssim, IsOneForTheSameImageAndFallsWithNoise) {
+  RgbImage a;
+  a.width = 64;
+  a.height = 48;
+  a.rgb.resize(64 * 48 * 3);
+  for (int y = 0; y < a.height; ++y)  // smooth: a gradient
+    for (int x = 0; x < a.width; ++x)
+      for (int c = 0; c < 3; ++c) a.rgb[static_cast<size_t>((y * a.width + x) * 3 + c)] = static_cast<std::uint8_t>(2 * x + y + 20 * c);
+  EXPECT_DOUBLE_EQ(Ssim(a, a).all, 1.0);
+  RgbImage b = a;
+  std::srand(7);
+  for (auto& v : b.rgb) v = static_cast<std::uint8_t>(std::clamp(v + std::rand() % 61 - 30, 0, 255));
+  const SsimResult s = Ssim(a, b);
+  EXPECT_LT(s.all, 0.9);
+  EXPECT_GT(s.all, 0.0);
+}
+
+TEST(RenderPicture, VideoFramesMatchTheReferenceFrames) {
+  const RunRecording rec = LoadRunRecording(kFixture);
+  RenderVideoOptions o;
+  o.video.width = kReferenceWidth;
+  o.video.height = kReferenceHeight;
+  o.video.fps = kReferenceFps;
+  const std::string out = ::testing::TempDir() + "/render_picture_test.mp4";
+  RenderVideo(rec, out, o);
+  const long frames = VideoFrameCount(rec, o.video.fps);
+  const std::vector<long> picks = ReferenceFrameIndices(frames);
+  const VideoProbe v = ProbeVideo(out, picks);
+  ASSERT_EQ(v.frames.size(), picks.size());
+  double sum = 0.0, worst = 1.0;
+  std::vector<RgbImage> refs;
+  for (long i : picks) {
+    refs.push_back(LoadPng(std::string(kReferences) + "/" + ReferenceFrameName(i)));
+    ASSERT_EQ(refs.back().width, kReferenceWidth);
+    ASSERT_EQ(refs.back().height, kReferenceHeight);
+    const SsimResult s = Ssim(v.frames.at(i), refs.back());
+    sum += s.all;
+    worst = std::min(worst, s.all);
+    RecordProperty("ssim_frame_" + std::to_string(i), std::to_string(s.all));
+  }
+  const double mean = sum / static_cast<double>(picks.size());
+  std::printf("mean SSIM %.5f, lowest %.5f over %zu frames\n", mean, worst, picks.size());
+  EXPECT_GE(mean, 0.97);
+  // What the threshold tells apart: two reference frames 0.4 s apart score
+  // below it, most of the picture (floor, rail, panels) being the same.
+  const SsimResult apart = Ssim(refs[3], refs[4]);
+  std::printf("reference frames %ld and %ld: SSIM %.5f\n", picks[3], picks[4], apart.all);
+  EXPECT_LT(apart.all, 0.97);
+}
+
+}  // namespace
+}  // namespace nmpc

@@ -113,11 +113,13 @@ static void Drain(AVCodecContext* c, AVFormatContext* f, AVStream* s, AVPacket* 
   }
 }
 
-void VideoEncoder::AddFrame(const std::uint8_t* rgba) {
+void VideoEncoder::AddFrame(const std::uint8_t* rgba, RowOrder rows) {
   AVCodecContext* c = av_->enc;
   av_frame_make_writable(av_->frame);
-  const std::uint8_t* src[1] = {rgba};
-  const int stride[1] = {4 * c->width};
+  // Rows bottom to top: start at the last and step backwards.
+  const bool up = rows == RowOrder::kBottomToTop;
+  const std::uint8_t* src[1] = {up ? rgba + static_cast<std::ptrdiff_t>(4 * c->width) * (c->height - 1) : rgba};
+  const int stride[1] = {up ? -4 * c->width : 4 * c->width};
   sws_scale(av_->sws, src, stride, 0, c->height, av_->frame->data, av_->frame->linesize);
   av_->frame->pts = frames_++;
   const int e = avcodec_send_frame(c, av_->frame);

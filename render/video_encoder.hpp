@@ -1,7 +1,7 @@
 #pragma once
 // H.264 in an MP4 through libavcodec/libavformat: yuv420p, the index (moov)
 // at the front so that a browser can play the file while it loads. Frames go
-// in as RGBA, rows top to bottom. The file is written under a temporary
+// in as RGBA, rows in either order. The file is written under a temporary
 // name and renamed by Close(); a destroyed, unclosed encoder removes it.
 
 #include <cstdint>
@@ -21,6 +21,8 @@ struct VideoOptions {
   std::string preset = "veryfast";
 };
 
+enum class RowOrder { kTopToBottom, kBottomToTop };
+
 class VideoEncoder {
  public:
   // Throws RenderError when the codec or the file cannot be opened.
@@ -29,7 +31,7 @@ class VideoEncoder {
   VideoEncoder(const VideoEncoder&) = delete;
   VideoEncoder& operator=(const VideoEncoder&) = delete;
 
-  void AddFrame(const std::uint8_t* rgba);
+  void AddFrame(const std::uint8_t* rgba, RowOrder rows = RowOrder::kTopToBottom);
   void Close();  // flushes, writes the index, renames to `path`
   long frames() const { return frames_; }
 

@@ -1,7 +1,8 @@
-// The picture against a truth the renderer cannot move: its frames at
-// 1280x720 against reference frames of the video the renderer made at
-// commit f29f99c (tests/render/write_reference_frames.cpp says how they were
-// made), by SSIM.
+// The picture against the renderer's own truths: its frames at 1280x720
+// against reference frames of the video the renderer made before it drew
+// only what changes (tests/render/write_reference_frames.cpp says how they
+// were made), by SSIM; and drawing only what changed against drawing every
+// pixel, frame by frame.
 
 #include <gtest/gtest.h>
 
@@ -10,7 +11,9 @@
 #include <filesystem>
 #include <vector>
 
+#include "render/gl_context.hpp"
 #include "render/render_video.hpp"
+#include "render/scene_renderer.hpp"
 #include "tests/render/reference_frames.hpp"
 #include "tests/render/ssim.hpp"
 #include "tests/render/video_probe.hpp"
@@ -78,6 +81,37 @@ TEST(RenderPicture, VideoFramesMatchTheReferenceFrames) {
   const SsimResult apart = Ssim(refs[3], refs[4]);
   std::printf("reference frames %ld and %ld: SSIM %.5f\n", picks[3], picks[4], apart.all);
   EXPECT_LT(apart.all, 0.97);
+}
+
+// Drawing only what changed gives the frame that drawing every pixel gives,
+// arrows of a tip push and a cart push coming and going included.
+TEST(RenderPicture, IncrementalFramesEqualFullFrames) {
+  RunRecording rec = LoadRunRecording(kFixture);
+  rec.disturbances.push_back({1.0, 1.05, true, 0.3, 1});
+  rec.disturbances.push_back({2.0, 2.1, false, 0.0, -1});
+  const int W = 640, H = 360;
+  OffscreenContext ctx(W, H);
+  SceneStyle full_style;
+  full_style.incremental = false;
+  SceneRenderer incremental(ctx, rec), full(ctx, rec, full_style);
+  std::vector<std::uint8_t> a(static_cast<size_t>(W) * H * 4), b(a.size());
+  long differing_frames = 0, frames = 0;
+  int worst = 0;
+  for (long i = 0; i < VideoFrameCount(rec, 30); ++i) {
+    const double t = static_cast<double>(i) / 30.0;
+    incremental.Draw(t);
+    incremental.ReadFrame(a.data());
+    if (i % 4 != 0) continue;  // every frame is drawn, every 4th compared
+    full.Draw(t);
+    full.ReadFrame(b.data());
+    int d = 0;
+    for (size_t k = 0; k < a.size(); ++k) d = std::max(d, std::abs(int{a[k]} - int{b[k]}));
+    worst = std::max(worst, d);
+    differing_frames += d > 0;
+    ++frames;
+  }
+  EXPECT_EQ(worst, 0) << differing_frames << " of " << frames << " frames differ";
+  EXPECT_GE(frames, 25);
 }
 
 }  // namespace

@@ -6,8 +6,9 @@ add_library(render
   text_atlas.cpp
   scene_renderer.cpp
   video_encoder.cpp
+  frame_queue.cpp
   render_video.cpp)
 target_include_directories(render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(render
   PUBLIC Eigen3::Eigen
-  PRIVATE PkgConfig::OSMESA PkgConfig::LIBAV Freetype::Freetype yaml-cpp fmt::fmt nmpc_warnings)
+  PRIVATE contract PkgConfig::OSMESA PkgConfig::LIBAV Freetype::Freetype yaml-cpp fmt::fmt nmpc_warnings)

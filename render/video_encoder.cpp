@@ -9,6 +9,7 @@ extern "C" {
 #include <libswscale/swscale.h>
 }
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -66,6 +67,7 @@ VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& o)
   c->gop_size = 2 * o.fps;
   c->max_b_frames = 2;
   if (av_->fmt->oformat->flags & AVFMT_GLOBALHEADER) c->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+  c->thread_count = o.threads;
   av_opt_set(c->priv_data, "preset", o.preset.c_str(), 0);
   av_opt_set(c->priv_data, "crf", std::to_string(o.crf).c_str(), 0);
   if ((e = avcodec_open2(c, codec, nullptr)) < 0) throw RenderError("video: cannot open the encoder: " + AvError(e));
@@ -114,6 +116,8 @@ static void Drain(AVCodecContext* c, AVFormatContext* f, AVStream* s, AVPacket* 
 }
 
 void VideoEncoder::AddFrame(const std::uint8_t* rgba, RowOrder rows) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
   AVCodecContext* c = av_->enc;
   av_frame_make_writable(av_->frame);
   // Rows bottom to top: start at the last and step backwards.
@@ -121,15 +125,21 @@ void VideoEncoder::AddFrame(const std::uint8_t* rgba, RowOrder rows) {
   const std::uint8_t* src[1] = {up ? rgba + static_cast<std::ptrdiff_t>(4 * c->width) * (c->height - 1) : rgba};
   const int stride[1] = {up ? -4 * c->width : 4 * c->width};
   sws_scale(av_->sws, src, stride, 0, c->height, av_->frame->data, av_->frame->linesize);
+  const auto t1 = Clock::now();
   av_->frame->pts = frames_++;
   const int e = avcodec_send_frame(c, av_->frame);
   if (e < 0) throw RenderError("video: encoding a frame failed: " + AvError(e));
   Drain(c, av_->fmt, av_->stream, av_->pkt);
+  const auto t2 = Clock::now();
+  times_.convert_s += std::chrono::duration<double>(t1 - t0).count();
+  times_.encode_s += std::chrono::duration<double>(t2 - t1).count();
 }
 
 void VideoEncoder::Close() {
+  const auto t0 = std::chrono::steady_clock::now();
   avcodec_send_frame(av_->enc, nullptr);
   Drain(av_->enc, av_->fmt, av_->stream, av_->pkt);
+  times_.encode_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const int e = av_write_trailer(av_->fmt);
   if (e < 0) throw RenderError("video: writing the MP4 index failed: " + AvError(e));
   avio_closep(&av_->fmt->pb);

@@ -19,9 +19,16 @@ struct VideoOptions {
   std::string codec = "libx264";
   int crf = 23;
   std::string preset = "veryfast";
+  int threads = 0;  // x264's threads; 0: its own choice for the machine's cores
 };
 
 enum class RowOrder { kTopToBottom, kBottomToTop };
+
+// Wall time of each stage, summed over the frames added so far.
+struct EncoderTimes {
+  double convert_s = 0.0;  // RGBA to yuv420p (libswscale)
+  double encode_s = 0.0;   // libx264 and the MP4 muxer
+};
 
 class VideoEncoder {
  public:
@@ -34,6 +41,7 @@ class VideoEncoder {
   void AddFrame(const std::uint8_t* rgba, RowOrder rows = RowOrder::kTopToBottom);
   void Close();  // flushes, writes the index, renames to `path`
   long frames() const { return frames_; }
+  const EncoderTimes& times() const { return times_; }
 
  private:
   struct Av;
@@ -41,6 +49,7 @@ class VideoEncoder {
   std::string path_, tmp_path_;
   long frames_ = 0;
   bool closed_ = false;
+  EncoderTimes times_;
 };
 
 }  // namespace nmpc

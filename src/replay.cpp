@@ -34,8 +34,8 @@ std::vector<ReplayFrame> ReplayFramesOf(const std::vector<LoggedSample>& log, co
     f.handled = true;
     t_last = s.t;
     f.stepped = s.status != "stopped";
-    f.p = s.p_measured;
-    f.theta = s.theta_measured;
+    f.p = s.p_meas;
+    f.theta = s.theta_meas;
     // measurement_nan, on board time from the first frame.
     const double t_run = static_cast<double>(Microseconds(s.t) - Microseconds(t_first)) / 1e6;
     for (const ScenarioEvent& e : sc.events) {

@@ -1,10 +1,12 @@
 #pragma once
 // Bad user input (a scenario, a parameter file, a packet) is reported by
 // throwing InputError at setup time. The message is ready to print:
-// "FILE:LINE:COL: what is wrong" when the input came from a file.
+// "FILE:LINE:COL: what is wrong" when the input came from a file; one such
+// line an error when a loader reports every error of a file at once.
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace nmpc {
 
@@ -14,15 +16,25 @@ struct SourceLocation {
   int column = 0;    // 1-based; 0 when unknown
 };
 
+// One complaint about the input: where, and what is wrong there.
+struct Diagnostic {
+  SourceLocation where;
+  std::string what;
+};
+
 class InputError : public std::runtime_error {
  public:
   InputError(const SourceLocation& where, const std::string& what);
-  const SourceLocation& where() const { return where_; }
-  const std::string& detail() const { return detail_; }
+  // Several complaints, in the order given (at least one); what() has a
+  // line each.
+  explicit InputError(std::vector<Diagnostic> all);
+  // The first complaint's.
+  const SourceLocation& where() const { return all_.front().where; }
+  const std::string& detail() const { return all_.front().what; }
+  const std::vector<Diagnostic>& diagnostics() const { return all_; }
 
  private:
-  SourceLocation where_;
-  std::string detail_;
+  std::vector<Diagnostic> all_;
 };
 
 std::string FormatLocation(const SourceLocation& where);

@@ -9,9 +9,11 @@ namespace nmpc {
 namespace {
 
 
+// Every complaint about the file at once (yaml_reader.hpp).
 PhysicalParameters Parse(const YAML::Node& root, const std::string& file) {
   PhysicalParameters p;
-  MapReader top(root, file, "");
+  Diagnostics diagnostics;
+  MapReader top(root, file, "", nullptr, &diagnostics);
   p.gravity_m_per_s2 = top.Number("gravity_m_per_s2", p.gravity_m_per_s2, Range::Positive());
 
   if (top.Has("cart")) {
@@ -73,6 +75,7 @@ PhysicalParameters Parse(const YAML::Node& root, const std::string& file) {
     r.Finish();
   }
   top.Finish();
+  diagnostics.ThrowIfAny();
 
   // Derived-quantity checks need the whole set; report them at the section
   // whose values are to blame.

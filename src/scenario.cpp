@@ -262,17 +262,24 @@ const Fields<Scenario>& TopFields() {
 // in the scenario.
 void LoadOverrides(MapReader& plant, Scenario& sc) {
   if (!plant.Has("overrides")) return;
+  if (plant.Failed("parameters")) {  // nothing to override: that is reported
+    plant.Raw("overrides");
+    return;
+  }
   YAML::Node merged = YAML::Clone(LoadYamlFile(sc.parameters_file));
   if (!merged.IsMap()) merged = YAML::Node(YAML::NodeType::Map);
   MapReader ov = plant.Child("overrides");
   const YAML::Node raw = plant.Raw("overrides");
   for (auto it = raw.begin(); it != raw.end(); ++it) {
+    if (!it->first.IsScalar()) continue;  // the reader has said so
     const std::string key = it->first.Scalar();
     const double v = ov.Number(key, Range{});
     sc.overrides.emplace_back(key, v);
     const std::vector<std::string> parts = SplitKeyPath(key);
+    if (ov.Failed(key)) continue;
     if (parts.size() > 2 || parts.back().empty()) {
-      throw InputError(ov.LocationOfKey(key), fmt::format("'{}' is not a parameter", key));
+      ov.Report(ov.LocationOfKey(key), fmt::format("'{}' is not a parameter", key), key);
+      continue;
     }
     Inject(merged, parts, it->second, ov.LocationOfKey(key));
   }
@@ -280,13 +287,20 @@ void LoadOverrides(MapReader& plant, Scenario& sc) {
   try {
     sc.plant_parameters = ParsePhysicalParameters(YAML::Dump(merged), sc.parameters_file);
   } catch (const InputError& e) {
-    // Only an override can be wrong here; point at the first one the
-    // message names, or at the section.
-    SourceLocation where = plant.LocationOfKey("overrides");
-    for (const auto& [key, v] : sc.overrides) {
-      if (e.detail().find("'" + key + "'") != std::string::npos) where = ov.LocationOfKey(key);
+    // Only an override can be wrong here; point at the one each complaint
+    // names first (a suggestion may name another), or at the section.
+    for (const Diagnostic& d : e.diagnostics()) {
+      SourceLocation where = plant.LocationOfKey("overrides");
+      size_t first = std::string::npos;
+      for (const auto& [key, v] : sc.overrides) {
+        const size_t at = d.what.find("'" + key + "'");
+        if (at < first) {
+          first = at;
+          where = ov.LocationOfKey(key);
+        }
+      }
+      plant.Report(where, "in plant.overrides: " + d.what, "overrides");
     }
-    throw InputError(where, "in plant.overrides: " + e.detail());
   }
 }
 
@@ -702,6 +716,7 @@ const Fields<Expectations>& ExpectFields() {
 ScenarioEvent ReadEvent(MapReader& r, const Scenario& sc) {
   ScenarioEvent e;
   ReadFields(EventCommonFields(), r, e, sc);
+  if (r.Failed("type")) return e;  // its other keys are the type's
   ReadFields(EventFields(e.kind), r, e, sc);
   r.Finish();
   return e;
@@ -730,9 +745,8 @@ const char* ToString(DelayMode m) { return NameOf(DelayModes(), m); }
 
 namespace {
 
-Scenario LoadScenarioFrom(YAML::Node root, const std::string& path, const std::vector<SetOverride>& sets) {
-  Scenario sc;
-  sc.source_file = path;
+void ReadScenario(YAML::Node root, const std::string& path, const std::vector<SetOverride>& sets, Scenario& sc,
+                  Diagnostics& diagnostics) {
   InjectedValues injected;
   for (const SetOverride& s : sets) {
     const std::string origin = fmt::format("--set {}={}", s.path, s.value);
@@ -744,7 +758,7 @@ Scenario LoadScenarioFrom(YAML::Node root, const std::string& path, const std::v
     injected.push_back({value, origin});
   }
 
-  MapReader top(root, path, "", &injected);
+  MapReader top(root, path, "", &injected, &diagnostics);
   ReadFields(TopFields(), top, sc, sc);
   {
     MapReader plant = top.Child("plant");
@@ -765,30 +779,46 @@ Scenario LoadScenarioFrom(YAML::Node root, const std::string& path, const std::v
   ReadSection(top, "sensors", SensorFields(), sc, sc);
   ReadSection(top, "initial_state", InitialStateFields(), sc, sc);
   if (std::abs(sc.initial_state[kP]) >= sc.plant_parameters.rail.end_stop_m) {
-    throw InputError(top.LocationOfKey("initial_state"), "initial cart position is at or beyond the end stops");
+    top.Report(top.LocationOfKey("initial_state"), "initial cart position is at or beyond the end stops");
   }
   if (top.Has("events")) {
     const YAML::Node list = top.Raw("events");
-    if (!list.IsSequence()) throw InputError(top.LocationOfKey("events"), "'events' must be a list");
-    for (size_t i = 0; i < list.size(); ++i) {
-      MapReader r(list[i], path, fmt::format("events[{}]", i), &injected);
+    if (!list.IsSequence()) top.Report(top.LocationOfKey("events"), "'events' must be a list", "events");
+    for (size_t i = 0; list.IsSequence() && i < list.size(); ++i) {
+      MapReader r(list[i], path, fmt::format("events[{}]", i), &injected, &diagnostics);
       ScenarioEvent e = ReadEvent(r, sc);
+      if (r.Failed("type")) continue;
       if (EventKindOf(e.kind).bullet_only && sc.plant_model != "bullet") {
-        throw InputError(r.location(), fmt::format("events[{}]: a {} needs plant.model: bullet", i, ToString(e.kind)));
+        r.Report(r.location(), fmt::format("events[{}]: a {} needs plant.model: bullet", i, ToString(e.kind)));
       }
       if (EventKindOf(e.kind).virtual_only && sc.transport != Transport::kVirtual) {
-        throw InputError(r.location(),
-                         fmt::format("events[{}]: a {} needs link.transport: virtual (the simulated board's "
-                                     "link and compute model)",
-                                     i, ToString(e.kind)));
+        r.Report(r.location(),
+                 fmt::format("events[{}]: a {} needs link.transport: virtual (the simulated board's "
+                             "link and compute model)",
+                             i, ToString(e.kind)));
       }
       sc.events.push_back(e);
     }
   }
   ReadSection(top, "expect", ExpectFields(), sc.expect, sc);
   top.Finish();
+  if (!diagnostics.empty()) return;  // the settings' joint check needs them all valid
   const std::string why = ValidateNmpcConfig(sc.controller);
   if (!why.empty()) throw InputError(top.LocationOfKey("controller"), why);
+}
+
+// Every complaint about the file at once, in file order: the readers
+// collect them, and a check that throws ends the reading with its own.
+Scenario LoadScenarioFrom(YAML::Node root, const std::string& path, const std::vector<SetOverride>& sets) {
+  Scenario sc;
+  sc.source_file = path;
+  Diagnostics diagnostics;
+  try {
+    ReadScenario(root, path, sets, sc, diagnostics);
+  } catch (const InputError& e) {
+    diagnostics.Add(e);
+  }
+  diagnostics.ThrowIfAny();
   return sc;
 }
 

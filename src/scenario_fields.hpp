@@ -83,9 +83,18 @@ struct Field {
 template <class T>
 using Fields = std::vector<Field<T>>;
 
+// A field's own check that throws is reported through the reader, so that
+// a collecting reader goes on to the next field.
 template <class T>
 void ReadFields(const Fields<T>& fields, MapReader& r, T& t, const Scenario& sc) {
-  for (const Field<T>& f : fields) f.load(r, t, sc);
+  for (const Field<T>& f : fields) {
+    try {
+      f.load(r, t, sc);
+    } catch (const InputError& e) {
+      if (!r.collecting()) throw;
+      r.Report(e, f.key);
+    }
+  }
 }
 
 template <class T>

@@ -212,6 +212,58 @@ TEST(Scenario, BadParameterFileIsReportedInThatFile) {
   EXPECT_NE(msg.find("p.yaml:4:17: 'pendulum.rod_length_m' = 0 is out of range"), std::string::npos) << msg;
 }
 
+// Every error at once, in file order, those of the parameter file it names
+// after the scenario's own: the example of a misspelt key before a
+// missing section, a bad choice with its nearest value, an event whose type
+// is unknown (its other keys not judged against another type's), a good
+// event's unknown key, two overrides, and a --set whose value is bad.
+TEST(Scenario, EveryErrorOfAFileAtOnceInFileOrder) {
+  TempDir d;
+  d.Write("p.yaml", "cart:\n  mas_kg: 1.0\npendulum:\n  rod_length_m: -1\n");
+  const std::string text =
+      "controler:\n"                                // 1
+      "  horizon: 60\n"                             // 2
+      "plant: {model: bulet, parameters: p.yaml}\n"  // 3
+      "events:\n"                                   // 4
+      "  - {type: earthquake, t_s: 1, magnitude: 9}\n"
+      "  - {type: set_point, t_s: 1, p_m: 0.1, p_n: 2}\n"
+      "expect:\n"                                   // 7
+      "  max_abs_u: -1\n";
+  const std::string msg = ErrorOf(d.Write("s.yaml", text));
+  const std::string dir = d.path.string() + "/";
+  const std::string want = fmt::format(
+      "{0}s.yaml:1:1: unknown key 'controler'; did you mean 'controller'?\n"
+      "{0}s.yaml:3:16: 'plant.model' = 'bulet' is not one of: bullet, reference; did you mean 'bullet'?\n"
+      "{0}s.yaml:5:12: 'events[0].type' = 'earthquake' is not one of: tip_impulse, cart_push, sensor_noise, "
+      "encoder_glitch, set_point, blackout, encoder_stuck, measurement_nan, compute_overrun\n"
+      "{0}s.yaml:6:41: unknown key 'events[1].p_n'; did you mean 'events[1].p_m'?\n"
+      "{0}s.yaml:8:14: 'expect.max_abs_u' = -1 is out of range [0, inf]\n"
+      "{0}p.yaml:2:3: unknown key 'cart.mas_kg'; did you mean 'cart.mass_kg'?\n"
+      "{0}p.yaml:4:17: 'pendulum.rod_length_m' = -1 is out of range (0, inf]",
+      dir);
+  EXPECT_EQ(msg, want);
+  // Three bad overrides of a good file: each named where it is given.
+  d.Write("good.yaml", kParams);
+  const std::string overrides = ErrorOf(d.Write(
+      "o.yaml", "plant:\n  parameters: good.yaml\n  overrides:\n"
+                "    pendulum.rod_mass_kg: -0.1\n    cart.mas_kg: 1\n    cart.mass_kg: 0\n"));
+  EXPECT_NE(overrides.find("o.yaml:4:27: in plant.overrides: 'pendulum.rod_mass_kg' = -0.1 is out of range"),
+            std::string::npos) << overrides;
+  EXPECT_NE(overrides.find("o.yaml:6:19: in plant.overrides: 'cart.mass_kg' = 0 is out of range"), std::string::npos)
+      << overrides;
+  EXPECT_NE(overrides.find("o.yaml:5:18: in plant.overrides: unknown key 'cart.mas_kg'; did you mean 'cart.mass_kg'?"), std::string::npos)
+      << overrides;
+  // A --set's complaint names the --set, after the file's own.
+  try {
+    LoadScenario("tests/suite/bad/several.yaml", {{"controller.horizon", "0"}});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    ASSERT_EQ(e.diagnostics().size(), 6u) << e.what();
+    EXPECT_EQ(e.diagnostics().back().where.file, "--set controller.horizon=0") << e.what();
+    EXPECT_EQ(e.diagnostics().back().what, "'controller.horizon' = 0 is out of range [1, 1000]") << e.what();
+  }
+}
+
 // --set reaches a plant override by the parameter's dotted name, as the
 // file's plant.overrides mapping names it.
 TEST(Scenario, SetTakesAPlantOverrideByItsDottedName) {

@@ -1,7 +1,5 @@
 #include "src/sweep_main.hpp"
 
-#include <unistd.h>
-
 #include <cstdio>
 #include <filesystem>
 
@@ -9,42 +7,12 @@
 
 #include "plant/input_error.hpp"
 #include "src/exit_status.hpp"
+#include "src/progress_line.hpp"
 #include "src/sweep.hpp"
 #include "src/sweep_run.hpp"
 
 namespace nmpc {
 namespace {
-
-std::string Duration(double s) {
-  const long t = static_cast<long>(s + 0.5);
-  return t >= 3600 ? fmt::format("{}h{:02d}m", t / 3600, (t / 60) % 60) : fmt::format("{}m{:02d}s", t / 60, t % 60);
-}
-
-// On a terminal one line redrawn in place; otherwise a line at every tenth
-// of the runs, for logs.
-SweepProgressFn Progress() {
-  const bool tty = isatty(fileno(stderr)) != 0;
-  auto last_tenth = std::make_shared<int>(-1);
-  return [tty, last_tenth](int done, int failed, int total, double elapsed) {
-    const double fraction = total > 0 ? static_cast<double>(done) / total : 1.0;
-    const std::string eta = done > 0 && done < total ? Duration(elapsed / done * (total - done)) : std::string("-");
-    const std::string text = fmt::format("{}/{} runs, {} failed, {} elapsed, ETA {}", done, total, failed,
-                                         Duration(elapsed), eta);
-    if (tty) {
-      constexpr int kWidth = 30;
-      const int filled = static_cast<int>(fraction * kWidth + 0.5);
-      std::fprintf(stderr, "\r  [%s%s] %s   ", std::string(static_cast<size_t>(filled), '#').c_str(),
-                   std::string(static_cast<size_t>(kWidth - filled), '.').c_str(), text.c_str());
-      if (done == total) std::fputc('\n', stderr);
-    } else {
-      const int tenth = static_cast<int>(fraction * 10.0);
-      if (tenth == *last_tenth) return;
-      *last_tenth = tenth;
-      std::fprintf(stderr, "  %s\n", text.c_str());
-    }
-    std::fflush(stderr);
-  };
-}
 
 int Report(const nlohmann::json& s, const std::string& out) {
   fmt::print("  runs {}, passed {}, failed {}: pass rate {:.4g} (Wilson 95 % [{:.4g}, {:.4g}]), needed {:.4g}\n",
@@ -101,7 +69,7 @@ int SweepCommands::Sweep() const {
   const size_t runs = DesignRuns(sweep).size();
   fmt::print(stderr, "testbench: sweep {}: {} runs ({}){}\n", sweep.name, runs, ToString(sweep.design),
              options.shard ? fmt::format(", shard {}/{}", options.shard->k, options.shard->n) : std::string());
-  const nlohmann::json s = RunSweep(sweep, out, options, Progress());
+  const nlohmann::json s = RunSweep(sweep, out, options, ProgressLine("runs"));
   return Report(s, out);
 }
 

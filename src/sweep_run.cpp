@@ -1,19 +1,14 @@
 #include "src/sweep_run.hpp"
 
 #include <algorithm>
-#include <atomic>
-#include <chrono>
-#include <condition_variable>
-#include <exception>
 #include <filesystem>
-#include <mutex>
-#include <thread>
 
 #include <fmt/format.h>
 
 #include "plant/lumped_constants.hpp"
 #include "src/build_commit.hpp"
 #include "src/output_file.hpp"
+#include "src/parallel_runs.hpp"
 #include "src/run_report.hpp"
 #include "src/run_scenario.hpp"
 
@@ -85,59 +80,20 @@ json RunSweep(const Sweep& sweep, const std::string& out_dir, const SweepOptions
     throw InputError({out_dir, 0, 0}, "cannot create the sweep folder: " + e.code().message());
   }
 
-  const int total = static_cast<int>(mine.size());
-  int jobs = options.jobs > 0 ? options.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  jobs = std::max(1, std::min(jobs, total));
   std::vector<RunResult> results(mine.size());
-  std::atomic<size_t> next{0};
-  std::mutex mutex;
-  std::condition_variable changed;
-  int done = 0, failed = 0;
-  std::exception_ptr error;
-  const auto worker = [&] {
-    for (;;) {
-      const size_t i = next.fetch_add(1);
-      if (i >= mine.size()) return;
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (error) return;
-      }
-      try {
-        results[i] = RunOne(mine[i], scenarios[static_cast<size_t>(mine[i].index)], expectation_columns, tmp);
-        std::lock_guard<std::mutex> lock(mutex);
-        ++done;
-        failed += results[i].pass ? 0 : 1;
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!error) error = std::current_exception();
-      }
-      changed.notify_one();
-    }
-  };
-  const auto start = std::chrono::steady_clock::now();
-  const auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < jobs; ++t) threads.emplace_back(worker);
-  {
-    std::unique_lock<std::mutex> lock(mutex);
-    for (;;) {
-      const bool finished = done == total || error;
-      if (progress) {
-        const int d = done, f = failed;
-        lock.unlock();
-        progress(d, f, total, elapsed());
-        lock.lock();
-      }
-      if (finished) break;
-      changed.wait_for(lock, std::chrono::milliseconds(500));
-    }
-  }
-  for (std::thread& t : threads) t.join();
-  if (error) {
+  try {
+    RunInParallel(
+        mine.size(), options.jobs,
+        [&](size_t i) {
+          results[i] = RunOne(mine[i], scenarios[static_cast<size_t>(mine[i].index)], expectation_columns, tmp);
+          return results[i].pass;
+        },
+        progress);
+  } catch (...) {
     std::error_code ec;
     fs::remove_all(tmp, ec);
     try {
-      std::rethrow_exception(error);
+      throw;
     } catch (const WriteError& e) {
       throw InputError({out_dir, 0, 0}, fmt::format("cannot write the sweep folder: {}: {}", e.path(), e.reason()));
     } catch (const fs::filesystem_error& e) {

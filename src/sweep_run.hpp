@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "src/parallel_runs.hpp"
 #include "src/sweep.hpp"
 #include "src/sweep_folder.hpp"
 
@@ -21,9 +22,9 @@ struct SweepOptions {
   bool figures = true;  // map.png (not for a shard: its merge draws it)
 };
 
-// Called from the main thread while the runs go: runs done, failures so
-// far, runs in all (of this shard), seconds since the start.
-using SweepProgressFn = std::function<void(int done, int failed, int total, double elapsed_s)>;
+// Called from the main thread while the runs go (src/parallel_runs.hpp),
+// counting the runs of this shard.
+using SweepProgressFn = RunsProgressFn;
 
 // The runs with index % n == k - 1: shard k of n.
 std::vector<SweepRun> ShardRuns(const std::vector<SweepRun>& runs, const std::optional<ShardId>& shard);

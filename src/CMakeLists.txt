@@ -39,6 +39,8 @@ add_library(testbench_core
   sweep_folder.cpp
   sweep_run.cpp
   parallel_runs.cpp
+  suite.cpp
+  suite_report.cpp
   ${NMPC_COMMIT_SOURCE})
 add_dependencies(testbench_core nmpc_build_commit)
 target_include_directories(testbench_core PUBLIC ${PROJECT_SOURCE_DIR})
@@ -52,7 +54,7 @@ target_link_libraries(testbench_core
 add_library(testbench_cli exit_status.cpp)
 target_link_libraries(testbench_cli PUBLIC testbench_core render PRIVATE nmpc_warnings)
 
-add_executable(testbench testbench_main.cpp sweep_main.cpp progress_line.cpp)
+add_executable(testbench testbench_main.cpp sweep_main.cpp suite_main.cpp progress_line.cpp)
 target_link_libraries(testbench PRIVATE testbench_cli CLI11::CLI11 nmpc_warnings)
 
 

@@ -4,6 +4,7 @@
 //   testbench keys   (the scenario keys, as scenarios/README.md lists them)
 //   testbench sweep SWEEP.yaml [--out DIR] [--jobs N] [--shard K/N] [--no-figures]
 //   testbench sweep-merge DIR... --out DIR [--no-figures]
+//   testbench suite DIR_OR_FILE... [--out DIR] [--jobs N] [--junit FILE] [--video] [--no-figures]
 // Exit status: src/exit_status.hpp.
 
 #include <unistd.h>
@@ -21,6 +22,7 @@
 #include "src/exit_status.hpp"
 #include "src/run_scenario.hpp"
 #include "src/scenario.hpp"
+#include "src/suite_main.hpp"
 #include "src/sweep_main.hpp"
 
 namespace {
@@ -133,6 +135,7 @@ int main(int argc, char** argv) {
   render->add_option("--out", render_out, "Video file to write (default RUN_DIR/video.mp4)");
   CLI::App* keys = app.add_subcommand("keys", "Print every scenario key as markdown (scenarios/README.md)");
   nmpc::SweepCommands sweep_commands(app);
+  nmpc::SuiteCommand suite_command(app);
   for (CLI::App* sub : {run, render}) {
     sub->add_option("--width", video.width, "Video width in pixels (even)")->check(CLI::Range(64, 7680));
     sub->add_option("--height", video.height, "Video height in pixels (even)")->check(CLI::Range(64, 4320));
@@ -148,6 +151,7 @@ int main(int argc, char** argv) {
     if (*run) return Run(args, video);
     if (*render) return Render(render_dir, render_out, video);
     if (sweep_commands.parsed()) return sweep_commands.Run();
+    if (suite_command.parsed()) return suite_command.Run();
     if (*keys) {
       fmt::print("{}", nmpc::ScenarioKeyReference());
       return nmpc::kExitPass;

@@ -70,6 +70,9 @@ nmpc_add_test(sweep_test SOURCES src/sweep_test.cpp LIBS testbench_core LABELS u
 nmpc_add_test(sweep_cli_test SOURCES src/sweep_cli_test.cpp LIBS testbench_core LABELS cli)
 target_compile_definitions(sweep_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(sweep_cli_test testbench)
+nmpc_add_test(suite_cli_test SOURCES src/suite_cli_test.cpp LIBS testbench_core LABELS cli)
+target_compile_definitions(suite_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
+add_dependencies(suite_cli_test testbench)
 # scripts/slurm/sweep.sbatch on a single-node Slurm the test starts (root).
 add_test(NAME slurm.sweep
          COMMAND ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_sweep_test.sh $<TARGET_FILE:testbench> ${PROJECT_SOURCE_DIR})

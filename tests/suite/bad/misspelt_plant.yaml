@@ -1,0 +1,3 @@
+duraton_s: 3
+plnt:
+  parameters: ../../../scenarios/params/rig.yaml

@@ -15,8 +15,9 @@ packages=(
   libosmesa6-dev libavcodec-dev libavformat-dev libavutil-dev libswscale-dev
   libfreetype-dev fonts-dejavu-core
   clang-14 libclang-rt-14-dev
-  # xmllint validates the suite's JUnit XML (ctest -L cli).
-  libxml2-utils
+  # ctest -L report loads the suite's report.html in headless chromium;
+  # xmllint validates its JUnit XML (ctest -L cli).
+  chromium libxml2-utils
   # ctest -L slurm starts its own munged, slurmctld and slurmd (tests/slurm/).
   slurmctld slurmd slurm-client munge
 )

@@ -73,6 +73,13 @@ add_dependencies(sweep_cli_test testbench)
 nmpc_add_test(suite_cli_test SOURCES src/suite_cli_test.cpp LIBS testbench_core LABELS cli)
 target_compile_definitions(suite_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(suite_cli_test testbench)
+# report.html of `testbench suite --video` in headless chromium (DevTools
+# protocol): no console errors, every image and video loaded.
+add_test(NAME report.browser
+         COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/suite/report_browser_test.py $<TARGET_FILE:testbench>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/report-browser
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(report.browser PROPERTIES LABELS report TIMEOUT 180)
 # scripts/slurm/sweep.sbatch on a single-node Slurm the test starts (root).
 add_test(NAME slurm.sweep
          COMMAND ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_sweep_test.sh $<TARGET_FILE:testbench> ${PROJECT_SOURCE_DIR})

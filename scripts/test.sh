@@ -9,11 +9,15 @@
 #      first and is reported but does not decide the exit status: on a
 #      shared machine its deadline expectations depend on the machine's
 #      scheduling, not on the code;
-#   3. the unit, closed_loop and scenario labels again under ASan and UBSan
+#   3. the shipped scenarios (scenarios/ and scenarios/faults/) through
+#      `testbench suite`, as a user's CI runs them: build/suite/ gets their
+#      run folders and report.html, build/suite/junit.xml the JUnit XML
+#      (README, "Scenario suites in CI");
+#   4. the unit, closed_loop and scenario labels again under ASan and UBSan
 #      (Debug, Eigen's assertions on; scripts/sanitize.sh, build-asan/).
 # Every step runs whatever the one before found; the last lines are each
 # step's verdict and the total, and the exit status is 0 only when the
-# fuzzers, the Release tests and the sanitizer tests all passed.
+# fuzzers, the Release tests, the suite and the sanitizer tests all passed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 started=$(date +%s)
@@ -37,6 +41,11 @@ ctest --test-dir build --output-on-failure -j"$(nproc)" -LE hil || release=1
 release_time=$(elapsed "$step")
 
 step=$(date +%s)
+suite=0
+./build/src/testbench suite scenarios/ scenarios/faults/ --out build/suite --junit build/suite/junit.xml || suite=1
+suite_time=$(elapsed "$step")
+
+step=$(date +%s)
 sanitizers=0
 ./scripts/sanitize.sh || sanitizers=1
 sanitizer_time=$(elapsed "$step")
@@ -50,8 +59,9 @@ else
   echo "test.sh: hil label (real time, not gating):             failed (see README 'Tests')"
 fi
 echo "test.sh: Release build and tests (ctest -LE hil):       $(verdict $release) ($release_time)"
+echo "test.sh: shipped scenarios (testbench suite):           $(verdict $suite) ($suite_time; build/suite/report.html)"
 echo "test.sh: ASan+UBSan tests (unit|closed_loop|scenario):  $(verdict $sanitizers) ($sanitizer_time)"
-if [ $((fuzz + release + sanitizers)) -eq 0 ]; then
+if [ $((fuzz + release + suite + sanitizers)) -eq 0 ]; then
   echo "test.sh: PASS in $(elapsed "$started")"
 else
   echo "test.sh: FAIL in $(elapsed "$started")"

@@ -10,12 +10,16 @@
 #      more, and fails the step only if it fails again: one stall of the
 #      VM's host (tens of milliseconds, seen with no program of ours
 #      running) costs a deadline, and that is the machine, not the code;
-#   3. the unit, closed_loop and scenario labels again under ASan and UBSan
+#   3. the shipped scenarios (scenarios/ and scenarios/faults/) through
+#      `testbench suite`, as a user's CI runs them: build/suite/ gets their
+#      run folders and report.html, build/suite/junit.xml the JUnit XML
+#      (README, "Scenario suites in CI");
+#   4. the unit, closed_loop and scenario labels again under ASan and UBSan
 #      (Debug, Eigen's assertions on; scripts/sanitize.sh, build-asan/).
 # Every step runs whatever the one before found; the last lines are each
 # step's verdict and the total, and the exit status is 0 only when the
-# fuzzers, the hil tests, the Release tests and the sanitizer tests all
-# passed.
+# fuzzers, the hil tests, the Release tests, the suite and the sanitizer
+# tests all passed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 started=$(date +%s)
@@ -39,6 +43,11 @@ ctest --test-dir build --output-on-failure -j"$(nproc)" -LE hil || release=1
 release_time=$(elapsed "$step")
 
 step=$(date +%s)
+suite=0
+./build/src/testbench suite scenarios/ scenarios/faults/ --out build/suite --junit build/suite/junit.xml || suite=1
+suite_time=$(elapsed "$step")
+
+step=$(date +%s)
 sanitizers=0
 ./scripts/sanitize.sh || sanitizers=1
 sanitizer_time=$(elapsed "$step")
@@ -48,8 +57,9 @@ echo
 echo "test.sh: fuzzers (5 targets, ASan+UBSan):              $(verdict $fuzz) ($fuzz_time)"
 echo "test.sh: hil label (real time, one retry a test):      $(verdict $hil)"
 echo "test.sh: Release build and tests (ctest -LE hil):       $(verdict $release) ($release_time)"
+echo "test.sh: shipped scenarios (testbench suite):           $(verdict $suite) ($suite_time; build/suite/report.html)"
 echo "test.sh: ASan+UBSan tests (unit|closed_loop|scenario):  $(verdict $sanitizers) ($sanitizer_time)"
-if [ $((fuzz + hil + release + sanitizers)) -eq 0 ]; then
+if [ $((fuzz + hil + release + suite + sanitizers)) -eq 0 ]; then
   echo "test.sh: PASS in $(elapsed "$started")"
 else
   echo "test.sh: FAIL in $(elapsed "$started")"

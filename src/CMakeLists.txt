@@ -41,6 +41,9 @@ add_library(testbench_core
   sweep.cpp
   sweep_folder.cpp
   sweep_run.cpp
+  parallel_runs.cpp
+  suite.cpp
+  suite_report.cpp
   ${NMPC_COMMIT_SOURCE})
 add_dependencies(testbench_core nmpc_build_commit)
 target_include_directories(testbench_core PUBLIC ${PROJECT_SOURCE_DIR})
@@ -66,7 +69,8 @@ target_link_libraries(identify
   PUBLIC testbench_core render Ceres::ceres nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt nmpc_warnings)
 
-add_executable(testbench testbench_main.cpp sweep_main.cpp replay_main.cpp identify_main.cpp)
+add_executable(testbench testbench_main.cpp sweep_main.cpp replay_main.cpp identify_main.cpp suite_main.cpp
+                         progress_line.cpp)
 target_link_libraries(testbench PRIVATE testbench_cli identify CLI11::CLI11 nmpc_warnings)
 
 

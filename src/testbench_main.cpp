@@ -6,6 +6,7 @@
 //   testbench sweep-merge DIR... --out DIR [--no-figures]
 //   testbench replay RUN_DIR [--out DIR] [--set key.path=value ...] [--tolerance X] [--no-figures]
 //   testbench identify RUN_DIR... --parameters FILE --free KEY,... --out FILE
+//   testbench suite DIR_OR_FILE... [--out DIR] [--jobs N] [--junit FILE] [--video] [--no-figures]
 // Exit status: src/exit_status.hpp.
 
 #include <unistd.h>
@@ -25,6 +26,7 @@
 #include "src/scenario.hpp"
 #include "src/identify_main.hpp"
 #include "src/replay_main.hpp"
+#include "src/suite_main.hpp"
 #include "src/sweep_main.hpp"
 
 namespace {
@@ -142,6 +144,7 @@ int main(int argc, char** argv) {
   nmpc::SweepCommands sweep_commands(app);
   nmpc::ReplayCommand replay_command(app);
   nmpc::IdentifyCommand identify_command(app);
+  nmpc::SuiteCommand suite_command(app);
   for (CLI::App* sub : {run, render}) {
     sub->add_option("--width", video.width, "Video width in pixels (even)")->check(CLI::Range(64, 7680));
     sub->add_option("--height", video.height, "Video height in pixels (even)")->check(CLI::Range(64, 4320));
@@ -159,6 +162,7 @@ int main(int argc, char** argv) {
     if (sweep_commands.parsed()) return sweep_commands.Run();
     if (replay_command.parsed()) return replay_command.Run();
     if (identify_command.parsed()) return identify_command.Run();
+    if (suite_command.parsed()) return suite_command.Run();
     if (*keys) {
       fmt::print("{}", nmpc::ScenarioKeyReference());
       return nmpc::kExitPass;

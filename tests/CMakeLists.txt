@@ -19,6 +19,7 @@ endfunction()
 
 nmpc_add_test(lumped_constants_test SOURCES plant/lumped_constants_test.cpp LIBS plant LABELS unit)
 nmpc_add_test(physical_parameters_test SOURCES plant/physical_parameters_test.cpp LIBS plant LABELS unit)
+nmpc_add_test(yaml_reader_test SOURCES plant/yaml_reader_test.cpp LIBS plant_model LABELS unit)
 nmpc_add_test(cartpole_ode_test SOURCES plant/cartpole_ode_test.cpp LIBS plant LABELS unit)
 nmpc_add_test(reference_plant_test SOURCES plant/reference_plant_test.cpp LIBS plant LABELS unit)
 nmpc_add_test(encoder_test SOURCES plant/encoder_test.cpp LIBS plant LABELS unit)
@@ -81,6 +82,16 @@ nmpc_add_test(identify_test SOURCES src/identify_test.cpp LIBS identify LABELS i
 nmpc_add_test(identify_cli_test SOURCES src/identify_cli_test.cpp LIBS plant_model nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(identify_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(identify_cli_test testbench)
+nmpc_add_test(suite_cli_test SOURCES src/suite_cli_test.cpp LIBS testbench_core LABELS cli)
+target_compile_definitions(suite_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
+add_dependencies(suite_cli_test testbench)
+# report.html of `testbench suite --video` in headless chromium (DevTools
+# protocol): no console errors, every image and video loaded.
+add_test(NAME report.browser
+         COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/suite/report_browser_test.py $<TARGET_FILE:testbench>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/report-browser
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(report.browser PROPERTIES LABELS report TIMEOUT 180)
 # scripts/slurm/sweep.sbatch on a single-node Slurm the test starts (root).
 add_test(NAME slurm.sweep
          COMMAND ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_sweep_test.sh $<TARGET_FILE:testbench> ${PROJECT_SOURCE_DIR})

@@ -82,6 +82,7 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
                                           double dt) noexcept {
   const auto t_start = std::chrono::steady_clock::now();
   record_ = ControlRecord{};
+  record_.u_in_force = last_u_;
   ++counters_.steps;
 
   // Estimate: x_0 by the finite differences (19) or the EKF, theta wrapped;

@@ -37,6 +37,7 @@ struct ControlRecord {
   double max_violation = 0.0;     // largest constraint violation of the plan
   double kkt_residual = 0.0;
   double input_bias = 0.0;        // the estimated input disturbance the plan compensates (EKF; else 0)
+  double u_in_force = 0.0;        // the input on the motor as the step took it (AppliedInputs::now, or its last command)
 };
 
 struct ControllerCounters {

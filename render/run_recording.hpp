@@ -25,6 +25,7 @@ struct RecordedSample {
   // status.
   double u_command = 0.0;
   double set_point_m = 0.0;
+  double u_in_force = 0.0;  // log.csv's u_in_force (RunRecording::has_u_in_force)
   std::string status;
 };
 
@@ -47,6 +48,7 @@ struct RunRecording {
   // log.csv has p_meas, theta_meas, u, set_point and status (every run
   // folder this project writes; `testbench replay` needs them).
   bool has_controller_view = false;
+  bool has_u_in_force = false;  // log.csv has the u_in_force column
   double duration_s() const;
 };
 

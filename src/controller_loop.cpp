@@ -244,6 +244,7 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
   if (rec.open_loop) {
     // The experiment's input; a non-finite p (measurement_nan) gets no pull.
     rec.control = ControlRecord{};
+    rec.control.u_in_force = applied_now;
     rec.control.u = ExcitationCommand(options_.excitation, t_run,
                                       std::isfinite(rec.p_measured) ? rec.p_measured : 0.0);
     rec.control.estimate << rec.p_measured, rec.theta_measured, 0.0, 0.0;

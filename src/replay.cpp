@@ -27,6 +27,7 @@ std::vector<ReplayFrame> ReplayFramesOf(const std::vector<LoggedSample>& log, co
     f.t = s.t;
     f.set_point_m = s.set_point_m;
     f.u_recorded = s.u;
+    f.u_in_force = s.u_in_force;
     if (s.status == "no_frame") continue;  // the loop never had this frame
     if (!have_frame) t_first = s.t;
     f.dt_s = have_frame ? static_cast<double>(Microseconds(s.t) - Microseconds(t_last)) / 1e6 : 0.0;
@@ -55,7 +56,7 @@ ReplayResult Replay(const Scenario& sc, const std::vector<ReplayFrame>& frames, 
   ReplayResult r;
   r.tolerance = tolerance;
   r.u_replayed.assign(frames.size(), std::numeric_limits<double>::quiet_NaN());
-  double set_point = 0.0, sum2 = 0.0;
+  double set_point = 0.0, sum2 = 0.0, in_force_before = 0.0;
   for (size_t i = 0; i < frames.size(); ++i) {
     const ReplayFrame& f = frames[i];
     if (!f.stepped) continue;
@@ -63,7 +64,15 @@ ReplayResult Replay(const Scenario& sc, const std::vector<ReplayFrame>& frames, 
       set_point = f.set_point_m;
       controller.set_set_point(set_point);
     }
-    const double u = controller.Step(f.p, f.theta, f.dt_s).u;
+    // The loop's AppliedInputs: the input in force at the previous stepped
+    // frame and at this one.
+    double u;
+    if (f.u_in_force) {
+      u = controller.Step(f.p, f.theta, f.dt_s, AppliedInputs{in_force_before, *f.u_in_force}).u;
+      in_force_before = *f.u_in_force;
+    } else {
+      u = controller.Step(f.p, f.theta, f.dt_s).u;
+    }
     r.u_replayed[i] = u;
     const double d = std::abs(u - f.u_recorded);
     ++r.compared;

@@ -8,6 +8,7 @@
 // either: the replay follows the recorded stop rather than judging the
 // measurements again.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,10 @@ struct ReplayFrame {
   double p = 0.0, theta = 0.0;  // the measurement as the controller got it
   double set_point_m = 0.0;
   double u_recorded = 0.0;  // the recorded command
+  // The input on the motor as the loop gave it to the step (log.csv's
+  // u_in_force: with lost commands the board plays the plan's later
+  // entries); none in folders that predate the column.
+  std::optional<double> u_in_force;
 };
 
 struct ReplayResult {
@@ -43,6 +48,7 @@ struct LoggedSample {
   double t = 0.0;
   std::string status;  // log.csv's: a solver status, no_frame or stopped
   double p_meas = 0.0, theta_meas = 0.0, set_point_m = 0.0, u = 0.0;
+  std::optional<double> u_in_force;
 };
 std::vector<ReplayFrame> ReplayFramesOf(const std::vector<LoggedSample>& log, const Scenario& sc);
 

@@ -241,19 +241,19 @@ void WriteLogCsv(const std::string& path, const std::vector<LoopSample>& log) {
   OutputFile f(path);
   f.Print("t,p,theta,v,omega,p_meas,theta_meas,p_est,theta_est,v_est,omega_est,u,u_applied,"
           "set_point,compute_delay_s,loop_delay_s,frame_lost,command_lost,watchdog,"
-          "sqp_iterations,qp_iterations,status,fallback,cost,max_violation\n");
+          "sqp_iterations,qp_iterations,status,fallback,cost,max_violation,u_in_force\n");
   for (const LoopSample& s : log) {
     const ControlRecord& c = s.control;
     // 17 significant digits: the text round-trips to the same doubles.
     f.Print("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
-            "{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{},{},{},{},{},{:.17g},{:.17g}\n",
+            "{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g}\n",
             s.t, s.x_true[0], s.x_true[1], s.x_true[2], s.x_true[3], s.p_measured,
             s.theta_measured, c.estimate[0], c.estimate[1], c.estimate[2], c.estimate[3],
             c.u, s.u_applied, s.set_point_m, s.compute_delay_s, s.loop_delay_s,
             s.frame_lost ? 1 : 0, s.command_lost ? 1 : 0, s.watchdog ? 1 : 0,
             c.sqp_iterations, c.qp_iterations,
             s.stopped ? "stopped" : !s.controlled ? "no_frame" : s.open_loop ? "open_loop" : ToString(c.status),
-            ToString(c.fallback), c.cost, c.max_violation);
+            ToString(c.fallback), c.cost, c.max_violation, c.u_in_force);
   }
   f.Close();
 }

@@ -20,7 +20,7 @@ std::vector<LoggedSample> Logged(const std::vector<LoopSample>& log) {
   std::vector<LoggedSample> out;
   for (const LoopSample& s : log) {
     out.push_back({s.t, s.stopped ? "stopped" : s.controlled ? ToString(s.control.status) : "no_frame",
-                   s.p_measured, s.theta_measured, s.set_point_m, s.control.u});
+                   s.p_measured, s.theta_measured, s.set_point_m, s.control.u, s.control.u_in_force});
   }
   return out;
 }

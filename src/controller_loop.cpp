@@ -245,8 +245,10 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
     // The experiment's input; a non-finite p (measurement_nan) gets no pull.
     rec.control = ControlRecord{};
     rec.control.u_in_force = applied_now;
-    rec.control.u = ExcitationCommand(options_.excitation, t_run,
-                                      std::isfinite(rec.p_measured) ? rec.p_measured : 0.0);
+    const double u_max = controller_.config().u_max;
+    rec.control.u = std::clamp(ExcitationCommand(options_.excitation, t_run,
+                                                 std::isfinite(rec.p_measured) ? rec.p_measured : 0.0),
+                               -u_max, u_max);
     rec.control.estimate << rec.p_measured, rec.theta_measured, 0.0, 0.0;
     rec.predicted_p.clear();  // keeps its capacity: no allocation
     rec.predicted_theta.clear();

@@ -169,8 +169,12 @@ def prediction(run_dir, rows):
         ax2.plot(horizons, [s[1] for s in stats["p"]], "s--", color="tab:blue", label="p max")
         ax[2].legend(loc="upper left", fontsize=8)
         ax2.legend(loc="lower right", fontsize=8)
-    ax[2].set_yscale("log")
-    ax2.set_yscale("log")
+    if any(x > 0 for q in stats.values() for pair in q for x in pair if not math.isnan(x)):
+        ax[2].set_yscale("log")
+        ax2.set_yscale("log")
+    else:  # e.g. an excitation run: the NMPC never stepped, nothing was predicted
+        ax[2].text(0.5, 0.5, "no predictions: no sample was planned from", ha="center", va="center",
+                   transform=ax[2].transAxes)
     ax[2].set_xlabel("horizon h [samples]")
     ax[2].set_ylabel("theta error [rad]")
     ax2.set_ylabel("p error [m]")

@@ -57,7 +57,8 @@ std::vector<PredictionSample> PredictionSamplesOf(const std::vector<LoopSample>&
     const LoopSample& s = log[i];
     PredictionSample& p = out[i];
     p.t = s.t;
-    p.start = s.controlled && !s.stopped && s.control.estimate.allFinite();
+    // An experiment's sample (open_loop) has no estimate the NMPC planned from.
+    p.start = s.controlled && !s.stopped && !s.open_loop && s.control.estimate.allFinite();
     p.estimate = s.control.estimate;
     p.input_offset = s.control.input_bias;
     p.u_applied = s.u_applied;

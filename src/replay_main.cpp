@@ -62,6 +62,11 @@ int ReplayCommand::Run() const {
   if (!rec.has_controller_view) {
     throw RenderError(dir_ + "/log.csv:1: no p_meas, theta_meas, u, set_point or status column");
   }
+  for (const RecordedSample& s : rec.samples) {
+    if (s.status == "open_loop") {
+      throw RenderError(dir_ + "/log.csv: an open-loop (excitation) run: no controller commands to replay");
+    }
+  }
   std::vector<LoggedSample> log;
   for (const RecordedSample& s : rec.samples) {
     log.push_back({s.t, s.status, s.p_measured, s.theta_measured, s.set_point_m, s.u_command,

@@ -68,7 +68,7 @@ target_compile_definitions(testbench_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET
 add_dependencies(testbench_cli_test testbench)
 nmpc_add_test(prediction_error_test SOURCES src/prediction_error_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(replay_test SOURCES src/replay_test.cpp LIBS testbench_core LABELS unit)
-nmpc_add_test(replay_cli_test SOURCES src/replay_cli_test.cpp LIBS testbench_core LABELS cli)
+nmpc_add_test(replay_cli_test SOURCES src/replay_cli_test.cpp src/cli_support.cpp LIBS testbench_core LABELS cli)
 target_compile_definitions(replay_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(replay_cli_test testbench)
 nmpc_add_test(sweep_test SOURCES src/sweep_test.cpp LIBS testbench_core LABELS unit)

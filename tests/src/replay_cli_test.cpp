@@ -15,27 +15,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tests/src/cli_support.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string output;  // stdout and stderr
-};
+using Result = nmpc::test::CommandResult;
 
-Result RunTestbench(const std::string& args) {
-  const std::string cmd = std::string(TESTBENCH_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+Result RunTestbench(const std::string& args) { return nmpc::test::RunCommand(TESTBENCH_BINARY, args); }
 
 fs::path Scratch(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("replay_cli_test_" + std::to_string(getpid())) / name;
@@ -113,6 +101,17 @@ TEST(ReplayCli, NotARunFolderIsBadInput) {
   r = RunTestbench("replay " + run.string() + " --no-figures");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("scenario.yaml"), std::string::npos) << r.output;
+}
+
+TEST(ReplayCli, AnExcitationRunIsRefused) {
+  // Its rows are open_loop: the NMPC did not run, there is nothing to replay.
+  const fs::path run = Scratch("excitation") / "run";
+  Result r = RunTestbench("run scenarios/excitation.yaml --set duration_s=1 --no-figures --out " + run.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = RunTestbench("replay " + run.string() + " --no-figures");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("open-loop"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(run / "replay")) << r.output;
 }
 
 TEST(ReplayCli, HelpDescribesIt) {

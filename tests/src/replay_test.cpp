@@ -38,10 +38,12 @@ Recorded Record(const std::string& file) {
 }
 
 TEST(Replay, ReproducesEveryCommandToTheBit) {
-  // packet_loss: lost frames (dt of 2 Delta); measurement_nan: faults
-  // applied to the measurement; model_mismatch:
+  // packet_loss: lost frames (dt of 2 Delta); independent_loss and
+  // burst_loss: lost commands ridden out on plan entries (u_in_force);
+  // measurement_nan: faults applied to the measurement; model_mismatch:
   // a set-point move; stuck_then_jump: the plausibility stop.
   for (const char* file : {"scenarios/tip_disturbance.yaml", "scenarios/packet_loss.yaml",
+                           "scenarios/independent_loss.yaml", "scenarios/burst_loss.yaml",
                            "scenarios/model_mismatch.yaml", "scenarios/faults/measurement_nan_ekf.yaml",
                            "scenarios/faults/stuck_then_jump.yaml"}) {
     SCOPED_TRACE(file);

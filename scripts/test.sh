@@ -6,10 +6,12 @@
 #      executions or 60 s each;
 #   2. the Release build and every test with ctest. The hil label
 #      (rig-emulator and nmpc-controller in real time over loopback) runs
-#      first, while nothing else runs; a hil test that fails runs once
-#      more, and fails the step only if it fails again: one stall of the
-#      VM's host (tens of milliseconds, seen with no program of ours
-#      running) costs a deadline, and that is the machine, not the code;
+#      first, while nothing else runs; when one of its tests fails the
+#      whole label runs once more (the UDP-vs-virtual comparison reads the
+#      UDP runs' folders), and the step fails only if it fails again: one
+#      stall of the VM's host (tens of milliseconds, seen with no program
+#      of ours running) costs a deadline, and that is the machine, not the
+#      code;
 #   3. the shipped scenarios (scenarios/ and scenarios/faults/) through
 #      `testbench suite`, as a user's CI runs them: build/suite/ gets their
 #      run folders and report.html, build/suite/junit.xml the JUnit XML
@@ -37,7 +39,8 @@ step=$(date +%s)
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNMPC_WERROR=ON
 cmake --build build -j"$(nproc)"
 hil=0
-ctest --test-dir build --output-on-failure -L hil --repeat until-pass:2 || hil=1
+ctest --test-dir build --output-on-failure --no-tests=error -L hil ||
+  ctest --test-dir build --output-on-failure --no-tests=error -L hil || hil=1
 release=0
 ctest --test-dir build --output-on-failure -j"$(nproc)" -LE hil || release=1
 release_time=$(elapsed "$step")
@@ -55,7 +58,7 @@ sanitizer_time=$(elapsed "$step")
 verdict() { if [ "$1" -eq 0 ]; then echo passed; else echo FAILED; fi; }
 echo
 echo "test.sh: fuzzers (5 targets, ASan+UBSan):              $(verdict $fuzz) ($fuzz_time)"
-echo "test.sh: hil label (real time, one retry a test):      $(verdict $hil)"
+echo "test.sh: hil label (real time, one retry):              $(verdict $hil)"
 echo "test.sh: Release build and tests (ctest -LE hil):       $(verdict $release) ($release_time)"
 echo "test.sh: shipped scenarios (testbench suite):           $(verdict $suite) ($suite_time; build/suite/report.html)"
 echo "test.sh: ASan+UBSan tests (unit|closed_loop|scenario):  $(verdict $sanitizers) ($sanitizer_time)"

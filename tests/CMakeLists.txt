@@ -79,10 +79,10 @@ nmpc_add_test(excitation_test SOURCES src/excitation_test.cpp LIBS testbench_cor
 nmpc_add_test(parameter_file_edit_test SOURCES src/parameter_file_edit_test.cpp LIBS identify LABELS unit)
 # Fits from excitation runs on the CVODE and Bullet plants (about 5 s).
 nmpc_add_test(identify_test SOURCES src/identify_test.cpp LIBS identify LABELS identify)
-nmpc_add_test(identify_cli_test SOURCES src/identify_cli_test.cpp LIBS plant_model nlohmann_json::nlohmann_json LABELS cli)
+nmpc_add_test(identify_cli_test SOURCES src/identify_cli_test.cpp src/cli_support.cpp LIBS plant_model nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(identify_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(identify_cli_test testbench)
-nmpc_add_test(suite_cli_test SOURCES src/suite_cli_test.cpp LIBS testbench_core LABELS cli)
+nmpc_add_test(suite_cli_test SOURCES src/suite_cli_test.cpp src/cli_support.cpp LIBS testbench_core LABELS cli)
 target_compile_definitions(suite_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FILE:testbench>")
 add_dependencies(suite_cli_test testbench)
 # report.html of `testbench suite --video` in headless chromium (DevTools

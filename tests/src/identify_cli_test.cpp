@@ -7,55 +7,30 @@
 
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "plant/physical_parameters.hpp"
+#include "tests/src/cli_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string output;  // stdout and stderr
-};
+using Result = nmpc::test::CommandResult;
+using nmpc::test::Slurp;
 
-Result RunTestbench(const std::string& args) {
-  const std::string cmd = std::string(TESTBENCH_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+Result RunTestbench(const std::string& args) { return nmpc::test::RunCommand(TESTBENCH_BINARY, args); }
 
 // Per process: ctest runs each test of this file as a process of its own,
 // side by side.
 fs::path Scratch(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / ("identify_cli_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return nmpc::test::FreshFolder("identify_cli_" + std::to_string(::getpid()) + "_" + name);
 }
 
 size_t Entries(const fs::path& dir) {

@@ -5,12 +5,10 @@
 
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
+#include <unistd.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -26,10 +24,7 @@ using Result = nmpc::test::CommandResult;
 Result RunTestbench(const std::string& args) { return nmpc::test::RunCommand(TESTBENCH_BINARY, args); }
 
 fs::path Scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("replay_cli_test_" + std::to_string(getpid())) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return nmpc::test::FreshFolder("replay_cli_test_" + std::to_string(::getpid()) + "/" + name);
 }
 
 nlohmann::json ReadJson(const fs::path& p) {

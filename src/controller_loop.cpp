@@ -48,7 +48,11 @@ const ControllerLoopOptions& Checked(const ControllerLoopOptions& o) {
 }  // namespace
 
 ControllerLoop::ControllerLoop(NmpcController& controller, DeviceLink& link, const ControllerLoopOptions& options)
-    : controller_(controller), link_(link), options_(Checked(options)), plausibility_(options.plausibility) {
+    : controller_(controller),
+      link_(link),
+      options_(Checked(options)),
+      open_loop_(IsOpenLoop(options_.excitation)),
+      plausibility_(options.plausibility) {
   for (const ScenarioEvent& e : options_.events) {
     if (e.kind == ScenarioEvent::Kind::kSetPoint) set_points_.push_back(e);
     if (e.kind == ScenarioEvent::Kind::kMeasurementNan) bad_measurements_.push_back(e);
@@ -240,7 +244,7 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
 
   // The inputs the board applied, as the frames report them.
   const double applied_now = AppliedInput(f);
-  rec.open_loop = IsOpenLoop(options_.excitation);
+  rec.open_loop = open_loop_;
   if (rec.open_loop) {
     // The experiment's input; a non-finite p (measurement_nan) gets no pull.
     rec.control = ControlRecord{};

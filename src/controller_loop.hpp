@@ -177,6 +177,7 @@ class ControllerLoop {
   NmpcController& controller_;
   DeviceLink& link_;
   ControllerLoopOptions options_;
+  bool open_loop_;  // an experiment's run: options_.excitation has a signal
   std::vector<ScenarioEvent> set_points_;  // sorted by t_s
   std::vector<ScenarioEvent> bad_measurements_;  // measurement_nan
   PlausibilityCheck plausibility_;

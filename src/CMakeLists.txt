@@ -61,6 +61,7 @@ target_link_libraries(testbench_cli PUBLIC testbench_core render PRIVATE nmpc_wa
 add_library(identify
   parameter_keys.cpp
   parameter_file_edit.cpp
+  identification_model.cpp
   identify.cpp
   identify_report.cpp)
 target_include_directories(identify PUBLIC ${PROJECT_SOURCE_DIR})

@@ -9,7 +9,7 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
-#include "plant/lumped_constants.hpp"
+#include "src/identification_model.hpp"
 #include "src/parameter_keys.hpp"
 
 namespace nmpc {
@@ -52,18 +52,19 @@ struct Weights {
 // parameters[1] the segment's initial state.
 class SegmentError {
  public:
-  SegmentError(const RecordedSegment& segment, const FreeParameters& free, const Weights& weights, int substeps)
-      : segment_(segment), free_(free), weights_(weights), substeps_(substeps) {}
+  SegmentError(const RecordedSegment& segment, const FreeParameters& free, const Weights& weights,
+               const IdentifyOptions& options)
+      : segment_(segment), free_(free), weights_(weights), options_(options) {}
 
   bool operator()(double const* const* parameters, double* residuals) const {
-    LumpedConstants c;
+    IdentificationModel c;
     try {
-      c = DeriveLumpedConstants(free_.Apply(parameters[0]));
+      c = DeriveIdentificationModel(free_.Apply(parameters[0]), options_.smoothing);
     } catch (const InputError&) {
       return false;  // a step to a set the model refuses: Ceres shortens it
     }
     const State x0 = Eigen::Map<const State>(parameters[1]);
-    SimulateSegment(c, segment_, x0, substeps_, &p_, &theta_);
+    SimulateSegment(c, segment_, x0, options_.substeps, &p_, &theta_);
     for (size_t j = 0; j < segment_.size(); ++j) {
       residuals[2 * j] = (p_[j] - segment_.p[j]) / weights_.sigma_p;
       residuals[2 * j + 1] = (theta_[j] - segment_.theta[j]) / weights_.sigma_theta;
@@ -76,7 +77,7 @@ class SegmentError {
   const RecordedSegment& segment_;
   const FreeParameters& free_;
   const Weights& weights_;
-  int substeps_;
+  const IdentifyOptions& options_;
   // Scratch; Ceres evaluates the residual blocks of one problem on one
   // thread here (num_threads = 1).
   mutable std::vector<double> p_, theta_;
@@ -89,8 +90,9 @@ struct Fit {
 };
 
 PredictionError ErrorOf(const std::vector<RecordedSegment>& segments, const FreeParameters& free, const Fit& fit,
-                        int substeps) {
-  const LumpedConstants c = DeriveLumpedConstants(free.Apply(fit.x.data()));
+                        const IdentifyOptions& options) {
+  const IdentificationModel c = DeriveIdentificationModel(free.Apply(fit.x.data()), options.smoothing);
+  const int substeps = options.substeps;
   double sp = 0.0, st = 0.0;
   long n = 0;
   std::vector<double> p, theta;
@@ -180,7 +182,7 @@ std::vector<RecordedSegment> CutSegments(const RunRecording& run, double segment
   return out;
 }
 
-void SimulateSegment(const LumpedConstants& c, const RecordedSegment& segment, const State& x0, int substeps,
+void SimulateSegment(const IdentificationModel& c, const RecordedSegment& segment, const State& x0, int substeps,
                      std::vector<double>* p, std::vector<double>* theta) {
   p->resize(segment.size());
   theta->resize(segment.size());
@@ -191,10 +193,10 @@ void SimulateSegment(const LumpedConstants& c, const RecordedSegment& segment, c
     const double h = segment.dt[j] / substeps;
     const double u = segment.u[j];
     for (int i = 0; i < substeps; ++i) {
-      const State k1 = CartPoleRhs(c, x, u);
-      const State k2 = CartPoleRhs(c, x + 0.5 * h * k1, u);
-      const State k3 = CartPoleRhs(c, x + 0.5 * h * k2, u);
-      const State k4 = CartPoleRhs(c, x + h * k3, u);
+      const State k1 = IdentificationRhs(c, x, u);
+      const State k2 = IdentificationRhs(c, x + 0.5 * h * k1, u);
+      const State k3 = IdentificationRhs(c, x + 0.5 * h * k2, u);
+      const State k4 = IdentificationRhs(c, x + h * k3, u);
       x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     }
   }
@@ -239,7 +241,7 @@ IdentifyResult Identify(const std::vector<RecordedSegment>& segments, const Phys
     // is of exactly the model the controller runs, with no templated copy of
     // it to keep in step; a segment's simulation is cheap.
     auto* cost = new ceres::DynamicNumericDiffCostFunction<SegmentError, ceres::CENTRAL>(
-        new SegmentError(seg, free, weights, options.substeps));
+        new SegmentError(seg, free, weights, options));
     cost->AddParameterBlock(k);
     cost->AddParameterBlock(4);
     cost->SetNumResiduals(static_cast<int>(2 * seg.size()));
@@ -260,21 +262,21 @@ IdentifyResult Identify(const std::vector<RecordedSegment>& segments, const Phys
   fit.problem.SetParameterBlockConstant(fit.x.data());
   ceres::Solver::Summary summary = Solve(fit, options.max_iterations);
   result.iterations += static_cast<int>(summary.iterations.size());
-  result.before = ErrorOf(segments, free, fit, options.substeps);
+  result.before = ErrorOf(segments, free, fit, options);
   // 2. The parameters too, at the initial weights.
   fit.problem.SetParameterBlockVariable(fit.x.data());
   summary = Solve(fit, options.max_iterations);
   result.iterations += static_cast<int>(summary.iterations.size());
   // 3. Again, each channel weighted by its own error of step 2, so that the
   // weighted residuals have unit variance.
-  const PredictionError mid = ErrorOf(segments, free, fit, options.substeps);
+  const PredictionError mid = ErrorOf(segments, free, fit, options);
   weights.sigma_p = std::max(mid.rms_p_m, 1e-12);
   weights.sigma_theta = std::max(mid.rms_theta_rad, 1e-12);
   summary = Solve(fit, options.max_iterations);
   result.iterations += static_cast<int>(summary.iterations.size());
   result.converged = summary.termination_type == ceres::CONVERGENCE;
   result.termination = summary.message;
-  result.after = ErrorOf(segments, free, fit, options.substeps);
+  result.after = ErrorOf(segments, free, fit, options);
   result.sigma_p_m = weights.sigma_p;
   result.sigma_theta_rad = weights.sigma_theta;
   result.identified = free.Apply(fit.x.data());

@@ -1,8 +1,8 @@
 #pragma once
 // Physical parameters fitted to recorded runs (`testbench identify`,
-// docs/identify.md). The model is the controller's, eq. (17) with the
-// lumped constants derived from the parameter file (plant/lumped_constants,
-// plant/cartpole_ode). Each run is cut into segments; each segment is
+// docs/identify.md). The model is the controller's eq. (17), with the
+// lumped constants derived from the parameter file, plus smoothed Coulomb
+// friction on the cart and at the pivot (src/identification_model). Each run is cut into segments; each segment is
 // simulated from an initial state of its own (fitted with the parameters)
 // under the recorded input, and the simulation error of p and theta at
 // every sample is the residual: simulation error over segments, which
@@ -18,6 +18,7 @@
 
 #include "plant/cartpole_ode.hpp"
 #include "plant/physical_parameters.hpp"
+#include "src/identification_model.hpp"
 #include "render/run_recording.hpp"
 
 namespace nmpc {
@@ -41,9 +42,10 @@ struct RecordedSegment {
 // delay), so row j's own u_applied is the command before it.
 std::vector<RecordedSegment> CutSegments(const RunRecording& run, double segment_s);
 
-// The model's p and theta at every sample of `segment` from x0, by RK4 with
-// `substeps` steps a sample and the input held over each sample.
-void SimulateSegment(const LumpedConstants& c, const RecordedSegment& segment, const State& x0, int substeps,
+// The identification model's p and theta at every sample of `segment` from
+// x0, by RK4 with `substeps` steps a sample and the input held over each
+// sample.
+void SimulateSegment(const IdentificationModel& c, const RecordedSegment& segment, const State& x0, int substeps,
                      std::vector<double>* p, std::vector<double>* theta);
 
 struct IdentifyOptions {
@@ -51,6 +53,7 @@ struct IdentifyOptions {
   double segment_s = 2.0;
   int substeps = 4;                    // RK4 steps a sample
   int max_iterations = 200;            // Levenberg-Marquardt iterations a solve
+  CoulombSmoothing smoothing;          // of the model's Coulomb friction
 };
 
 enum class Determination {

@@ -66,7 +66,11 @@ nlohmann::json IdentifyJson(const IdentifyResult& r, const IdentifyInputs& in) {
   j["runs"] = in.runs;
   j["parameters_file"] = in.parameters_file;
   j["output"] = in.output_file;
-  j["model"] = {{"equations", "eq. (17), lumped constants from the parameter file (docs/model.md)"},
+  j["model"] = {{"equations",
+                 "eq. (17), lumped constants from the parameter file (docs/model.md), with Coulomb friction "
+                 "F_c tanh(v / v_s) on the cart and T_c tanh(w / w_s) at the pivot"},
+                {"coulomb_smoothing_m_per_s", in.options.smoothing.cart_velocity_m_per_s},
+                {"coulomb_smoothing_rad_per_s", in.options.smoothing.pivot_rate_rad_per_s},
                 {"integrator", "RK4"},
                 {"substeps_per_sample", in.options.substeps},
                 {"segment_s", in.options.segment_s}};

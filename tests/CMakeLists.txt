@@ -77,6 +77,7 @@ target_compile_definitions(sweep_cli_test PRIVATE TESTBENCH_BINARY="$<TARGET_FIL
 add_dependencies(sweep_cli_test testbench)
 nmpc_add_test(excitation_test SOURCES src/excitation_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(parameter_file_edit_test SOURCES src/parameter_file_edit_test.cpp LIBS identify LABELS unit)
+nmpc_add_test(identification_model_test SOURCES src/identification_model_test.cpp LIBS identify LABELS unit)
 # Fits from excitation runs on the CVODE and Bullet plants (about 5 s).
 nmpc_add_test(identify_test SOURCES src/identify_test.cpp LIBS identify LABELS identify)
 nmpc_add_test(identify_cli_test SOURCES src/identify_cli_test.cpp src/cli_support.cpp LIBS plant_model nlohmann_json::nlohmann_json LABELS cli)

@@ -54,17 +54,33 @@ class IdentifyCli : public ::testing::Test {
 };
 fs::path IdentifyCli::dir_;
 
+// scenarios/params/rig.yaml as the CVODE plant is: eq. (17) has no Coulomb
+// friction, so the file's is zero (the fit's model has it).
+fs::path CvodeParameters(const fs::path& dir) {
+  std::string text = Slurp("scenarios/params/rig.yaml");
+  for (const std::string key : {"coulomb_friction_N: ", "coulomb_friction_Nm: "}) {
+    const size_t at = text.find(key);
+    const size_t end = at == std::string::npos ? at : text.find('\n', at);
+    EXPECT_NE(end, std::string::npos) << key;
+    if (end != std::string::npos) text = text.substr(0, at + key.size()) + "0" + text.substr(end);
+  }
+  const fs::path file = dir / "cvode.yaml";
+  std::ofstream(file) << text;
+  return file;
+}
+
 TEST_F(IdentifyCli, WritesAParameterFileTheLoaderReadsAndItsReport) {
   const fs::path out = Scratch("good");
-  const Result r = RunTestbench("identify " + run().string() +
-                                " --parameters scenarios/params/rig.yaml --free pendulum.rod_mass_kg --out " +
-                                (out / "identified.yaml").string());
+  const fs::path params = CvodeParameters(Scratch("params"));
+  const Result r = RunTestbench("identify " + run().string() + " --parameters " + params.string() +
+                                " --free pendulum.rod_mass_kg --out " + (out / "identified.yaml").string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("pendulum.rod_mass_kg"), std::string::npos) << r.output;
   EXPECT_EQ(Entries(out), 2u);  // the two files, no temporaries
   const nmpc::PhysicalParameters p = nmpc::LoadPhysicalParameters((out / "identified.yaml").string());
   EXPECT_NEAR(p.pendulum.rod_mass_kg, 0.144, 0.144 * 1e-3);
-  const nmpc::PhysicalParameters nominal = nmpc::LoadPhysicalParameters("scenarios/params/rig.yaml");
+  const nmpc::PhysicalParameters nominal = nmpc::LoadPhysicalParameters(params.string());
+  EXPECT_EQ(nominal.cart.coulomb_friction_N, 0.0);
   EXPECT_EQ(p.cart.coulomb_friction_N, nominal.cart.coulomb_friction_N);
   EXPECT_EQ(p.drive.belt_stiffness_N_per_m, nominal.drive.belt_stiffness_N_per_m);
   const std::string text = Slurp(out / "identified.yaml");

@@ -1,9 +1,10 @@
 // testbench identify's fit (src/identify.cpp) against independent truths:
 // its integrator against the CVODE reference plant, the parameters of
 // plants whose values differ from the nominal file by known factors (the
-// exact model on the CVODE plant; the Bullet plant, with its belt, Coulomb
-// friction and motor inductance that eq. (17) leaves out), through the run
-// folders the testbench writes and the reader the command uses.
+// exact model on the CVODE plant; the Bullet plant, with its belt and motor
+// inductance that the model leaves out and its Coulomb friction, which the
+// model has), through the run folders the testbench writes and the reader
+// the command uses.
 
 #include <gtest/gtest.h>
 
@@ -12,6 +13,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <cstdio>
 #include <random>
 
 #include <fmt/format.h>
@@ -29,14 +31,18 @@ namespace {
 namespace fs = std::filesystem;
 
 // The Bullet fit's stated accuracy: each estimate within this fraction of
-// the plant's value (docs/identify.md has the figures).
+// the plant's value (docs/identify.md has the figures), but the pivot's
+// Coulomb friction, a torque of 0.5 mN m that the hanging pendulum's swing
+// shows only faintly, within kBulletPivotCoulombTolerance.
 constexpr double kBulletTolerance = 0.01;
+constexpr double kBulletPivotCoulombTolerance = 0.15;
 
 // The excitation scenario with the plant's parameters scaled, run into a
 // run folder; its segments as the command cuts them.
 std::vector<RecordedSegment> ExcitationRun(const std::string& model, const std::map<std::string, double>& plant,
-                                           int seed, const fs::path& dir) {
-  std::vector<SetOverride> sets{{"plant.model", model}, {"seed", std::to_string(seed)}};
+                                           int seed, const fs::path& dir, std::vector<SetOverride> sets = {}) {
+  sets.push_back({"plant.model", model});
+  sets.push_back({"seed", std::to_string(seed)});
   for (const auto& [key, v] : plant) sets.push_back({"plant.overrides." + key, fmt::format("{}", v)});
   const Scenario sc = LoadScenario("scenarios/excitation.yaml", sets);
   RunExtras extras;
@@ -62,8 +68,29 @@ std::map<std::string, double> Perturbed() {
           {"motor.torque_constant_Nm_per_A", 0.06 * 0.9}};
 }
 
+// The nominal file as the CVODE plant sees it: eq. (17) has no Coulomb
+// friction, so the file's is zero.
+PhysicalParameters CvodeNominal() {
+  PhysicalParameters p = LoadPhysicalParameters("scenarios/params/rig.yaml");
+  p.cart.coulomb_friction_N = 0.0;
+  p.pendulum.coulomb_friction_Nm = 0.0;
+  return p;
+}
+
+void Print(const std::string& what, const IdentifyResult& r, const std::map<std::string, double>& truth) {
+  std::printf("%s\n", what.c_str());
+  for (const ParameterEstimate& e : r.parameters) {
+    const auto t = truth.find(e.key);
+    if (t == truth.end() || !std::isfinite(e.std_dev)) continue;
+    std::printf("  %-38s %+9.4f %%  %6.2f sigma, std %.3g\n", e.key.c_str(), 100.0 * (e.estimate / t->second - 1.0),
+                (e.estimate - t->second) / e.std_dev, e.std_dev);
+  }
+  std::printf("  p %.4g -> %.4g mm, theta %.4g -> %.4g mrad; %s\n", 1e3 * r.before.rms_p_m, 1e3 * r.after.rms_p_m,
+              1e3 * r.before.rms_theta_rad, 1e3 * r.after.rms_theta_rad, r.covariance_note.c_str());
+}
+
 TEST(IdentifySimulation, MatchesTheCvodePlant) {
-  const PhysicalParameters p = LoadPhysicalParameters("scenarios/params/rig.yaml");
+  const PhysicalParameters p = CvodeNominal();
   const LumpedConstants c = DeriveLumpedConstants(p);
   RecordedSegment seg;
   std::mt19937 rng(7);
@@ -79,7 +106,7 @@ TEST(IdentifySimulation, MatchesTheCvodePlant) {
   ReferencePlant plant(c);
   plant.Reset(x0);
   std::vector<double> ps, ths;
-  SimulateSegment(c, seg, x0, 4, &ps, &ths);
+  SimulateSegment(DeriveIdentificationModel(p, {}), seg, x0, 4, &ps, &ths);
   for (size_t j = 0; j < seg.size(); ++j) {
     EXPECT_NEAR(ps[j], plant.state()[kP], 2e-6) << j;
     EXPECT_NEAR(ths[j], plant.state()[kTheta], 2e-5) << j;
@@ -88,13 +115,14 @@ TEST(IdentifySimulation, MatchesTheCvodePlant) {
 }
 
 TEST(Identify, RecoversTheExactModelsParametersFromTheCvodePlant) {
-  const PhysicalParameters nominal = LoadPhysicalParameters("scenarios/params/rig.yaml");
+  const PhysicalParameters nominal = CvodeNominal();
   const std::map<std::string, double> truth = Perturbed();
   const fs::path dir = TempDir("cvode");
   const std::vector<RecordedSegment> segments = ExcitationRun("reference", truth, 1, dir / "run");
   IdentifyOptions o;
   for (const auto& [key, v] : truth) o.free_keys.push_back(key);
   const IdentifyResult r = Identify(segments, nominal, o);
+  Print("cvode", r, truth);
   // The model is the plant's; what differs is the encoders' quantisation
   // in the data (about white), which the standard deviations describe.
   for (const ParameterEstimate& e : r.parameters) {
@@ -130,27 +158,26 @@ TEST(Identify, RecoversTheExactModelsParametersFromTheCvodePlant) {
   fs::remove_all(dir);
 }
 
-const char* const kNoInfluence = "drive.belt_stiffness_N_per_m";  // not in eq. (17)
+const char* const kNoInfluence = "drive.belt_stiffness_N_per_m";  // not in the model
 
-IdentifyOptions FreeOptions() {
-  IdentifyOptions o;
-  for (const auto& [key, v] : Perturbed()) o.free_keys.push_back(key);
-  o.free_keys.push_back(kNoInfluence);
-  return o;
-}
-
-// The Bullet plant with its belt, motor inductance and 5 kHz physics, the
-// encoders' quantisation in the data; without Coulomb friction, which eq.
-// (17) has no term for (the next test has it).
-TEST(Identify, RecoversPerturbedParametersFromABulletRun) {
-  const PhysicalParameters nominal = LoadPhysicalParameters("scenarios/params/rig.yaml");
-  std::map<std::string, double> plant = Perturbed();
-  plant["cart.coulomb_friction_N"] = 0.0;
-  plant["pendulum.coulomb_friction_Nm"] = 0.0;
+// The Bullet plant with its belt, motor inductance, 5 kHz physics and the
+// rig's Coulomb friction (0.2 N on the cart, 0.5 mN m at the pivot), the
+// encoders' quantisation in the data. The nominal file's Coulomb friction
+// is set off the plant's so that the fit does not start at the answer.
+TEST(Identify, RecoversPerturbedParametersFromABulletRunWithCoulombFriction) {
+  PhysicalParameters nominal = LoadPhysicalParameters("scenarios/params/rig.yaml");
+  std::map<std::string, double> truth = Perturbed();
+  truth["cart.coulomb_friction_N"] = nominal.cart.coulomb_friction_N;
+  truth["pendulum.coulomb_friction_Nm"] = nominal.pendulum.coulomb_friction_Nm;
+  nominal.cart.coulomb_friction_N *= 0.5;
+  nominal.pendulum.coulomb_friction_Nm *= 2.0;
   const fs::path dir = TempDir("bullet");
-  const std::vector<RecordedSegment> segments = ExcitationRun("bullet", plant, 1, dir / "run");
-  const IdentifyResult r = Identify(segments, nominal, FreeOptions());
-  const std::map<std::string, double> truth = Perturbed();
+  const std::vector<RecordedSegment> segments = ExcitationRun("bullet", Perturbed(), 1, dir / "run");
+  IdentifyOptions o;
+  for (const auto& [key, v] : truth) o.free_keys.push_back(key);
+  o.free_keys.push_back(kNoInfluence);
+  const IdentifyResult r = Identify(segments, nominal, o);
+  Print("bullet", r, truth);
   for (const ParameterEstimate& e : r.parameters) {
     if (e.key == kNoInfluence) {
       EXPECT_EQ(e.determination, Determination::kNotDetermined);
@@ -158,34 +185,15 @@ TEST(Identify, RecoversPerturbedParametersFromABulletRun) {
       EXPECT_EQ(e.estimate, e.nominal);
       continue;
     }
-    // Within the stated fraction. Not within 3 standard deviations: those
-    // describe the encoders' quantisation, and the Bullet plant's own
-    // error (its first-order physics step, the belt's stretch seen by the
-    // cart encoder on the motor shaft) is larger (docs/identify.md).
     const double want = truth.at(e.key);
+    const double tolerance =
+        e.key == "pendulum.coulomb_friction_Nm" ? kBulletPivotCoulombTolerance : kBulletTolerance;
     EXPECT_EQ(e.determination, Determination::kDetermined) << e.key;
-    EXPECT_LE(std::abs(e.estimate / want - 1.0), kBulletTolerance) << e.key << " " << e.estimate;
+    EXPECT_LE(std::abs(e.estimate / want - 1.0), tolerance) << e.key << " " << e.estimate;
   }
   EXPECT_NE(r.covariance_note.find(kNoInfluence), std::string::npos) << r.covariance_note;
   EXPECT_LT(r.after.rms_p_m, 0.1 * r.before.rms_p_m);
   EXPECT_LT(r.after.rms_theta_rad, 0.1 * r.before.rms_theta_rad);
-  fs::remove_all(dir);
-}
-
-// With the rig's Coulomb friction (0.2 N on the cart) the model cannot
-// match the plant: the viscous friction absorbs it (docs/identify.md has the
-// figures), and the prediction error still falls.
-TEST(Identify, WithCoulombFrictionThePredictionErrorStillFalls) {
-  const PhysicalParameters nominal = LoadPhysicalParameters("scenarios/params/rig.yaml");
-  const fs::path dir = TempDir("coulomb");
-  const std::vector<RecordedSegment> segments = ExcitationRun("bullet", Perturbed(), 1, dir / "run");
-  const IdentifyResult r = Identify(segments, nominal, FreeOptions());
-  EXPECT_LT(r.after.rms_p_m, 0.5 * r.before.rms_p_m);
-  EXPECT_LT(r.after.rms_theta_rad, 0.5 * r.before.rms_theta_rad);
-  for (const ParameterEstimate& e : r.parameters)
-    if (e.key == "cart.viscous_friction_Ns_per_m") {
-      EXPECT_GT(e.estimate, 0.9);
-    }
   fs::remove_all(dir);
 }
 

@@ -122,29 +122,53 @@ ceres::Solver::Summary Solve(Fit& fit, int max_iterations) {
   return summary;
 }
 
-// The reduced information matrix of the free parameters (the segments'
-// states eliminated) at the current point, from the weighted Jacobian.
-Eigen::MatrixXd ReducedInformation(Fit& fit) {
+// What the covariances are made of, at the current point, from the
+// weighted Jacobian J and residuals r: the reduced information matrix S of
+// the free parameters (the segments' states eliminated: the Schur
+// complement of J^T J) and each segment's score on them, profiled over its
+// own state, a_g = (J_gx - J_gs (J_gs^T J_gs)^-1 J_gs^T J_gx)^T r_g.
+struct Information {
+  Eigen::MatrixXd reduced;
+  std::vector<Eigen::VectorXd> scores;   // one a segment
+  std::vector<Eigen::MatrixXd> shares;   // each segment's own reduced information; they sum to `reduced`
+};
+
+Information EvaluateInformation(Fit& fit, const std::vector<RecordedSegment>& segments) {
   std::vector<double*> blocks{fit.x.data()};
   for (auto& s : fit.states) blocks.push_back(s.data());
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = blocks;
   eo.num_threads = 1;
+  std::vector<double> r;
   ceres::CRSMatrix crs;
-  fit.problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs);
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int r = 0; r < crs.num_rows; ++r)
-    for (int i = crs.rows[r]; i < crs.rows[r + 1]; ++i) J(r, crs.cols[i]) = crs.values[i];
+  fit.problem.Evaluate(eo, nullptr, &r, nullptr, &crs);  // rows in the order the blocks were added
   const Eigen::Index k = static_cast<Eigen::Index>(fit.x.size());
-  const Eigen::MatrixXd H = J.transpose() * J;
-  Eigen::MatrixXd S = H.topLeftCorner(k, k);
-  for (size_t s = 0; s < fit.states.size(); ++s) {
-    const Eigen::Index o = k + 4 * static_cast<Eigen::Index>(s);
-    const Eigen::Matrix4d Hss = H.block(o, o, 4, 4);
-    const Eigen::MatrixXd Hps = H.block(0, o, k, 4);
-    S -= Hps * Hss.ldlt().solve(Hps.transpose());
+  Information info;
+  info.reduced = Eigen::MatrixXd::Zero(k, k);
+  int row0 = 0;
+  for (size_t g = 0; g < segments.size(); ++g) {
+    const int n = static_cast<int>(2 * segments[g].size());
+    const Eigen::Index state0 = k + 4 * static_cast<Eigen::Index>(g);
+    Eigen::MatrixXd Jx = Eigen::MatrixXd::Zero(n, k), Js = Eigen::MatrixXd::Zero(n, 4);
+    for (int i = 0; i < n; ++i)
+      for (int e = crs.rows[row0 + i]; e < crs.rows[row0 + i + 1]; ++e) {
+        const Eigen::Index c = crs.cols[e];
+        if (c < k) {
+          Jx(i, c) = crs.values[e];
+        } else {
+          Js(i, c - state0) = crs.values[e];
+        }
+      }
+    const Eigen::Map<const Eigen::VectorXd> rg(r.data() + row0, n);
+    const Eigen::Matrix4d Hss = Js.transpose() * Js;
+    const Eigen::MatrixXd Hxs = Jx.transpose() * Js;
+    const Eigen::LDLT<Eigen::Matrix4d> ss(Hss);
+    info.shares.push_back(Jx.transpose() * Jx - Hxs * ss.solve(Hxs.transpose()));
+    info.reduced += info.shares.back();
+    info.scores.push_back(Jx.transpose() * rg - Hxs * ss.solve(Js.transpose() * rg));
+    row0 += n;
   }
-  return S;
+  return info;
 }
 
 }  // namespace
@@ -283,7 +307,8 @@ IdentifyResult Identify(const std::vector<RecordedSegment>& segments, const Phys
 
   // 4. The covariance. Parameters without influence are held (a subset
   // manifold) so that Ceres' covariance of the others is full rank.
-  const Eigen::MatrixXd S = ReducedInformation(fit);
+  const Information info = EvaluateInformation(fit, segments);
+  const Eigen::MatrixXd& S = info.reduced;
   const double largest = S.diagonal().cwiseAbs().maxCoeff();
   std::vector<int> held;
   for (int i = 0; i < k; ++i)
@@ -328,6 +353,7 @@ IdentifyResult Identify(const std::vector<RecordedSegment>& segments, const Phys
     e.nominal = ValueOf(*free.keys[i], nominal);
     e.estimate = ValueOf(*free.keys[i], result.identified);
     e.std_dev = std::numeric_limits<double>::quiet_NaN();
+    e.classical_std_dev = e.std_dev;
     e.determination = Determination::kNotDetermined;
   }
   if (!no_influence.empty()) {
@@ -356,17 +382,69 @@ IdentifyResult Identify(const std::vector<RecordedSegment>& segments, const Phys
     return result;
   }
   C *= result.residual_variance_factor;
-  for (int i = 0; i < k; ++i) {
-    if (std::find(held.begin(), held.end(), i) != held.end()) continue;
+
+  // 5. The cluster-robust covariance, the segments as clusters, in its
+  // jackknife form (CR3; Cameron and Miller 2015):
+  //   V = (G - 1) / G  sum_g d_g d_g^T,   d_g = (S - S_g)^-1 a_g,
+  // d_g the one-step change of the estimate when segment g is left out (S_g
+  // its share of S, a_g its score). The sandwich S^-1 (sum_g a_g a_g^T) S^-1
+  // with the residuals r_g replaced by (I - H_gg)^-1 r_g, H_gg the segment's
+  // block of the hat matrix, is the same matrix. Valid when a segment's
+  // residuals are correlated, as a plant that differs from the model in kind
+  // makes them; the classical C assumes them white. The jackknife's
+  // correction matters with a few dozen segments, where the plain sandwich
+  // comes out too small (docs/identify.md has the figures). The scores sum
+  // to zero at the optimum, so V has rank G - 1 at most: it needs more
+  // segments than determined parameters.
+  std::vector<int> kept;
+  for (int i = 0; i < k; ++i)
+    if (std::find(held.begin(), held.end(), i) == held.end()) kept.push_back(i);
+  const Eigen::Index n = static_cast<Eigen::Index>(kept.size());
+  const int clusters = result.segments;
+  result.clusters = clusters;
+  Eigen::MatrixXd V = Eigen::MatrixXd::Zero(k, k);
+  if (clusters > n) {
+    Eigen::MatrixXd Skk(n, n);
+    for (Eigen::Index a = 0; a < n; ++a)
+      for (Eigen::Index b = 0; b < n; ++b) Skk(a, b) = S(kept[a], kept[b]);
+    Eigen::MatrixXd jackknife = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd a(n);
+    Eigen::MatrixXd share(n, n);
+    for (size_t g = 0; g < info.scores.size(); ++g) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        a[i] = info.scores[g][kept[i]];
+        for (Eigen::Index j = 0; j < n; ++j) share(i, j) = info.shares[g](kept[i], kept[j]);
+      }
+      const Eigen::VectorXd d = (Skk - share).ldlt().solve(a);
+      jackknife.noalias() += d * d.transpose();
+    }
+    // Finite unless one segment alone determines a parameter (S - S_g singular).
+    const Eigen::MatrixXd Vkk = (clusters - 1.0) / clusters * jackknife;
+    if (Vkk.allFinite()) {
+      result.small_sample_factor = (clusters - 1.0) / clusters;
+      for (Eigen::Index i = 0; i < n; ++i)
+        for (Eigen::Index j = 0; j < n; ++j) V(kept[i], kept[j]) = Vkk(i, j);
+      result.cluster_robust = true;
+    }
+  }
+  if (!result.cluster_robust) {
+    for (int i = 0; i < k; ++i)
+      for (int j = 0; j < k; ++j) V(i, j) = C(i, j);
+    result.covariance_note += fmt::format("{}{} segments are too few for the cluster-robust covariance of {} "
+                                          "parameters (it needs more than {}, none of which alone determines a "
+                                          "parameter): the standard deviations are the classical ones, which "
+                                          "assume white residuals",
+                                          result.covariance_note.empty() ? "" : "; ", clusters, n, n);
+  }
+
+  for (int i : kept) {
     ParameterEstimate& e = result.parameters[i];
-    e.std_dev = std::sqrt(std::max(C(i, i), 0.0)) * free.scale[i];
+    e.std_dev = std::sqrt(std::max(V(i, i), 0.0)) * free.scale[i];
+    e.classical_std_dev = std::sqrt(std::max(C(i, i), 0.0)) * free.scale[i];
     e.determination = e.std_dev > kPoorlyDeterminedRelativeStd * std::abs(e.estimate)
                           ? Determination::kPoorlyDetermined
                           : Determination::kDetermined;
-    for (int j = 0; j < k; ++j) {
-      if (std::find(held.begin(), held.end(), j) != held.end()) continue;
-      result.correlation(i, j) = C(i, j) / std::sqrt(C(i, i) * C(j, j));
-    }
+    for (int j : kept) result.correlation(i, j) = V(i, j) / std::sqrt(V(i, i) * V(j, j));
   }
   return result;
 }

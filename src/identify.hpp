@@ -8,8 +8,10 @@
 // every sample is the residual: simulation error over segments, which
 // multiple shooting would be with the segments' continuity dropped (the
 // recorded p and theta tie each segment to the data instead). Ceres solves
-// the least-squares problem; its Covariance gives each estimate's standard
-// deviation and their correlations.
+// the least-squares problem. Each estimate's standard deviation and their
+// correlations are the cluster-robust (sandwich) covariance's, the segments
+// as clusters, valid when a segment's residuals are correlated; Ceres'
+// Covariance gives the classical one, which assumes them white.
 
 #include <string>
 #include <vector>
@@ -72,7 +74,8 @@ struct ParameterEstimate {
   std::string key;
   double nominal = 0.0;
   double estimate = 0.0;
-  double std_dev = 0.0;  // NaN when not determined
+  double std_dev = 0.0;            // cluster-robust (segments as clusters); NaN when not determined
+  double classical_std_dev = 0.0;  // Ceres' covariance scaled by the residual variance: white residuals
   Determination determination = Determination::kDetermined;
 };
 
@@ -84,7 +87,7 @@ struct PredictionError {
 
 struct IdentifyResult {
   std::vector<ParameterEstimate> parameters;  // in the order of free_keys
-  Eigen::MatrixXd correlation;                // NaN in the rows and columns of undetermined ones
+  Eigen::MatrixXd correlation;                // of std_dev's covariance; NaN where not determined
   PhysicalParameters identified;              // the nominal set with the estimates
   PredictionError before, after;  // the nominal parameters (segment states fitted), the estimates
   int segments = 0;
@@ -92,7 +95,10 @@ struct IdentifyResult {
   int residuals = 0;
   double sigma_p_m = 0.0;      // the residuals' weights: the fit's own RMS error per channel
   double sigma_theta_rad = 0.0;
-  double residual_variance_factor = 1.0;  // 2 F / (m - n) of the final, weighted fit
+  double residual_variance_factor = 1.0;  // 2 F / (m - n) of the final, weighted fit: scales the classical
+  int clusters = 0;                       // segments, the cluster-robust covariance's clusters
+  bool cluster_robust = false;            // std_dev is cluster-robust (false: too few segments, classical)
+  double small_sample_factor = 1.0;       // the jackknife's (G - 1) / G
   int iterations = 0;                     // Levenberg-Marquardt iterations of all solves
   bool converged = false;
   std::string termination;                // Ceres' message of the last solve

@@ -28,17 +28,19 @@ std::string IdentifyJsonPath(const std::string& output_file) {
 }
 
 std::string IdentifyTable(const IdentifyResult& r) {
-  std::string s = fmt::format("  {:<38} {:>12} {:>12} {:>11} {:>8} {:>8}  {}\n", "parameter", "nominal", "estimate",
-                              "std", "std %", "change %", "");
+  std::string s = fmt::format("  {:<38} {:>12} {:>12} {:>11} {:>8} {:>8} {:>11}  {}\n", "parameter", "nominal",
+                              "estimate", "std", "std %", "change %", "classical", "");
   for (const ParameterEstimate& e : r.parameters) {
     const bool has_std = std::isfinite(e.std_dev);
     const std::string sd = has_std ? fmt::format("{:.4g}", e.std_dev) : std::string("-");
+    const std::string classical =
+        std::isfinite(e.classical_std_dev) ? fmt::format("{:.4g}", e.classical_std_dev) : std::string("-");
     const std::string rel = has_std && e.estimate != 0.0 ? fmt::format("{:.2f}", 100.0 * e.std_dev / std::abs(e.estimate))
                                                          : std::string("-");
     const std::string change =
         e.nominal != 0.0 ? fmt::format("{:+.2f}", 100.0 * (e.estimate / e.nominal - 1.0)) : std::string("-");
-    s += fmt::format("  {:<38} {:>12.6g} {:>12.6g} {:>11} {:>8} {:>8}  {}\n", e.key, e.nominal, e.estimate, sd, rel,
-                     change, e.determination == Determination::kDetermined ? "" : ToString(e.determination));
+    s += fmt::format("  {:<38} {:>12.6g} {:>12.6g} {:>11} {:>8} {:>8} {:>11}  {}\n", e.key, e.nominal, e.estimate, sd,
+                     rel, change, classical, e.determination == Determination::kDetermined ? "" : ToString(e.determination));
   }
   const size_t k = r.parameters.size();
   if (k > 1) {
@@ -52,6 +54,12 @@ std::string IdentifyTable(const IdentifyResult& r) {
       s += "\n";
     }
   }
+  bool any_std = false;
+  for (const ParameterEstimate& e : r.parameters) any_std = any_std || std::isfinite(e.std_dev);
+  if (any_std)
+    s += r.cluster_robust
+           ? fmt::format("  std: cluster-robust over {} segments; classical: assumes white residuals\n", r.clusters)
+           : std::string("  std: classical (too few segments for the cluster-robust covariance)\n");
   if (!r.covariance_note.empty()) s += "  note: " + r.covariance_note + "\n";
   s += fmt::format("  prediction error (RMS over {} segments, {} samples): p {:.4g} -> {:.4g} mm, theta {:.4g} -> {:.4g} mrad\n",
                    r.segments, r.samples, 1e3 * r.before.rms_p_m, 1e3 * r.after.rms_p_m, 1e3 * r.before.rms_theta_rad,
@@ -79,6 +87,10 @@ nlohmann::json IdentifyJson(const IdentifyResult& r, const IdentifyInputs& in) {
   j["residuals"] = r.residuals;
   j["weights"] = {{"sigma_p_m", r.sigma_p_m}, {"sigma_theta_rad", r.sigma_theta_rad}};
   j["residual_variance_factor"] = r.residual_variance_factor;
+  j["covariance"] = {{"std", r.cluster_robust ? "cluster_robust" : "classical"},
+                     {"clusters", r.clusters},
+                     {"small_sample_factor", r.cluster_robust ? nlohmann::json(r.small_sample_factor)
+                                                              : nlohmann::json(nullptr)}};
   j["solver"] = {{"iterations", r.iterations}, {"converged", r.converged}, {"termination", r.termination}};
   nlohmann::json params = nlohmann::json::array();
   nlohmann::json keys = nlohmann::json::array();
@@ -89,6 +101,7 @@ nlohmann::json IdentifyJson(const IdentifyResult& r, const IdentifyInputs& in) {
                       {"estimate", e.estimate},
                       {"std", NumberOrNull(e.std_dev)},
                       {"relative_std", NumberOrNull(e.estimate != 0.0 ? e.std_dev / std::abs(e.estimate) : NAN)},
+                      {"classical_std", NumberOrNull(e.classical_std_dev)},
                       {"determination", ToString(e.determination)}});
   }
   j["parameters"] = params;

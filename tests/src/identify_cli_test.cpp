@@ -92,6 +92,9 @@ TEST_F(IdentifyCli, WritesAParameterFileTheLoaderReadsAndItsReport) {
   EXPECT_EQ(j["parameters"][0]["key"], "pendulum.rod_mass_kg");
   EXPECT_EQ(j["parameters"][0]["estimate"].get<double>(), p.pendulum.rod_mass_kg);
   EXPECT_GT(j["parameters"][0]["std"].get<double>(), 0.0);
+  EXPECT_GT(j["parameters"][0]["classical_std"].get<double>(), 0.0);
+  EXPECT_EQ(j["covariance"]["std"], "cluster_robust");
+  EXPECT_EQ(j["covariance"]["clusters"].get<int>(), j["segments"].get<int>());
   EXPECT_LT(j["prediction_error"]["after"]["rms_p_m"].get<double>(),
             j["prediction_error"]["before"]["rms_p_m"].get<double>());
 

@@ -4,7 +4,8 @@
 // exact model on the CVODE plant; the Bullet plant, with its belt and motor
 // inductance that the model leaves out and its Coulomb friction, which the
 // model has), through the run folders the testbench writes and the reader
-// the command uses.
+// the command uses; the standard deviations against the estimates' spread
+// over runs that differ only in their sensor noise.
 
 #include <gtest/gtest.h>
 
@@ -36,6 +37,22 @@ namespace fs = std::filesystem;
 // shows only faintly, within kBulletPivotCoulombTolerance.
 constexpr double kBulletTolerance = 0.01;
 constexpr double kBulletPivotCoulombTolerance = 0.15;
+// Where the model is the plant's (CVODE) and the residuals are about white,
+// the cluster-robust standard deviation estimates the same quantity as the
+// classical one, from the scores of 15 segments (a 30 s run) instead of
+// 2400 residuals: within this factor of it.
+constexpr double kRobustAgreement = 3.0;
+// The coverage check: runs that differ in their noise seed, and the bounds
+// on the mean of z^2 = ((estimate - truth) / std)^2 over them and the
+// parameters. With a standard deviation estimated from G = 15 segments, z
+// is about Student's t with G - 1 degrees of freedom: E z^2 = 14 / 12, and
+// the mean of 32 values (8 runs, 4 correlated parameters: about 16
+// independent) has a standard deviation near 0.45. The bounds are about 3
+// of those above the expectation and a standard deviation 2x too large
+// below it.
+constexpr int kSeeds = 8;
+constexpr double kMeanZ2Low = 0.25;
+constexpr double kMeanZ2High = 2.5;
 
 // The excitation scenario with the plant's parameters scaled, run into a
 // run folder; its segments as the command cuts them.
@@ -82,8 +99,9 @@ void Print(const std::string& what, const IdentifyResult& r, const std::map<std:
   for (const ParameterEstimate& e : r.parameters) {
     const auto t = truth.find(e.key);
     if (t == truth.end() || !std::isfinite(e.std_dev)) continue;
-    std::printf("  %-38s %+9.4f %%  %6.2f sigma, std %.3g\n", e.key.c_str(), 100.0 * (e.estimate / t->second - 1.0),
-                (e.estimate - t->second) / e.std_dev, e.std_dev);
+    std::printf("  %-38s %+9.4f %%  %6.2f sigma (classical %6.2f), std %.3g classical %.3g\n", e.key.c_str(),
+                100.0 * (e.estimate / t->second - 1.0), (e.estimate - t->second) / e.std_dev,
+                (e.estimate - t->second) / e.classical_std_dev, e.std_dev, e.classical_std_dev);
   }
   std::printf("  p %.4g -> %.4g mm, theta %.4g -> %.4g mrad; %s\n", 1e3 * r.before.rms_p_m, 1e3 * r.after.rms_p_m,
               1e3 * r.before.rms_theta_rad, 1e3 * r.after.rms_theta_rad, r.covariance_note.c_str());
@@ -124,12 +142,15 @@ TEST(Identify, RecoversTheExactModelsParametersFromTheCvodePlant) {
   const IdentifyResult r = Identify(segments, nominal, o);
   Print("cvode", r, truth);
   // The model is the plant's; what differs is the encoders' quantisation
-  // in the data (about white), which the standard deviations describe.
+  // in the data (about white), which both covariances describe.
+  EXPECT_TRUE(r.cluster_robust);
   for (const ParameterEstimate& e : r.parameters) {
     const double want = truth.at(e.key);
     EXPECT_EQ(e.determination, Determination::kDetermined) << e.key;
     EXPECT_LE(std::abs(e.estimate - want), 3.0 * e.std_dev) << e.key << " " << e.estimate << " +- " << e.std_dev;
     EXPECT_LE(std::abs(e.estimate / want - 1.0), 1e-3) << e.key << " " << e.estimate;
+    EXPECT_LE(e.std_dev, kRobustAgreement * e.classical_std_dev) << e.key;
+    EXPECT_GE(e.std_dev, e.classical_std_dev / kRobustAgreement) << e.key;
   }
   // A count of either encoder is 4.6e-5 m and 1.5e-3 rad.
   EXPECT_LT(r.after.rms_p_m, 4.6e-5);
@@ -155,6 +176,41 @@ TEST(Identify, RecoversTheExactModelsParametersFromTheCvodePlant) {
       << d.covariance_note;
   // The ratio itself is the plant's.
   EXPECT_NEAR(d.parameters[0].estimate / d.parameters[1].estimate, 0.054 / 2.6, 1e-3 * 0.054 / 2.6);
+  fs::remove_all(dir);
+}
+
+// Runs that differ only in the seed of their encoders' noise: the
+// estimates' spread about the plant's values must be the one the standard
+// deviations report.
+TEST(Identify, StandardDeviationsMatchTheSpreadOverNoiseSeeds) {
+  const PhysicalParameters nominal = CvodeNominal();
+  const std::map<std::string, double> truth = Perturbed();
+  const fs::path dir = TempDir("seeds");
+  IdentifyOptions o;
+  for (const auto& [key, v] : truth) o.free_keys.push_back(key);
+  const std::vector<SetOverride> noise{
+      {"sensors.noise", "true"}, {"sensors.p_noise_counts", "2"}, {"sensors.theta_noise_counts", "2"}};
+  double sum_z2 = 0.0, sum_classical_z2 = 0.0;
+  int count = 0;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    const IdentifyResult r =
+        Identify(ExcitationRun("reference", truth, seed, dir / fmt::format("run{}", seed), noise), nominal, o);
+    Print(fmt::format("cvode noise seed {}", seed), r, truth);
+    EXPECT_TRUE(r.cluster_robust);
+    for (const ParameterEstimate& e : r.parameters) {
+      const double z = (e.estimate - truth.at(e.key)) / e.std_dev;
+      const double zc = (e.estimate - truth.at(e.key)) / e.classical_std_dev;
+      sum_z2 += z * z;
+      sum_classical_z2 += zc * zc;
+      ++count;
+      EXPECT_LE(e.std_dev, kRobustAgreement * e.classical_std_dev) << seed << " " << e.key;
+      EXPECT_GE(e.std_dev, e.classical_std_dev / kRobustAgreement) << seed << " " << e.key;
+    }
+  }
+  const double mean_z2 = sum_z2 / count;
+  std::printf("mean z^2 over %d: %.3f (classical %.3f)\n", count, mean_z2, sum_classical_z2 / count);
+  EXPECT_GE(mean_z2, kMeanZ2Low);
+  EXPECT_LE(mean_z2, kMeanZ2High);
   fs::remove_all(dir);
 }
 
@@ -190,6 +246,7 @@ TEST(Identify, RecoversPerturbedParametersFromABulletRunWithCoulombFriction) {
         e.key == "pendulum.coulomb_friction_Nm" ? kBulletPivotCoulombTolerance : kBulletTolerance;
     EXPECT_EQ(e.determination, Determination::kDetermined) << e.key;
     EXPECT_LE(std::abs(e.estimate / want - 1.0), tolerance) << e.key << " " << e.estimate;
+    EXPECT_LE(std::abs(e.estimate - want), 3.0 * e.std_dev) << e.key << " " << e.estimate << " +- " << e.std_dev;
   }
   EXPECT_NE(r.covariance_note.find(kNoInfluence), std::string::npos) << r.covariance_note;
   EXPECT_LT(r.after.rms_p_m, 0.1 * r.before.rms_p_m);

@@ -40,8 +40,8 @@ std::string ReadText(const std::string& path) {
 }  // namespace
 
 IdentifyCommand::IdentifyCommand(CLI::App& app) {
-  command_ = app.add_subcommand("identify",
-                                "Fit physical parameters to recorded runs (eq. (17), Ceres; docs/identify.md)");
+  command_ = app.add_subcommand(
+      "identify", "Fit physical parameters to recorded runs (eq. (17) with Coulomb friction, Ceres; docs/identify.md)");
   command_->add_option("RUN_DIR", runs_, "Run folders (testbench or nmpc-controller) with log.csv")
       ->required()
       ->check(CLI::ExistingDirectory);

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <cstddef>
 #include <cstdio>
 #include <random>
 
@@ -51,6 +52,9 @@ constexpr double kRobustAgreement = 3.0;
 // of those above the expectation and a standard deviation 2x too large
 // below it.
 constexpr int kSeeds = 8;
+// The one-step jackknife against refits: the fit is nearly linear in the
+// parameters over a segment's influence, so the two agree to second order.
+constexpr double kOneStepTolerance = 0.05;
 constexpr double kMeanZ2Low = 0.25;
 constexpr double kMeanZ2High = 2.5;
 
@@ -211,6 +215,41 @@ TEST(Identify, StandardDeviationsMatchTheSpreadOverNoiseSeeds) {
   std::printf("mean z^2 over %d: %.3f (classical %.3f)\n", count, mean_z2, sum_classical_z2 / count);
   EXPECT_GE(mean_z2, kMeanZ2Low);
   EXPECT_LE(mean_z2, kMeanZ2High);
+  fs::remove_all(dir);
+}
+
+// The robust covariance is the jackknife's one-step form: against the
+// jackknife itself, each segment left out in turn and the fit run again
+// (a 16 s run, 8 segments, on the Bullet plant, whose residuals are
+// correlated within a segment).
+TEST(Identify, RobustStandardDeviationsAreTheLeaveOneSegmentOutJackknife) {
+  const PhysicalParameters nominal = LoadPhysicalParameters("scenarios/params/rig.yaml");
+  const fs::path dir = TempDir("jackknife");
+  const std::vector<RecordedSegment> segments =
+      ExcitationRun("bullet", Perturbed(), 1, dir / "run", {{"duration_s", "16"}});
+  ASSERT_EQ(segments.size(), 8u);
+  IdentifyOptions o;
+  o.free_keys = {"pendulum.rod_mass_kg", "cart.viscous_friction_Ns_per_m", "motor.torque_constant_Nm_per_A"};
+  const IdentifyResult all = Identify(segments, nominal, o);
+  ASSERT_TRUE(all.cluster_robust);
+  std::vector<double> sum2(o.free_keys.size(), 0.0);
+  for (size_t g = 0; g < segments.size(); ++g) {
+    std::vector<RecordedSegment> rest = segments;
+    rest.erase(rest.begin() + static_cast<std::ptrdiff_t>(g));
+    const IdentifyResult r = Identify(rest, nominal, o);
+    for (size_t i = 0; i < sum2.size(); ++i) {
+      const double d = r.parameters[i].estimate - all.parameters[i].estimate;
+      sum2[i] += d * d;
+    }
+  }
+  const double G = static_cast<double>(segments.size());
+  for (size_t i = 0; i < sum2.size(); ++i) {
+    const double jackknife = std::sqrt((G - 1.0) / G * sum2[i]);
+    const ParameterEstimate& e = all.parameters[i];
+    std::printf("  %-38s robust %.4g, jackknife %.4g, classical %.4g\n", e.key.c_str(), e.std_dev, jackknife,
+                e.classical_std_dev);
+    EXPECT_NEAR(e.std_dev, jackknife, kOneStepTolerance * jackknife) << e.key;
+  }
   fs::remove_all(dir);
 }
 

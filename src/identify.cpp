@@ -392,10 +392,10 @@ IdentifyResult Identify(const std::vector<RecordedSegment>& segments, const Phys
   // block of the hat matrix, is the same matrix. Valid when a segment's
   // residuals are correlated, as a plant that differs from the model in kind
   // makes them; the classical C assumes them white. The jackknife's
-  // correction matters with a few dozen segments, where the plain sandwich
-  // comes out too small (docs/identify.md has the figures). The scores sum
-  // to zero at the optimum, so V has rank G - 1 at most: it needs more
-  // segments than determined parameters.
+  // correction matters with few segments (a 30 s run has 15), where the
+  // plain sandwich comes out too small (docs/identify.md has the figures).
+  // The scores sum to zero at the optimum, so V has rank G - 1 at most: it
+  // needs more segments than determined parameters.
   std::vector<int> kept;
   for (int i = 0; i < k; ++i)
     if (std::find(held.begin(), held.end(), i) == held.end()) kept.push_back(i);

@@ -1,15 +1,17 @@
 #pragma once
 // Physical parameters fitted to recorded runs (`testbench identify`,
-// docs/identify.md). The model is the controller's, eq. (17) with the
-// lumped constants derived from the parameter file (plant/lumped_constants,
-// plant/cartpole_ode). Each run is cut into segments; each segment is
+// docs/identify.md). The model is the controller's eq. (17), with the
+// lumped constants derived from the parameter file, plus smoothed Coulomb
+// friction on the cart and at the pivot (src/identification_model). Each run is cut into segments; each segment is
 // simulated from an initial state of its own (fitted with the parameters)
 // under the recorded input, and the simulation error of p and theta at
 // every sample is the residual: simulation error over segments, which
 // multiple shooting would be with the segments' continuity dropped (the
 // recorded p and theta tie each segment to the data instead). Ceres solves
-// the least-squares problem; its Covariance gives each estimate's standard
-// deviation and their correlations.
+// the least-squares problem. Each estimate's standard deviation and their
+// correlations are the cluster-robust (sandwich) covariance's, the segments
+// as clusters, valid when a segment's residuals are correlated; Ceres'
+// Covariance gives the classical one, which assumes them white.
 
 #include <string>
 #include <vector>
@@ -18,6 +20,7 @@
 
 #include "plant/cartpole_ode.hpp"
 #include "plant/physical_parameters.hpp"
+#include "src/identification_model.hpp"
 #include "render/run_recording.hpp"
 
 namespace nmpc {
@@ -41,9 +44,10 @@ struct RecordedSegment {
 // delay), so row j's own u_applied is the command before it.
 std::vector<RecordedSegment> CutSegments(const RunRecording& run, double segment_s);
 
-// The model's p and theta at every sample of `segment` from x0, by RK4 with
-// `substeps` steps a sample and the input held over each sample.
-void SimulateSegment(const LumpedConstants& c, const RecordedSegment& segment, const State& x0, int substeps,
+// The identification model's p and theta at every sample of `segment` from
+// x0, by RK4 with `substeps` steps a sample and the input held over each
+// sample.
+void SimulateSegment(const IdentificationModel& c, const RecordedSegment& segment, const State& x0, int substeps,
                      std::vector<double>* p, std::vector<double>* theta);
 
 struct IdentifyOptions {
@@ -51,6 +55,7 @@ struct IdentifyOptions {
   double segment_s = 2.0;
   int substeps = 4;                    // RK4 steps a sample
   int max_iterations = 200;            // Levenberg-Marquardt iterations a solve
+  CoulombSmoothing smoothing;          // of the model's Coulomb friction
 };
 
 enum class Determination {
@@ -69,7 +74,8 @@ struct ParameterEstimate {
   std::string key;
   double nominal = 0.0;
   double estimate = 0.0;
-  double std_dev = 0.0;  // NaN when not determined
+  double std_dev = 0.0;            // cluster-robust (segments as clusters); NaN when not determined
+  double classical_std_dev = 0.0;  // Ceres' covariance scaled by the residual variance: white residuals
   Determination determination = Determination::kDetermined;
 };
 
@@ -81,7 +87,7 @@ struct PredictionError {
 
 struct IdentifyResult {
   std::vector<ParameterEstimate> parameters;  // in the order of free_keys
-  Eigen::MatrixXd correlation;                // NaN in the rows and columns of undetermined ones
+  Eigen::MatrixXd correlation;                // of std_dev's covariance; NaN where not determined
   PhysicalParameters identified;              // the nominal set with the estimates
   PredictionError before, after;  // the nominal parameters (segment states fitted), the estimates
   int segments = 0;
@@ -89,7 +95,10 @@ struct IdentifyResult {
   int residuals = 0;
   double sigma_p_m = 0.0;      // the residuals' weights: the fit's own RMS error per channel
   double sigma_theta_rad = 0.0;
-  double residual_variance_factor = 1.0;  // 2 F / (m - n) of the final, weighted fit
+  double residual_variance_factor = 1.0;  // 2 F / (m - n) of the final, weighted fit: scales the classical
+  int clusters = 0;                       // segments, the cluster-robust covariance's clusters
+  bool cluster_robust = false;            // std_dev is cluster-robust (false: too few segments, classical)
+  double small_sample_factor = 1.0;       // the jackknife's (G - 1) / G
   int iterations = 0;                     // Levenberg-Marquardt iterations of all solves
   bool converged = false;
   std::string termination;                // Ceres' message of the last solve

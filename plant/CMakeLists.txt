@@ -9,6 +9,7 @@ target_link_libraries(contract PUBLIC fmt::fmt PRIVATE nmpc_warnings)
 add_library(plant_model
   input_error.cpp
   yaml_reader.cpp
+  parameter_keys.cpp
   physical_parameters.cpp
   lumped_constants.cpp
   cartpole_ode.cpp)

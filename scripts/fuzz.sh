@@ -43,7 +43,7 @@ esac
 
 # Each target's sources besides its own tests/fuzz/TARGET_fuzz.cpp, its
 # libraries and its longest input.
-plant_model="plant/contract.cpp plant/input_error.cpp plant/yaml_reader.cpp plant/physical_parameters.cpp plant/lumped_constants.cpp"
+plant_model="plant/contract.cpp plant/input_error.cpp plant/yaml_reader.cpp plant/parameter_keys.cpp plant/physical_parameters.cpp plant/lumped_constants.cpp"
 scenario_sources="src/scenario.cpp src/sim_link.cpp src/plausibility.cpp controller/nmpc_config.cpp $plant_model"
 sources() {
   case "$1" in

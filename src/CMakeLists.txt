@@ -59,7 +59,6 @@ target_link_libraries(testbench_cli PUBLIC testbench_core render PRIVATE nmpc_wa
 
 # Parameter identification from run folders (docs/identify.md): Ceres.
 add_library(identify
-  parameter_keys.cpp
   parameter_file_edit.cpp
   identify.cpp
   identify_report.cpp)

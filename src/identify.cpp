@@ -10,7 +10,7 @@
 #include <fmt/format.h>
 
 #include "plant/lumped_constants.hpp"
-#include "src/parameter_keys.hpp"
+#include "plant/parameter_keys.hpp"
 
 namespace nmpc {
 namespace {

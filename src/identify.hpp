@@ -47,7 +47,7 @@ void SimulateSegment(const LumpedConstants& c, const RecordedSegment& segment, c
                      std::vector<double>* p, std::vector<double>* theta);
 
 struct IdentifyOptions {
-  std::vector<std::string> free_keys;  // dotted keys (src/parameter_keys.hpp)
+  std::vector<std::string> free_keys;  // dotted keys (plant/parameter_keys.hpp)
   double segment_s = 2.0;
   int substeps = 4;                    // RK4 steps a sample
   int max_iterations = 200;            // Levenberg-Marquardt iterations a solve

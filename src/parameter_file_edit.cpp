@@ -5,7 +5,7 @@
 
 #include <fmt/format.h>
 
-#include "src/parameter_keys.hpp"
+#include "plant/parameter_keys.hpp"
 
 namespace nmpc {
 namespace {

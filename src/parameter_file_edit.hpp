@@ -23,7 +23,7 @@ struct ParameterFileEdit {
   bool rewritten = false;  // the fallback: the file's comments and layout are gone
 };
 
-// `values`: dotted keys (src/parameter_keys.hpp) and their new values.
+// `values`: dotted keys (plant/parameter_keys.hpp) and their new values.
 // `header` (lines without the "# ") goes first, as comments. `name` is the
 // file's name for the loader's messages.
 ParameterFileEdit EditParameterFile(const std::string& text, const std::string& name,

@@ -19,6 +19,7 @@ endfunction()
 
 nmpc_add_test(lumped_constants_test SOURCES plant/lumped_constants_test.cpp LIBS plant LABELS unit)
 nmpc_add_test(physical_parameters_test SOURCES plant/physical_parameters_test.cpp LIBS plant LABELS unit)
+nmpc_add_test(parameter_keys_test SOURCES plant/parameter_keys_test.cpp LIBS plant_model LABELS unit)
 nmpc_add_test(yaml_reader_test SOURCES plant/yaml_reader_test.cpp LIBS plant_model LABELS unit)
 nmpc_add_test(cartpole_ode_test SOURCES plant/cartpole_ode_test.cpp LIBS plant LABELS unit)
 nmpc_add_test(reference_plant_test SOURCES plant/reference_plant_test.cpp LIBS plant LABELS unit)

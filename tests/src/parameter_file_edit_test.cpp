@@ -1,41 +1,13 @@
-// The parameter keys' table (src/parameter_keys.cpp) against the loader:
-// each key's slot is the one the loader fills from that key; and the edited
-// parameter file (src/parameter_file_edit.cpp) against the loader and the
-// original text: the new values read back exactly, every other line kept.
+// The edited parameter file (src/parameter_file_edit.cpp) against the
+// loader and the original text: the new values read back exactly, every
+// other line kept.
 
 #include <gtest/gtest.h>
 
-#include <fmt/format.h>
-
 #include "src/parameter_file_edit.hpp"
-#include "src/parameter_keys.hpp"
 
 namespace nmpc {
 namespace {
-
-std::string Doc(const std::string& dotted, double v) {
-  const size_t dot = dotted.find('.');
-  if (dot == std::string::npos) return fmt::format("{}: {}\n", dotted, v);
-  return fmt::format("{}:\n  {}: {}\n", dotted.substr(0, dot), dotted.substr(dot + 1), v);
-}
-
-TEST(ParameterKeys, EachPointsAtTheSlotTheLoaderFills) {
-  const PhysicalParameters defaults;
-  EXPECT_EQ(NumericParameterKeys().size(), 20u);
-  for (const ParameterKey& k : NumericParameterKeys()) {
-    // A value the range accepts and no default has.
-    const double v = k.range.hi <= 1.0 ? 0.4321 : ValueOf(k, defaults) * 1.37 + 0.011;
-    const PhysicalParameters p = ParsePhysicalParameters(Doc(k.name, v), "t.yaml");
-    EXPECT_EQ(ValueOf(k, p), v) << k.name;
-    for (const ParameterKey& other : NumericParameterKeys()) {
-      if (&other != &k) {
-        EXPECT_EQ(ValueOf(other, p), ValueOf(other, defaults)) << k.name << " moved " << other.name;
-      }
-    }
-  }
-  EXPECT_EQ(FindParameterKey("encoders.cart_counts_per_rev"), nullptr);
-  EXPECT_EQ(FindParameterKey("cart.nonsense"), nullptr);
-}
 
 const char* kFile =
     "# A rig.\n"

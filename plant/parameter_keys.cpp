@@ -1,4 +1,4 @@
-#include "src/parameter_keys.hpp"
+#include "plant/parameter_keys.hpp"
 
 namespace nmpc {
 

@@ -101,22 +101,34 @@ GLuint Compile(GLenum type, const char* src) {
   if (!ok) {
     char log[2048];
     glGetShaderInfoLog(s, sizeof log, nullptr, log);
+    glDeleteShader(s);
     throw RenderError(std::string("render: shader compilation failed: ") + log);
   }
   return s;
 }
 
+// A failure deletes what it made.
 GLuint Link(const char* vs, const char* fs) {
+  const GLuint a = Compile(GL_VERTEX_SHADER, vs);
+  GLuint b = 0;
+  try {
+    b = Compile(GL_FRAGMENT_SHADER, fs);
+  } catch (const RenderError&) {
+    glDeleteShader(a);
+    throw;
+  }
   const GLuint p = glCreateProgram();
-  const GLuint a = Compile(GL_VERTEX_SHADER, vs), b = Compile(GL_FRAGMENT_SHADER, fs);
   glAttachShader(p, a);
   glAttachShader(p, b);
   glLinkProgram(p);
-  glDeleteShader(a);
+  glDeleteShader(a);  // flagged: they go with the program
   glDeleteShader(b);
   GLint ok = 0;
   glGetProgramiv(p, GL_LINK_STATUS, &ok);
-  if (!ok) throw RenderError("render: shader link failed");
+  if (!ok) {
+    glDeleteProgram(p);
+    throw RenderError("render: shader link failed");
+  }
   return p;
 }
 
@@ -237,6 +249,26 @@ struct SceneRenderer::Gl {
   std::unique_ptr<TextAtlas> font;
   std::vector<float> flat;  // pix(2) uv(2) rgba(4)
   GLsizei flat_vertices = 0;  // in flat_vbo
+
+  // Every object above, also after a constructor that threw half-way (GL
+  // ignores the name 0), in the context that made them: it is current, as
+  // the SceneRenderer needs. A program in use would only be flagged.
+  ~Gl() {
+    glUseProgram(0);
+    glDeleteProgram(mesh_prog);
+    glDeleteProgram(flat_prog);
+    for (const Mesh* m : {&cube, &cylinder, &sphere}) {
+      glDeleteVertexArrays(1, &m->vao);
+      glDeleteBuffers(1, &m->vbo);
+    }
+    glDeleteVertexArrays(1, &flat_vao);
+    glDeleteBuffers(1, &flat_vbo);
+    glDeleteTextures(1, &atlas_tex);
+    const GLuint framebuffers[] = {fbo, frame_fbo, static_fbo};
+    glDeleteFramebuffers(3, framebuffers);
+    const GLuint renderbuffers[] = {colour_rb, depth_rb, frame_rb, static_colour_rb, static_depth_rb};
+    glDeleteRenderbuffers(5, renderbuffers);
+  }
 
   void Draw(const Mesh& m, const Matrix4f& model, const float rgb[3], float alpha = 1.0f) {
     glUniformMatrix4fv(u_model, 1, GL_FALSE, model.data());

@@ -50,7 +50,7 @@ class SceneRenderer {
  public:
   // Needs a current OffscreenContext. Throws RenderError on GL failures.
   SceneRenderer(OffscreenContext& ctx, const RunRecording& rec, const SceneStyle& style = {});
-  ~SceneRenderer();
+  ~SceneRenderer();  // deletes its GL objects: `ctx` must still be current
   SceneRenderer(const SceneRenderer&) = delete;
   SceneRenderer& operator=(const SceneRenderer&) = delete;
 

@@ -174,7 +174,7 @@ endforeach()
 nmpc_add_test(render_video_test SOURCES render/render_video_test.cpp render/video_probe.cpp
               LIBS render testbench_core PkgConfig::LIBAV LABELS render)
 nmpc_add_test(render_picture_test SOURCES render/render_picture_test.cpp render/ssim.cpp render/video_probe.cpp
-              LIBS render PkgConfig::LIBAV fmt::fmt LABELS render)
+              LIBS render PkgConfig::LIBAV PkgConfig::OSMESA fmt::fmt LABELS render)
 # The picture test's reference frames from a video (not a test; how they were made is in the source).
 add_executable(write_reference_frames render/write_reference_frames.cpp render/video_probe.cpp)
 target_include_directories(write_reference_frames PRIVATE ${PROJECT_SOURCE_DIR})

@@ -2,9 +2,12 @@
 // against reference frames of the video the renderer made before it drew
 // only what changes (tests/render/write_reference_frames.cpp says how they
 // were made), by SSIM; and drawing only what changed against drawing every
-// pixel, frame by frame.
+// pixel, frame by frame. And a renderer leaves no GL object behind.
 
 #include <gtest/gtest.h>
+
+#define GL_GLEXT_PROTOTYPES 1
+#include <GL/glcorearb.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -112,6 +115,36 @@ TEST(RenderPicture, IncrementalFramesEqualFullFrames) {
   }
   EXPECT_EQ(worst, 0) << differing_frames << " of " << frames << " frames differ";
   EXPECT_GE(frames, 25);
+}
+
+// Live GL objects of every kind the renderer makes, by asking GL about
+// each name up to `names` (names count up from 1 in a fresh context).
+int LiveGlObjects(GLuint names) {
+  int live = 0;
+  for (GLuint i = 1; i <= names; ++i) {
+    live += glIsBuffer(i) + glIsVertexArray(i) + glIsTexture(i) + glIsFramebuffer(i) + glIsRenderbuffer(i) +
+            glIsProgram(i) + glIsShader(i);
+  }
+  return live;
+}
+
+TEST(SceneRenderer, DeletesItsGlObjects) {
+  const RunRecording rec = LoadRunRecording(kFixture);
+  OffscreenContext ctx(320, 180);
+  constexpr GLuint kNames = 256;
+  ASSERT_EQ(LiveGlObjects(kNames), 0);
+  for (int round = 0; round < 2; ++round) {
+    {
+      SceneRenderer scene(ctx, rec);
+      scene.Draw(1.0);
+      std::vector<std::uint8_t> frame(320 * 180 * 4);
+      scene.ReadFrame(frame.data());
+      // At least 4 vertex arrays and buffers, a texture, 3 framebuffers,
+      // 5 renderbuffers and 2 programs (their shaders live on with them).
+      EXPECT_GE(LiveGlObjects(kNames), 19) << "round " << round;
+    }
+    EXPECT_EQ(LiveGlObjects(kNames), 0) << "round " << round;
+  }
 }
 
 }  // namespace

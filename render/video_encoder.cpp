@@ -79,11 +79,15 @@ VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& o)
   }
   AVDictionary* opts = nullptr;
   av_dict_set(&opts, "movflags", "+faststart", 0);  // the index at the front
+  // Each packet to the file as it comes, so that a failing write shows at
+  // that packet; without it the whole stream reaches the file only with
+  // the index (the same bytes either way).
+  av_dict_set(&opts, "flush_packets", "1", 0);
   e = avformat_write_header(av_->fmt, &opts);
   av_dict_free(&opts);
   if (e < 0) {
     std::filesystem::remove(tmp_path_);
-    throw RenderError("video: cannot write the MP4 header: " + AvError(e));
+    throw RenderError(fmt::format("video: cannot write the MP4 header to {}: {}", tmp_path_, AvError(e)));
   }
   av_->header = true;
   av_->frame = av_frame_alloc();
@@ -105,13 +109,17 @@ VideoEncoder::~VideoEncoder() {
   }
 }
 
-static void Drain(AVCodecContext* c, AVFormatContext* f, AVStream* s, AVPacket* pkt) {
+// The encoder's packets into the file; a failed write names the file.
+static void Drain(AVCodecContext* c, AVFormatContext* f, AVStream* s, AVPacket* pkt, const std::string& file) {
   while (avcodec_receive_packet(c, pkt) == 0) {
     if (pkt->duration <= 0) pkt->duration = 1;  // one frame: the last one counts in the duration too
     av_packet_rescale_ts(pkt, c->time_base, s->time_base);
     pkt->stream_index = s->index;
-    const int e = av_interleaved_write_frame(f, pkt);
-    if (e < 0) throw RenderError("video: writing a packet failed: " + AvError(e));
+    int e = av_interleaved_write_frame(f, pkt);
+    // A failed write of the I/O buffer is kept in pb->error: read it
+    // whatever the muxer returned.
+    if (e >= 0 && f->pb->error < 0) e = f->pb->error;
+    if (e < 0) throw RenderError(fmt::format("video: cannot write {}: {}", file, AvError(e)));
   }
 }
 
@@ -129,7 +137,7 @@ void VideoEncoder::AddFrame(const std::uint8_t* rgba, RowOrder rows) {
   av_->frame->pts = frames_++;
   const int e = avcodec_send_frame(c, av_->frame);
   if (e < 0) throw RenderError("video: encoding a frame failed: " + AvError(e));
-  Drain(c, av_->fmt, av_->stream, av_->pkt);
+  Drain(c, av_->fmt, av_->stream, av_->pkt, tmp_path_);
   const auto t2 = Clock::now();
   times_.convert_s += std::chrono::duration<double>(t1 - t0).count();
   times_.encode_s += std::chrono::duration<double>(t2 - t1).count();
@@ -138,13 +146,22 @@ void VideoEncoder::AddFrame(const std::uint8_t* rgba, RowOrder rows) {
 void VideoEncoder::Close() {
   const auto t0 = std::chrono::steady_clock::now();
   avcodec_send_frame(av_->enc, nullptr);
-  Drain(av_->enc, av_->fmt, av_->stream, av_->pkt);
+  Drain(av_->enc, av_->fmt, av_->stream, av_->pkt, tmp_path_);
   times_.encode_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const int e = av_write_trailer(av_->fmt);
-  if (e < 0) throw RenderError("video: writing the MP4 index failed: " + AvError(e));
-  avio_closep(&av_->fmt->pb);
+  int e = av_write_trailer(av_->fmt);
+  if (e < 0) throw RenderError(fmt::format("video: cannot write the MP4 index to {}: {}", tmp_path_, AvError(e)));
+  // What is still buffered goes out on the close. The flush's own error is
+  // read before it: avio_closep reports only that of close(2).
+  avio_flush(av_->fmt->pb);
+  e = av_->fmt->pb->error;
+  const int closed = avio_closep(&av_->fmt->pb);
+  if (e >= 0) e = closed;
+  // Any throw here leaves closed_ false: the destructor removes the file.
+  if (e < 0) throw RenderError(fmt::format("video: cannot write {}: {}", tmp_path_, AvError(e)));
   av_.reset();
-  std::filesystem::rename(tmp_path_, path_);
+  std::error_code ec;
+  std::filesystem::rename(tmp_path_, path_, ec);
+  if (ec) throw RenderError(fmt::format("video: cannot rename {} to {}: {}", tmp_path_, path_, ec.message()));
   closed_ = true;
 }
 

@@ -38,8 +38,10 @@ class VideoEncoder {
   VideoEncoder(const VideoEncoder&) = delete;
   VideoEncoder& operator=(const VideoEncoder&) = delete;
 
+  // Both throw RenderError, naming the file, when encoding or a write
+  // fails; the encoder then removes the file when it is destroyed.
   void AddFrame(const std::uint8_t* rgba, RowOrder rows = RowOrder::kTopToBottom);
-  void Close();  // flushes, writes the index, renames to `path`
+  void Close();  // flushes, writes the index, closes the file, renames it to `path`
   long frames() const { return frames_; }
   const EncoderTimes& times() const { return times_; }
 

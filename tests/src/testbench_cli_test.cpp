@@ -273,6 +273,38 @@ TEST(TestbenchCli, FileSizeLimitIsReportedAndLeavesNothing) {
   EXPECT_EQ(Entries(dir), (std::vector<std::string>{"free", "run"}));
 }
 
+// A video whose file cannot be written, whether a write fails while the
+// frames are encoded (in the encoding thread) or at the index: exit 2, the
+// file and the reason named, and neither video.mp4 nor its temporary file
+// left; the run folder is as it was.
+TEST(TestbenchCli, VideoThatCannotBeWrittenIsReportedAndLeavesNoFile) {
+  const fs::path dir = Scratch("video_write");
+  const fs::path run = dir / "run";
+  ASSERT_LE(RunProgram(TestbenchRun(run)).code, 1);
+  const std::vector<std::string> render = {TESTBENCH_BINARY, "render", run.string(), "--width", "640", "--height", "360"};
+  const fs::path video = run / "video.mp4";
+  const Result free_render = RunProgram(render);
+  ASSERT_EQ(free_render.code, 0) << free_render.output;
+  const rlim_t size = fs::file_size(video);
+  ASSERT_GT(size, 10000u);
+  fs::remove(video);
+  const std::vector<std::string> before = Entries(run);
+  const std::string part = video.string() + ".part.mp4";
+  const struct {
+    rlim_t limit;
+    std::string message;
+  } cases[] = {
+      {1000, "testbench: video: cannot write " + part + ": File too large"},
+      {size - 1, "testbench: video: cannot write the MP4 index to " + part + ": File too large"},
+  };
+  for (const auto& c : cases) {
+    const Result r = RunProgram(render, c.limit);
+    EXPECT_EQ(r.code, 2) << "limit " << c.limit << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << "limit " << c.limit << "\n" << r.output;
+    EXPECT_EQ(Entries(run), before) << "limit " << c.limit;
+  }
+}
+
 // A run folder already there is replaced only by a complete one: a run
 // that cannot be written leaves the old one as it was.
 TEST(TestbenchCli, FailedRunLeavesTheEarlierRunFolderAlone) {

@@ -23,6 +23,7 @@ const char* ToString(LoopEnd end) {
     case LoopEnd::kStopRequested: return "stop_requested";
     case LoopEnd::kBoardSilent: return "board_silent";
     case LoopEnd::kLinkClosed: return "link_closed";
+    case LoopEnd::kMotorStopped: return "motor_stopped";
   }
   return "unknown";
 }
@@ -143,7 +144,7 @@ LoopEnd ControllerLoop::Run(FrameSink& sink, const std::atomic<bool>* stop) {
     if (r == ReceiveResult::kTimeout) {
       // A stop request wakes the wait through the deadline check above.
       if (stop != nullptr && stop->load(std::memory_order_relaxed)) return LoopEnd::kStopRequested;
-      return LoopEnd::kBoardSilent;
+      return stop_.verdict.reason != StopReason::kNone ? LoopEnd::kMotorStopped : LoopEnd::kBoardSilent;
     }
     if (!std::holds_alternative<wire::SensorFrame>(m.payload)) {
       ++counters_.other_messages;

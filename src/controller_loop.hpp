@@ -108,7 +108,10 @@ struct LoopStop {
   std::uint32_t seq = 0;        // the frame that failed the check
 };
 
-enum class LoopEnd { kDuration, kStopRequested, kBoardSilent, kLinkClosed };
+// kMotorStopped: silent for silence_timeout_s after the plausibility check
+// stopped the motor, the end the loop's DISARM asks for (rig-emulator ends
+// its run there); kBoardSilent: silent at any other time.
+enum class LoopEnd { kDuration, kStopRequested, kBoardSilent, kLinkClosed, kMotorStopped };
 const char* ToString(LoopEnd end);
 
 struct ControllerLoopCounters {

@@ -3,7 +3,8 @@
 //   nmpc-controller --device udp://HOST:PORT --parameters FILE [--config FILE]
 //                   [--duration S] [--out RUN_DIR] [--rt-priority N] [--cpu K [--keep-cpu-awake]]
 //                   [--no-arm]
-// Exit status: 0 the run ended (duration, SIGINT or SIGTERM), 2 bad input,
+// Exit status: 0 the run ended (duration, SIGINT or SIGTERM, or the board
+// fell silent after the plausibility check stopped the motor), 2 bad input,
 // 3 internal error, 4 the handshake refused to arm (or no board answered),
 // 5 the board went silent during the run, 3 also when the socket cannot be
 // waited on (after a zero command and DISARM, with complete logs).
@@ -335,8 +336,9 @@ int main(int argc, char** argv) {
       "nmpc-controller: the NMPC against a board over UDP (docs/protocol.md): the rig's board or rig-emulator.\n"
       "HELLO, check BOARD_INFO against the parameter file, ARM, then one COMMAND for every SENSOR_FRAME;\n"
       "SIGINT or SIGTERM: a zero COMMAND, DISARM, logs flushed, exit 0.\n"
-      "Exit status: 0 the run ended, 2 bad input, 3 internal error, 4 refused to arm (mismatch, or no\n"
-      "board answered), 5 the board went silent during the run (logs complete); 3 also when the socket\n"
+      "Exit status: 0 the run ended (also by the board falling silent after the plausibility stop),\n"
+      "2 bad input, 3 internal error, 4 refused to arm (mismatch, or no board answered), 5 the board\n"
+      "went silent during the run otherwise (logs complete); 3 also when the socket\n"
       "cannot be waited on (after a zero COMMAND and DISARM, logs complete)."};
   Args a;
   app.add_option("--device", a.device, "The board, udp://HOST:PORT")->required();

@@ -205,12 +205,7 @@ RigEmulatorReport RigEmulator::Run(const std::atomic<bool>& stop) {
       report_.end = RigEmulatorReport::End::kStopRequested;
       break;
     }
-    const BoardMode mode = model_->board().mode();
-    if (mode != BoardMode::kDisarmed) was_armed = true;
-    if (was_armed && mode == BoardMode::kDisarmed && started_) {
-      report_.end = RigEmulatorReport::End::kDisarmed;
-      break;
-    }
+    if (model_->board().mode() != BoardMode::kDisarmed) was_armed = true;
     if (started_ && static_cast<double>(run_ticks_) * period > options_.duration_s + options_.grace_s) {
       report_.end = RigEmulatorReport::End::kGraceOver;
       break;
@@ -252,6 +247,13 @@ RigEmulatorReport RigEmulator::Run(const std::atomic<bool>& stop) {
       Deliver(p);
     } else {
       Tick(tick, now);
+      // Disarmed by the controller: the run ends at the first tick after
+      // the DISARM, recorded (the motor at 0 in the truth) when the run
+      // has ticks left.
+      if (was_armed && started_ && model_->board().mode() == BoardMode::kDisarmed) {
+        report_.end = RigEmulatorReport::End::kDisarmed;
+        break;
+      }
     }
     ReadSocket(MonotonicSeconds());
   }

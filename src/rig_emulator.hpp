@@ -11,7 +11,9 @@
 // The plant is held at the scenario's initial state until the board is
 // first ARMED; the run (its t = 0, the scenario's events, the truth log)
 // starts at that tick and lasts duration_s. The emulator then keeps ticking
-// until the controller DISARMs, a stop is asked for, or a grace time passes.
+// until the controller DISARMs (it ends at the first tick after that, in the
+// truth log while the run lasts: the motor at 0 after a plausibility stop),
+// a stop is asked for, or a grace time passes.
 
 #include <array>
 #include <atomic>

@@ -54,12 +54,19 @@ Fallback FallbackNamed(const std::string& s) {
   }
   return Fallback::kNone;
 }
+StopReason StopReasonNamed(const std::string& s) {
+  for (StopReason v : {StopReason::kNone, StopReason::kCartPosition, StopReason::kCartSpeed,
+                       StopReason::kPendulumSpeed, StopReason::kNonFinite}) {
+    if (s == ToString(v)) return v;
+  }
+  return StopReason::kNone;
+}
 
 const char* kFramesHeader =
     "seq,board_time_us,cart_count,pendulum_count,board_status,pwm_reported,applied_sensor_seq,frames_missed,dt_s,"
     "p_meas,theta_meas,set_point,p_est,theta_est,v_est,omega_est,u,solve_time_s,sqp_iterations,qp_iterations,"
     "status,fallback,cost,max_violation,kkt_residual,cost_eval_time_s,command_sent,rearmed,pwm,command_seq,"
-    "received_s,latency_s";
+    "received_s,latency_s,stop_reason,stop_value,stop_bound,stopped";
 
 const char* kTruthHeader =
     "seq,t,p,theta,v,omega,cart_count,pendulum_count,p_meas,theta_meas,u_applied,tripped,frame_lost,"
@@ -81,12 +88,13 @@ void WriteFramesCsvHeader(OutputFile& f) { f.Print("{}\n", kFramesHeader); }
 void WriteFramesCsvRow(OutputFile& f, const FrameRecord& r) {
   const ControlRecord& c = r.control;
   f.Print("{},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
-          "{:.9g},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.9g},{},{},{},{},{:.17g},{:.9g}\n",
+          "{:.9g},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.9g},{},{},{},{},{:.17g},{:.9g},{},{:.17g},{:.17g},{}\n",
           r.seq, r.board_time_us, r.cart_count, r.pendulum_count, r.status, r.pwm_reported, r.applied_sensor_seq,
           r.frames_missed, r.dt_s, r.p_measured, r.theta_measured, r.set_point_m, c.estimate[0], c.estimate[1],
           c.estimate[2], c.estimate[3], c.u, c.solve_time_s, c.sqp_iterations, c.qp_iterations, ToString(c.status),
           ToString(c.fallback), c.cost, c.max_violation, c.kkt_residual, r.cost_eval_time_s, r.command_sent ? 1 : 0,
-          r.rearmed ? 1 : 0, r.pwm, r.command_seq, r.received_s, r.latency_s);
+          r.rearmed ? 1 : 0, r.pwm, r.command_seq, r.received_s, r.latency_s, ToString(r.stop.reason),
+          r.stop.value, r.stop.bound, r.stopped ? 1 : 0);
 }
 
 std::vector<FrameRecord> ReadFramesCsv(const std::string& path) {
@@ -123,6 +131,10 @@ std::vector<FrameRecord> ReadFramesCsv(const std::string& path) {
     r.command_seq = static_cast<std::uint32_t>(Integer(v[i++]));
     r.received_s = Number(v[i++]);
     r.latency_s = Number(v[i++]);
+    r.stop.reason = StopReasonNamed(v[i++]);
+    r.stop.value = Number(v[i++]);
+    r.stop.bound = Number(v[i++]);
+    r.stopped = Integer(v[i++]) != 0;
     out.push_back(std::move(r));
   }
   return out;

@@ -53,6 +53,7 @@ nmpc_add_test(scenario_test SOURCES src/scenario_test.cpp LIBS testbench_core LA
 nmpc_add_test(controller_loop_test SOURCES src/controller_loop_test.cpp src/allocation_counter.cpp LIBS testbench_core
               LABELS unit)
 nmpc_add_test(plausibility_test SOURCES src/plausibility_test.cpp LIBS testbench_core LABELS unit)
+nmpc_add_test(rig_records_test SOURCES src/rig_records_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(sim_link_test SOURCES src/sim_link_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(board_model_test SOURCES src/board_model_test.cpp LIBS testbench_core LABELS unit)
 nmpc_add_test(output_file_test SOURCES src/output_file_test.cpp LIBS testbench_core LABELS unit)
@@ -124,21 +125,22 @@ foreach(file ${NMPC_FAULTS})
   add_test(NAME faults.${name}
            COMMAND testbench run ${file} --out ${CMAKE_BINARY_DIR}/fault-runs/${name} --no-figures
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(faults.${name} PROPERTIES LABELS "scenario;faults" TIMEOUT 600)
+  set_tests_properties(faults.${name} PROPERTIES LABELS "scenario;faults" TIMEOUT 600 FIXTURES_SETUP virtual.${name})
 endforeach()
 
 # Random faults from the table at random times over many short runs, every
 # sample checked against the invariants (issue 18, section 5).
 nmpc_add_test(fault_property_test SOURCES src/fault_property_test.cpp LIBS testbench_core LABELS property)
 
-# CI runs the paper's two experiments over UDP too: rig-emulator and
-# nmpc-controller as two processes on loopback in real time, judged by the
-# same expectations, and compared with the virtual-time runs. Both programs
-# keep their cores awake: on a VM whose idle CPUs halt, waking one costs
-# milliseconds (README, "Benchmarks").
-foreach(name tip_disturbance swing_up)
+# CI runs the paper's two experiments and a plausibility stop over UDP too:
+# rig-emulator and nmpc-controller as two processes on loopback in real
+# time, judged by the same expectations, and compared with the virtual-time
+# runs. Both programs keep their cores awake: on a VM whose idle CPUs halt,
+# waking one costs milliseconds (README, "Benchmarks").
+foreach(scenario tip_disturbance swing_up faults/stuck_then_jump)
+  get_filename_component(name ${scenario} NAME)
   add_test(NAME hil.${name}
-           COMMAND testbench run ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml --set link.transport=udp
+           COMMAND testbench run ${PROJECT_SOURCE_DIR}/scenarios/${scenario}.yaml --set link.transport=udp
                    --set link.keep_cpus_awake=true --no-figures
                    --out ${CMAKE_BINARY_DIR}/hil-runs/${name}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
@@ -150,7 +152,7 @@ target_link_libraries(udp_vs_virtual_test PRIVATE nlohmann_json::nlohmann_json G
 target_compile_definitions(udp_vs_virtual_test PRIVATE NMPC_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_test(NAME hil.udp_vs_virtual COMMAND udp_vs_virtual_test)
 set_tests_properties(hil.udp_vs_virtual PROPERTIES LABELS hil FIXTURES_REQUIRED
-                     "udp.tip_disturbance;virtual.tip_disturbance")
+                     "udp.tip_disturbance;virtual.tip_disturbance;udp.stuck_then_jump;virtual.stuck_then_jump")
 # The robustness subset of scripts/swing_grid.py (both plants, the mismatch
 # box's corners), each judged by its own expectations.
 file(GLOB NMPC_ROBUSTNESS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/robustness/*.yaml)

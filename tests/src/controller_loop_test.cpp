@@ -300,6 +300,25 @@ TEST(ControllerLoop, StopSendsAZeroCommandThenDisarm) {
   EXPECT_GT(f.link.sent.back().seq, zero.seq);
 }
 
+// A board that falls silent after the loop's own DISARM (rig-emulator ends
+// its run there) ends the run as motor_stopped; silent otherwise, as
+// board_silent.
+TEST(ControllerLoop, SilenceAfterThePlausibilityStopIsTheEndItAskedFor) {
+  for (const bool jump : {false, true}) {
+    Fixture f;
+    f.link.closed_when_done = false;  // silent once the script is done
+    ControllerLoop loop(f.controller, f.link, f.options);
+    loop.Connect();
+    loop.Arm();
+    f.link.Frame(1, 25000, 0, 50);
+    // 2000 pendulum counts in 25 ms: 123 rad/s, beyond the rig's 65.7.
+    f.link.Frame(2, 50000, 0, jump ? 2050 : 50);
+    VectorFrameSink sink;
+    EXPECT_EQ(loop.Run(sink), jump ? LoopEnd::kMotorStopped : LoopEnd::kBoardSilent) << jump;
+    EXPECT_EQ(loop.stop().verdict.reason, jump ? StopReason::kPendulumSpeed : StopReason::kNone);
+  }
+}
+
 TEST(ControllerLoop, AnImplausibleJumpStopsTheMotorForGood) {
   Fixture f;
   f.options.rearm_after_frames = 1;  // even a loop that re-arms never does after the stop

@@ -1,7 +1,9 @@
 // The same scenario over UDP in real time (hil.NAME) and in virtual time
 // (scenario.NAME): both pass their expectations, and the pendulum is
-// upright for good at nearly the same time after the push. The run folders are the ones
-// those tests wrote (ctest fixtures).
+// upright for good at nearly the same time after the push; and a
+// plausibility stop (faults.stuck_then_jump) is the same stop in both
+// summaries. The run folders are the ones those tests wrote (ctest
+// fixtures).
 
 #include <gtest/gtest.h>
 
@@ -46,5 +48,36 @@ TEST_P(UdpVsVirtual, BothPassAndTheUprightTimesAreClose) {
 // the loop delay (the virtual run fails its own expectations at a compute
 // delay of 0.3 or 0.8 ms instead of 0.5 ms).
 INSTANTIATE_TEST_SUITE_P(Hil, UdpVsVirtual, ::testing::Values("tip_disturbance"));
+
+// The cart encoder's jump is 8000 counts in one sample (14.7 m/s); the
+// cart's own motion in that sample, balancing, adds a few mm/s, which
+// differs between the runs.
+constexpr double kStopValueCloseMps = 0.1;
+
+TEST(UdpVsVirtualStop, APlausibilityStopIsReportedAsInVirtualTime) {
+  const nlohmann::json udp = Summary("hil-runs/stuck_then_jump");
+  const nlohmann::json virt = Summary("fault-runs/stuck_then_jump");
+  ASSERT_FALSE(udp.is_null());
+  ASSERT_FALSE(virt.is_null());
+  EXPECT_TRUE(udp["pass"].get<bool>());
+  EXPECT_TRUE(virt["pass"].get<bool>());
+  EXPECT_EQ(udp["transport"], "udp");
+  EXPECT_EQ(udp["controller_end"], "motor_stopped");
+  ASSERT_TRUE(udp.contains("plausibility"));
+  const nlohmann::json& a = udp["plausibility"];
+  const nlohmann::json& b = virt["plausibility"];
+  EXPECT_EQ(a.size(), b.size());
+  for (const auto& [key, value] : b.items()) EXPECT_TRUE(a.contains(key)) << key;
+  EXPECT_EQ(a["enabled"], b["enabled"]);
+  EXPECT_EQ(a["limits"], b["limits"]);
+  EXPECT_TRUE(a["stopped"].get<bool>());
+  EXPECT_EQ(a["reason"], "cart_speed");
+  EXPECT_EQ(a["reason"], b["reason"]);
+  EXPECT_EQ(a["bound"], b["bound"]);
+  EXPECT_NEAR(a["t_s"].get<double>(), b["t_s"].get<double>(), 1e-9);
+  EXPECT_NEAR(a["value"].get<double>(), b["value"].get<double>(), kStopValueCloseMps);
+  EXPECT_NEAR(a["zero_after_s"].get<double>(), b["zero_after_s"].get<double>(), 1e-9);
+  EXPECT_GE(a["stopped_samples"].get<int>(), 1);
+}
 
 }  // namespace

@@ -9,8 +9,9 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
+#include "plant/lumped_constants.hpp"
+#include "plant/parameter_keys.hpp"
 #include "src/identification_model.hpp"
-#include "src/parameter_keys.hpp"
 
 namespace nmpc {
 namespace {

@@ -17,10 +17,6 @@ namespace {
 // 0.1 m/s and 0.5 rad/s of rest) and a bias anywhere within its limits.
 constexpr double kStartVelocityStd = 0.1;         // m/s
 constexpr double kStartAngularVelocityStd = 0.5;  // rad/s
-// At most this many samples are predicted over between two measurements
-// (lost frames); a longer gap is predicted as this many.
-constexpr int kMaxSamplesPredicted = 8;
-
 bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
 
 const EkfSettings& Checked(const EkfSettings& s, double sample_s, int substeps) {
@@ -100,17 +96,23 @@ void EkfCorrect(const EkfModel& m, double p, double theta, EkfWorkspace* ws) noe
   ws->covariance = 0.5 * (next + next.transpose());
 }
 
-State EkfEstimator::Update(double p, double theta, double dt, double u) noexcept {
+int EkfEstimator::SamplesOver(double dt) const noexcept {
+  const double ratio = dt > 0.0 ? dt / model_.sample_s() : 1.0;
+  return std::clamp(static_cast<int>(std::lround(std::isfinite(ratio) ? ratio : 1.0)), 1, kEkfMaxSamplesPredicted);
+}
+
+State EkfEstimator::Update(double p, double theta, double dt, std::span<const double> u) noexcept {
   const bool measured = std::isfinite(p) && std::isfinite(theta);
   if (!ws_.started) {
     if (!measured) return State::Constant(std::numeric_limits<double>::quiet_NaN());
     EkfStart(model_, p, theta, &ws_);
     return ws_.mean.head<4>();
   }
-  const double ratio = dt > 0.0 ? dt / model_.sample_s() : 1.0;
-  const int samples =
-      std::clamp(static_cast<int>(std::lround(std::isfinite(ratio) ? ratio : 1.0)), 1, kMaxSamplesPredicted);
-  for (int i = 0; i < samples; ++i) EkfPredict(model_, std::isfinite(u) ? u : 0.0, &ws_);
+  const int samples = SamplesOver(dt);
+  for (int i = 0; i < samples; ++i) {
+    const double ui = u.empty() ? 0.0 : u[std::min(static_cast<std::size_t>(i), u.size() - 1)];
+    EkfPredict(model_, std::isfinite(ui) ? ui : 0.0, &ws_);
+  }
   if (measured) EkfCorrect(model_, p, theta, &ws_);
   if (!ws_.mean.allFinite() || !ws_.covariance.allFinite()) {
     // Nothing of a non-finite filter can be used: start again from this

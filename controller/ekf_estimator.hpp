@@ -21,6 +21,8 @@
 // every size is fixed at compile time, so nothing allocates, and Predict,
 // Correct and Update throw nothing.
 
+#include <span>
+
 #include <Eigen/Core>
 
 #include "controller/euler_model.hpp"
@@ -32,6 +34,9 @@ constexpr int kEkfSize = 5;
 constexpr int kBias = 4;  // d's index in the filter's state
 using EkfVector = Eigen::Matrix<double, kEkfSize, 1>;
 using EkfMatrix = Eigen::Matrix<double, kEkfSize, kEkfSize>;
+// At most this many samples are predicted over between two measurements
+// (lost frames); a longer gap is predicted as this many.
+constexpr int kEkfMaxSamplesPredicted = 8;
 
 // What never changes: the Euler model and the noise model.
 class EkfModel {
@@ -80,13 +85,21 @@ class EkfEstimator {
       : model_(constants, sample_s, substeps, settings) {}
   void Reset() { ws_ = EkfWorkspace{}; }
   // The measurement taken dt after the previous one (dt <= 0: one sample;
-  // a lost frame makes it two, and the filter predicts over both), with u
-  // the input held on the motor since then. Returns [p, theta, v, omega]
-  // with theta wrapped. A non-finite measurement is not used: the filter
-  // predicts only and returns the prediction; before any finite one it
-  // returns NaNs. If the filter goes non-finite, it restarts from the next
-  // measurement (counted in restarts()).
-  State Update(double p, double theta, double dt, double u) noexcept;
+  // a lost frame makes it two, and the filter predicts over both), with
+  // u[i] the input on the motor over the i-th sample since then (the last
+  // entry for any further sample; u non-empty). Returns [p, theta, v,
+  // omega] with theta wrapped. A non-finite measurement is not used: the
+  // filter predicts only and returns the prediction; before any finite one
+  // it returns NaNs. If the filter goes non-finite, it restarts from the
+  // next measurement (counted in restarts()).
+  State Update(double p, double theta, double dt, std::span<const double> u) noexcept;
+  // The same with one input held over every sample.
+  State Update(double p, double theta, double dt, double u) noexcept {
+    return Update(p, theta, dt, std::span<const double>(&u, 1));
+  }
+  // How many samples Update predicts over for dt (before the first
+  // measurement it predicts none).
+  int SamplesOver(double dt) const noexcept;
   // The estimated input disturbance d (PWM), zero before the first update.
   double bias() const { return ws_.started ? ws_.mean[kBias] : 0.0; }
   const EkfWorkspace& workspace() const { return ws_; }

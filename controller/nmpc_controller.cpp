@@ -67,19 +67,29 @@ void NmpcController::Reset() {
   kept_guess_ = false;
   last_u_ = 0.0;
   previous_u_ = 0.0;
+  applied_ = AppliedInputs{};
   record_ = ControlRecord{};
   counters_ = ControllerCounters{};
 }
 
 const ControlRecord& NmpcController::Step(double p_measured, double theta_measured, double dt,
                                           const AppliedInputs& applied) noexcept {
-  previous_u_ = applied.before;
+  applied_ = applied;
+  applied_.intervals = std::clamp(applied.intervals, 1, kEkfMaxSamplesPredicted);
   last_u_ = applied.now;
-  return Step(p_measured, theta_measured, dt);
+  return StepWithApplied(p_measured, theta_measured, dt);
 }
 
 const ControlRecord& NmpcController::Step(double p_measured, double theta_measured,
                                           double dt) noexcept {
+  applied_.intervals = 1;
+  applied_.interval[0] = MeanInputOverInterval(config_, previous_u_, last_u_);
+  applied_.now = last_u_;
+  return StepWithApplied(p_measured, theta_measured, dt);
+}
+
+const ControlRecord& NmpcController::StepWithApplied(double p_measured, double theta_measured,
+                                                     double dt) noexcept {
   const auto t_start = std::chrono::steady_clock::now();
   record_ = ControlRecord{};
   record_.u_in_force = last_u_;
@@ -111,12 +121,16 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
 
 State NmpcController::Estimate(double p_measured, double theta_measured, double dt) noexcept {
   if (!ekf_) return estimator_.Update(p_measured, theta_measured, dt);
-  // The input on the motor since the last sample, averaged over the
-  // sample: the command before last for the first delay_compensation_s
-  // (it was still on its way), then the last one.
-  const double lag = config_.delay_compensation_s / config_.sample_s;
-  const double u_held = has_plan_ ? lag * previous_u_ + (1.0 - lag) * last_u_ : 0.0;
-  const State x = ekf_->Update(p_measured, theta_measured, dt, u_held);
+  // The input on the motor over each sample since the last measurement,
+  // as the board applied it (0 before the first plan).
+  const int samples = ekf_->workspace().started ? ekf_->SamplesOver(dt) : 0;
+  std::array<double, kEkfMaxSamplesPredicted>& u = record_.u_predicted;
+  for (int i = 0; i < samples; ++i) {
+    u[static_cast<size_t>(i)] = has_plan_ ? applied_.interval[static_cast<size_t>(std::min(i, applied_.intervals - 1))] : 0.0;
+  }
+  record_.samples_predicted = samples;
+  const State x = ekf_->Update(p_measured, theta_measured, dt,
+                               std::span<const double>(u.data(), static_cast<size_t>(std::max(samples, 1))));
   SetInputOffset(ekf_->bias());
   record_.input_bias = ekf_->bias();
   return x;

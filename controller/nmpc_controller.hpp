@@ -9,6 +9,7 @@
 // non-finite plan it falls back to the shifted previous plan, then to zero,
 // and counts it.
 
+#include <array>
 #include <chrono>
 #include <optional>
 #include <vector>
@@ -38,6 +39,10 @@ struct ControlRecord {
   double kkt_residual = 0.0;
   double input_bias = 0.0;        // the estimated input disturbance the plan compensates (EKF; else 0)
   double u_in_force = 0.0;        // the input on the motor as the step took it (AppliedInputs::now, or its last command)
+  // The input the EKF predicted with over each sample since its last
+  // measurement, oldest first (0 samples: no prediction, or no EKF).
+  std::array<double, kEkfMaxSamplesPredicted> u_predicted{};
+  int samples_predicted = 0;
 };
 
 struct ControllerCounters {
@@ -48,15 +53,27 @@ struct ControllerCounters {
   long non_finite = 0;
 };
 
-// The inputs the board reports it applied (SENSOR_FRAME: the command and
-// the entry of its plan in force), as the loop reconstructs them from the
-// plans it sent: the one in force at the previous handled frame's tick and
-// the one in force at this frame's tick (on the motor until this step's
-// command arrives).
+// The inputs the board applied, as the loop reconstructs them from the
+// frames' reports (SENSOR_FRAME: the command and the entry of its plan in
+// force), the plans it sent and the board's rules (docs/protocol.md, "The
+// plan buffer"): the mean input on the motor over each sample interval
+// since the previous handled frame, oldest first, for the estimator; and
+// the input in force at this frame's tick, on the motor until this step's
+// command arrives, for the delay compensation. A gap longer than
+// kEkfMaxSamplesPredicted samples gives its first ones.
 struct AppliedInputs {
-  double before = 0.0;
+  std::array<double, kEkfMaxSamplesPredicted> interval{};
+  int intervals = 1;  // 1 .. kEkfMaxSamplesPredicted
   double now = 0.0;
 };
+
+// The mean input over a sample interval in which a command arrived
+// delay_compensation_s after the interval's opening tick: `held` before the
+// arrival, `arrived` after it.
+inline double MeanInputOverInterval(const NmpcConfig& config, double held, double arrived) {
+  const double lag = config.delay_compensation_s / config.sample_s;
+  return lag * held + (1.0 - lag) * arrived;
+}
 
 class NmpcController {
  public:
@@ -72,7 +89,9 @@ class NmpcController {
   const ControlRecord& Step(double p_measured, double theta_measured, double dt = 0.0) noexcept;
   // The same with the inputs the board applied, which the estimator and the
   // delay compensation take instead of the step's own last two commands
-  // (which they equal while every command arrives in time).
+  // (which they equal while every command arrives in time). Without them
+  // the motor is taken to have had the command before last for the first
+  // delay_compensation_s of the last interval, then the last command.
   const ControlRecord& Step(double p_measured, double theta_measured, double dt,
                             const AppliedInputs& applied) noexcept;
   // Cart set-point: the cost penalises p - set_point instead of p.
@@ -96,6 +115,8 @@ class NmpcController {
   bool kept_lqr_guess() const { return kept_guess_; }
 
  private:
+  // The step itself, on the inputs in applied_.
+  const ControlRecord& StepWithApplied(double p_measured, double theta_measured, double dt) noexcept;
   // Step's phases, in the order it calls them.
   State Estimate(double p_measured, double theta_measured, double dt) noexcept;
   State PredictOverDelay(const State& x0) const noexcept;
@@ -135,6 +156,8 @@ class NmpcController {
   // two commands, or what the board reported (Step with AppliedInputs).
   double last_u_ = 0.0;
   double previous_u_ = 0.0;
+  // What this step's estimate and delay compensation take (see AppliedInputs).
+  AppliedInputs applied_;
   ControlRecord record_;
   ControllerCounters counters_;
 };

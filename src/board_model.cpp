@@ -68,13 +68,18 @@ double BoardModel::duty() const {
 }
 
 void BoardModel::AdvancePlantTo(double t) {
-  if (t > plant_t_) plant_.Advance(t - plant_t_, duty());
+  if (t > plant_t_) {
+    plant_.Advance(t - plant_t_, duty());
+    duty_time_ += duty() * (t - plant_t_);
+  }
   plant_t_ = std::max(plant_t_, t);
 }
 
 TruthRecord BoardModel::Tick(long k, std::uint64_t now_us, wire::Message& frame) {
   const double t_k = static_cast<double>(k) * options_.sample_s;
   AdvancePlantTo(Boundary(k));
+  const double mean_before = k > 0 ? duty_time_ / options_.sample_s : 0.0;
+  duty_time_ = 0.0;
   plant_t_ = t_k;
   // The board's events due by t_k act before the encoders are read.
   struct Effects final : EventEffects {
@@ -122,6 +127,7 @@ TruthRecord BoardModel::Tick(long k, std::uint64_t now_us, wire::Message& frame)
   frame = board_.Tick(now_us, inputs);
   r.seq = frame.seq;
   r.u_applied = duty();
+  r.u_mean_before = mean_before;
   r.tripped = board_.mode() == BoardMode::kTripped;
   r.end_stop_hits = plant_.end_stop_impacts();
   return r;

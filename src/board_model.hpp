@@ -78,6 +78,7 @@ class BoardModel {
   std::vector<ScenarioEvent> events_;  // sorted by t_s
   size_t next_event_ = 0;
   double plant_t_ = 0.0;
+  double duty_time_ = 0.0;  // the duty's integral over time since the last tick
 };
 
 }  // namespace nmpc

@@ -259,7 +259,7 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
     rec.cost_eval_time_s = 0.0;
   } else {
     rec.control = controller_.Step(rec.p_measured, rec.theta_measured, rec.dt_s,
-                                   AppliedInputs{have_frame_ ? applied_last_ : 0.0, applied_now});
+                                   ReplayIntervals(f, message.seq, applied_now));
     const Trajectory& pred = controller_.predicted();
     rec.predicted_p.resize(static_cast<size_t>(pred.cols()));
     rec.predicted_theta.resize(static_cast<size_t>(pred.cols()));
@@ -271,6 +271,9 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
     rec.cost_eval_time_s = evals > 0 ? controller_.sqp().cost_eval_time_s() / evals : 0.0;
   }
   applied_last_ = applied_now;
+  last_command_seq_ = f.applied_command_seq;
+  last_plan_index_ = f.plan_index;
+  last_status_ = f.status;
 
   rec.command_sent = !tripped || rec.rearmed;
   rec.pwm = 0;
@@ -279,6 +282,7 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
     SendPlan(message.seq, rec);
     ++counters_.commands;
   }
+  last_answer_seq_ = rec.command_seq;
   rec.latency_s = WallSeconds() - wall_in;
   have_frame_ = true;
   last_frame_seq_ = message.seq;
@@ -297,6 +301,7 @@ void ControllerLoop::SendPlan(std::uint32_t frame_seq, FrameRecord& rec) {
   c.plan_length = static_cast<std::uint32_t>(k);
   SentPlan& kept = sent_[next_seq_ % kSentPlans];
   kept.seq = next_seq_;
+  kept.answers = frame_seq;
   kept.length = c.plan_length;
   for (int i = 0; i < k; ++i) {
     // u_0 is the step's bounded command; the later inputs bounded alike.
@@ -308,6 +313,102 @@ void ControllerLoop::SendPlan(std::uint32_t frame_seq, FrameRecord& rec) {
   rec.pwm = c.pwm[0];
   rec.command_seq = next_seq_;
   SendMessage(c);
+}
+
+const ControllerLoop::SentPlan* ControllerLoop::KeptPlan(std::uint32_t seq) const {
+  if (seq == 0) return nullptr;
+  const SentPlan& kept = sent_[seq % kSentPlans];
+  return kept.seq == seq ? &kept : nullptr;
+}
+
+AppliedInputs ControllerLoop::ReplayIntervals(const wire::SensorFrame& f, std::uint32_t seq, double now) const {
+  const NmpcConfig& config = controller_.config();
+  AppliedInputs in;
+  in.now = now;
+  if (!have_frame_) {
+    in.interval[0] = MeanInputOverInterval(config, 0.0, now);
+    return in;
+  }
+  const std::uint32_t k0 = last_frame_seq_;
+  const int intervals = static_cast<int>(std::min<std::uint32_t>(seq - k0, kEkfMaxSamplesPredicted));
+  in.intervals = intervals;
+  const SentPlan* held = KeptPlan(last_command_seq_);
+  const bool reports_newer = f.applied_command_seq != 0 && f.applied_command_seq != last_command_seq_;
+  const SentPlan* newer = reports_newer ? KeptPlan(f.applied_command_seq) : nullptr;
+  if ((last_command_seq_ != 0 && held == nullptr) || (reports_newer && newer == nullptr)) {
+    // A plan no longer kept: the two reports are all there is.
+    for (int s = 0; s < intervals; ++s) {
+      in.interval[static_cast<size_t>(s)] = MeanInputOverInterval(config, applied_last_, now);
+    }
+    return in;
+  }
+  // What arrives in the first interval, whether it finds the watchdog
+  // passed (the board trips then), and the first tick with no plan.
+  const SentPlan* arriving = newer;
+  bool trips_on_arrival = false;
+  std::int64_t cut = std::numeric_limits<std::int64_t>::max();
+  if (f.applied_command_seq == 0 && held != nullptr) {
+    // Dropped: by the watchdog, T_wd after the arrival of the plan in force
+    // (delay_compensation_s after the tick it answers). The answer to k0,
+    // when one was sent, either found it passed, or was applied and ran
+    // into its own watchdog by tick `seq`, or was lost.
+    const auto period = static_cast<std::int64_t>(info_.sample_period_us);
+    const auto watchdog = static_cast<std::int64_t>(info_.watchdog_us);
+    const std::int64_t delay = std::llround(config.delay_compensation_s * 1e6);
+    const std::int64_t trip_after = (watchdog + delay + period - 1) / period;  // ticks after the answered one
+    const SentPlan* answer = KeptPlan(last_answer_seq_);
+    if (answer != nullptr && answer->answers == k0 &&
+        static_cast<std::int64_t>(k0 - held->answers) * period >= watchdog) {
+      trips_on_arrival = true;
+    } else if (answer != nullptr && answer->answers == k0 &&
+               static_cast<std::int64_t>(k0) + trip_after <= static_cast<std::int64_t>(seq)) {
+      arriving = answer;
+      cut = static_cast<std::int64_t>(k0) + trip_after;
+    } else {
+      cut = std::clamp<std::int64_t>(static_cast<std::int64_t>(held->answers) + trip_after,
+                                     static_cast<std::int64_t>(k0) + 1, static_cast<std::int64_t>(seq));
+    }
+  }
+  // The plan's entry the motor gets, the end switches of k0 holding it.
+  const auto input = [this](const SentPlan* plan, std::uint32_t index) {
+    if (plan == nullptr || index >= plan->length) return 0.0;
+    const double u = plan->u[index];
+    if ((last_status_ & wire::kStatusLeftEndSwitch) != 0 && u < 0.0) return 0.0;
+    if ((last_status_ & wire::kStatusRightEndSwitch) != 0 && u > 0.0) return 0.0;
+    return u;
+  };
+  // The board at tick j: entry j - a once no answer to frame j - 1 has come.
+  const auto step = [](const SentPlan* plan, std::uint32_t index, std::uint32_t j) {
+    if (plan == nullptr) return index;
+    const std::int64_t i = static_cast<std::int64_t>(j) - static_cast<std::int64_t>(plan->answers);
+    if (i < 2 || i <= static_cast<std::int64_t>(index)) return index;
+    return static_cast<std::uint32_t>(std::min<std::int64_t>(i, plan->length));
+  };
+  const SentPlan* plan = held;
+  std::uint32_t index = last_plan_index_;
+  double opening = applied_last_;  // the input at tick k0 as its frame reported it
+  for (int s = 0; s < intervals; ++s) {
+    const std::uint32_t j = k0 + static_cast<std::uint32_t>(s);  // the interval's opening tick
+    if (s > 0) {
+      if (static_cast<std::int64_t>(j) >= cut) plan = nullptr;
+      index = step(plan, index, j);
+      opening = input(plan, index);
+    }
+    double after = opening;
+    if (s == 0 && trips_on_arrival) {
+      plan = nullptr;
+      after = 0.0;
+    } else if (s == 0 && arriving != nullptr) {
+      // Its entry for the arrival after tick k0 (a late answer starts later).
+      plan = arriving;
+      index = static_cast<std::uint32_t>(std::min<std::int64_t>(
+          std::max<std::int64_t>(static_cast<std::int64_t>(k0) - static_cast<std::int64_t>(plan->answers), 0),
+          plan->length));
+      after = input(plan, index);
+    }
+    in.interval[static_cast<size_t>(s)] = MeanInputOverInterval(config, opening, after);
+  }
+  return in;
 }
 
 double ControllerLoop::AppliedInput(const wire::SensorFrame& f) const {

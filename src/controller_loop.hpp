@@ -26,10 +26,13 @@
 //
 // Each COMMAND carries the plan's first controller.plan_inputs_sent inputs
 // (the board's plan buffer rides out lost commands with them). The loop
-// keeps the plans it sent, and gives the controller the inputs the frames
-// report in force (the COMMAND and the entry of its plan) for its
-// estimator and delay compensation: zero while the board is TRIPPED or
-// DISARMED or the plan has run out.
+// keeps the plans it sent, and gives the controller the inputs the board
+// applied (AppliedInputs): for the delay compensation the one the frame
+// reports in force (the COMMAND and the entry of its plan; zero while the
+// board is TRIPPED or DISARMED or the plan has run out); for the
+// estimator the mean over each sample interval since the previous frame,
+// replayed by the board's rules from the plan in force at the previous
+// frame's tick and the one this frame reports (ReplayIntervals).
 //
 // Every frame's decoded measurement goes through the plausibility check
 // (src/plausibility.hpp) first: when it fails, the loop sends a COMMAND of 0
@@ -167,12 +170,34 @@ class ControllerLoop {
   // The plans of the last kSentPlans COMMANDs, by seq modulo kSentPlans.
   struct SentPlan {
     std::uint32_t seq = 0;
+    std::uint32_t answers = 0;  // a, the frame it answers
     std::uint32_t length = 0;
     std::array<double, wire::kMaxPlanInputs> u{};
   };
+  // The kept plan of COMMAND `seq`; nullptr for 0 or one no longer kept.
+  const SentPlan* KeptPlan(std::uint32_t seq) const;
+  // The mean input on the motor over each sample interval from the
+  // previous handled frame's tick k0 to this frame's tick k, by the
+  // board's rules (docs/protocol.md, "The plan buffer"): from k0 the plan
+  // in force then (as that frame reported it), moving to its later entries
+  // at the ticks without an answer; when this frame reports a newer
+  // COMMAND, that one from its arrival in the first interval (the only
+  // COMMANDs sent since k0 answer k0 or earlier frames), delay_compensation_s
+  // after tick k0, at its entry for that time; when it reports none, the
+  // plan of k0 until the tick its watchdog trips (T_wd after its arrival),
+  // at the latest tick k, and 0 after. End switches closed at k0 hold the
+  // motor as the board does. `now` is the input this frame reports.
+  AppliedInputs ReplayIntervals(const wire::SensorFrame& f, std::uint32_t seq, double now) const;
+
   static constexpr std::size_t kSentPlans = 64;
   std::array<SentPlan, kSentPlans> sent_{};
   double applied_last_ = 0.0;  // the input in force at the last handled frame
+  // The last handled frame's report: the COMMAND in force, its plan's
+  // entry, and the status bits (end switches).
+  std::uint32_t last_command_seq_ = 0;
+  std::uint32_t last_plan_index_ = 0;
+  std::uint32_t last_status_ = 0;
+  std::uint32_t last_answer_seq_ = 0;  // the COMMAND answering that frame; 0: none sent
 
   NmpcController& controller_;
   DeviceLink& link_;

@@ -36,6 +36,7 @@ std::vector<LoopSample> MergeRecords(const std::vector<TruthRecord>& truth,
     s.p_measured = r.p_measured;
     s.theta_measured = r.theta_measured;
     s.u_applied = r.u_applied;
+    s.u_mean_before = r.u_mean_before;
     s.watchdog = r.tripped;
     s.frame_lost = r.frame_lost;
     s.command_lost = r.command_lost;

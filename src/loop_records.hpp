@@ -23,6 +23,7 @@ struct TruthRecord {
   double p_measured = 0.0;        // those counts decoded with the plant's encoders
   double theta_measured = 0.0;
   double u_applied = 0.0;         // duty on the motor from t_k, after the tick's checks
+  double u_mean_before = 0.0;     // the mean duty on the motor over [t_{k-1}, t_k] (0 at k = 0)
   bool tripped = false;           // the board was TRIPPED at tick k
   bool frame_lost = false;        // the link dropped frame k
   bool command_lost = false;      // the link dropped the command answering frame k
@@ -73,6 +74,7 @@ struct LoopSample {
   double p_measured = 0.0;       // what the device read at t_k
   double theta_measured = 0.0;
   double u_applied = 0.0;        // PWM on the motor at t_k
+  double u_mean_before = 0.0;    // the mean PWM on the motor over [t_{k-1}, t_k] (TruthRecord's)
   bool frame_lost = false;       // the sensor frame never reached the controller
   bool command_lost = false;     // the command never reached the device
   bool controlled = false;       // the controller ran for this sample

@@ -70,7 +70,7 @@ int ReplayCommand::Run() const {
   std::vector<LoggedSample> log;
   for (const RecordedSample& s : rec.samples) {
     log.push_back({s.t, s.status, s.p_measured, s.theta_measured, s.set_point_m, s.u_command,
-                   rec.has_u_in_force ? std::optional<double>(s.u_in_force) : std::nullopt});
+                   rec.has_u_in_force ? std::optional<double>(s.u_in_force) : std::nullopt, std::nullopt});
   }
   std::vector<ReplayFrame> frames = ReplayFramesOf(log, sc);
   // A rig's log.csv has nominal sample times; the board's clock is in frames.csv.

@@ -6,8 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "plant/reference_plant.hpp"
 #include "src/run_report.hpp"
+#include "src/run_scenario.hpp"
 
 namespace nmpc {
 namespace {
@@ -51,6 +55,60 @@ TEST(ClosedLoop, ReferenceSwingUpSucceeds) {
   for (size_t i = log.size() - 120; i < log.size(); ++i) {
     EXPECT_LT(std::abs(WrapAngle(log[i].x_true[kTheta])), 0.05) << "t = " << log[i].t;
   }
+}
+
+// What the estimator predicts with is what the motor had: over every
+// sample interval since the previous frame, the input the EKF took equals
+// the board's own record of the mean duty over that interval (the
+// simulated board's truth), through lost frames (gaps of several samples),
+// lost commands (the plan's later entries, its end), watchdog trips and
+// re-arms. The loop delays are fixed and equal to delay_compensation_s, so
+// that the arrival the controller assumes is the arrival; what is left is
+// the PWM's quantisation.
+TEST(ClosedLoop, TheEstimatorPredictsWithTheInputsTheMotorHad) {
+  Scenario sc = LoadScenario("scenarios/swing_up.yaml");
+  sc.duration_s = 8.0;
+  sc.seed = 3;
+  sc.controller.plan_inputs_sent = 4;
+  sc.controller.delay_compensation_s = 0.005;
+  sc.compute_delay_s = 0.001;
+  sc.link.uplink.latency_s = 0.002;
+  sc.link.uplink.loss_probability = 0.25;
+  sc.link.downlink.latency_s = 0.002;
+  sc.link.downlink.burst = BurstLoss{true, 0.0625, 0.25, 1.0};
+  sc.watchdog_timeout_s = 0.15;
+  sc.rearm_after_frames = 1;
+  NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
+  const std::vector<LoopSample> log = RunScenarioLoop(sc, controller);
+  ASSERT_EQ(log.size(), 320u);
+  // The board applies round(u * full scale) / full scale.
+  const double quantisation = 0.5 / sc.pwm_full_scale + 1e-12;
+  long checked = 0, gaps = 0, after_lost_command = 0, trips = 0, compared = 0;
+  long previous = -1;
+  for (long k = 0; k < static_cast<long>(log.size()); ++k) {
+    trips += log[static_cast<size_t>(k)].watchdog;
+    if (!log[static_cast<size_t>(k)].controlled) continue;
+    const ControlRecord& c = log[static_cast<size_t>(k)].control;
+    if (previous >= 0) {
+      SCOPED_TRACE(testing::Message() << "frame " << k << ", previous " << previous);
+      ASSERT_EQ(c.samples_predicted, std::min<long>(k - previous, kEkfMaxSamplesPredicted));
+      gaps += k - previous > 1;
+      after_lost_command += log[static_cast<size_t>(previous)].command_lost;
+      for (int s = 0; s < c.samples_predicted; ++s) {
+        const double truth = log[static_cast<size_t>(previous + 1 + s)].u_mean_before;
+        EXPECT_NEAR(c.u_predicted[static_cast<size_t>(s)], truth, quantisation) << "interval " << s;
+        ++compared;
+      }
+      ++checked;
+    }
+    previous = k;
+  }
+  // The run has every case in it.
+  EXPECT_GT(checked, 150);
+  EXPECT_GT(gaps, 20);
+  EXPECT_GT(after_lost_command, 20);
+  EXPECT_GT(trips, 0);
+  EXPECT_GT(compared, checked);
 }
 
 TEST(ClosedLoop, FixedDelayRunsAreBitIdentical) {

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <initializer_list>
 #include <utility>
 
 #include "plant/lumped_constants.hpp"
@@ -149,9 +150,9 @@ TEST(ControllerLoopHandshake, ABoardOfThisVersionGetsNoProbe) {
 }
 
 // Each COMMAND carries the plan's first K inputs, bounded as the first; the
-// controller gets the inputs the frames report in force, looked up in the
-// plans sent: checked against a twin controller stepped by hand with the
-// inputs this test reads off its own schedule.
+// controller gets the inputs the board applied, looked up in the plans sent
+// and replayed by the board's rules: checked against a twin controller
+// stepped by hand with the inputs this test reads off its own schedule.
 TEST(ControllerLoop, SendsThePlanAndStepsWithTheInputsTheBoardApplied) {
   NmpcConfig config;
   config.plan_inputs_sent = 5;
@@ -173,8 +174,8 @@ TEST(ControllerLoop, SendsThePlanAndStepsWithTheInputsTheBoardApplied) {
     fr.pwm_applied = pwm;
     return wire::Message{k, fr};
   };
-  // HELLO 1, ARM 2; then the commands answering frames 10, 11 and 13 are
-  // seqs 3, 4 and 5.
+  // HELLO 1, ARM 2; then the commands answering frames 10, 11, 13 and 14
+  // are seqs 3, 4, 5 and 6.
   f.link.Push(frame(10, wire::kStatusArmed, 0, 0, 0));
   f.link.Push(frame(11, wire::kStatusArmed, 3, 0, 0));
   f.link.Push(frame(13, wire::kStatusArmed, 4, 2, 0));  // 12 lost: entry 2 of plan 4
@@ -187,23 +188,44 @@ TEST(ControllerLoop, SendsThePlanAndStepsWithTheInputsTheBoardApplied) {
   const auto commands = f.link.SentOf<wire::Command>();
   ASSERT_EQ(commands.size(), 5u);  // none while TRIPPED
 
-  // The twin, with the plans the loop's controller made, as the test keeps them.
+  // The twin, with the plans the loop's controller made, as the test keeps
+  // them: p3_0 is plan 3's entry 0, and so on.
   std::vector<std::vector<double>> plans;
   auto bounded = [&](double u) { return std::clamp(u, -config.u_max, config.u_max); };
+  auto mean = [&](double held, double arrived) { return MeanInputOverInterval(config, held, arrived); };
+  auto inputs = [](std::initializer_list<double> intervals, double now) {
+    AppliedInputs a;
+    a.intervals = static_cast<int>(intervals.size());
+    std::copy(intervals.begin(), intervals.end(), a.interval.begin());
+    a.now = now;
+    return a;
+  };
   const double full_scale = f.link.info.pwm_full_scale;
-  const std::vector<std::pair<double, double>> applied = {
-      {0.0, 0.0}, {0.0, -1.0 /* plan 3, entry 0 */}, {-1.0, -2.0 /* plan 4, entry 2 */}, {-2.0, 0.0},
-      {0.0, 0.0}, {0.0, 0.25}};
-  double plan3_0 = 0.0, plan4_2 = 0.0;
+  double p3_0 = 0.0, p4_0 = 0.0, p4_2 = 0.0, p5_0 = 0.0;
   for (size_t i = 0; i < 6; ++i) {
     const FrameRecord& r = sink.records[i];
-    auto value = [&](double v) { return v == -1.0 ? plan3_0 : v == -2.0 ? plan4_2 : v; };
-    const ControlRecord& t = twin.Step(r.p_measured, r.theta_measured, r.dt_s,
-                                       AppliedInputs{value(applied[i].first), value(applied[i].second)});
+    AppliedInputs applied;
+    switch (i) {
+      case 0: applied = inputs({mean(0.0, 0.0)}, 0.0); break;
+      // Plan 3 arrived after tick 10.
+      case 1: applied = inputs({mean(0.0, p3_0)}, p3_0); break;
+      // Plan 4 arrived after tick 11; at tick 12 it stays at entry 0 (the
+      // answer to 12 is not due before 13), at 13 it moves to entry 2.
+      case 2: applied = inputs({mean(p3_0, p4_0), mean(p4_0, p4_0)}, p4_2); break;
+      // Plan 5 arrived after tick 13; frame 14 reports it run out.
+      case 3: applied = inputs({mean(p4_2, p5_0)}, 0.0); break;
+      // Tripped at tick 15 with 0 in force before it.
+      case 4: applied = inputs({mean(0.0, 0.0)}, 0.0); break;
+      // Plan 77 was not sent: the frames' two reports.
+      default: applied = inputs({mean(0.0, 0.25)}, 0.25); break;
+    }
+    const ControlRecord& t = twin.Step(r.p_measured, r.theta_measured, r.dt_s, applied);
     EXPECT_EQ(t.u, r.control.u) << "frame " << r.seq;
     EXPECT_EQ(t.estimate, r.control.estimate) << "frame " << r.seq;
-    if (i == 0) plan3_0 = t.u;
-    if (i == 1) plan4_2 = bounded(twin.plan()[2]);
+    if (i == 0) p3_0 = t.u;
+    if (i == 1) p4_0 = t.u;
+    if (i == 1) p4_2 = bounded(twin.plan()[2]);
+    if (i == 2) p5_0 = t.u;
     if (!r.command_sent) continue;
     // The command: K entries, each the bounded plan input's PWM, 0 beyond.
     const auto& c = std::get<wire::Command>(commands[plans.size()].payload);

@@ -20,7 +20,18 @@ std::vector<LoggedSample> Logged(const std::vector<LoopSample>& log) {
   std::vector<LoggedSample> out;
   for (const LoopSample& s : log) {
     out.push_back({s.t, s.stopped ? "stopped" : s.controlled ? ToString(s.control.status) : "no_frame",
-                   s.p_measured, s.theta_measured, s.set_point_m, s.control.u, s.control.u_in_force});
+                   s.p_measured, s.theta_measured, s.set_point_m, s.control.u, s.control.u_in_force,
+                   std::nullopt});
+  }
+  return out;
+}
+
+// The same with the estimator's inputs, which a run in memory keeps.
+std::vector<LoggedSample> LoggedWithEstimatorInputs(const std::vector<LoopSample>& log) {
+  std::vector<LoggedSample> out = Logged(log);
+  for (size_t i = 0; i < log.size(); ++i) {
+    const ControlRecord& c = log[i].control;
+    out[i].u_predicted.emplace(c.u_predicted.begin(), c.u_predicted.begin() + c.samples_predicted);
   }
   return out;
 }
@@ -39,16 +50,25 @@ Recorded Record(const std::string& file) {
 
 TEST(Replay, ReproducesEveryCommandToTheBit) {
   // packet_loss: lost frames (dt of 2 Delta); independent_loss and
-  // burst_loss: lost commands ridden out on plan entries (u_in_force);
-  // measurement_nan: faults applied to the measurement; model_mismatch:
-  // a set-point move; stuck_then_jump: the plausibility stop.
-  for (const char* file : {"scenarios/tip_disturbance.yaml", "scenarios/packet_loss.yaml",
-                           "scenarios/independent_loss.yaml", "scenarios/burst_loss.yaml",
-                           "scenarios/model_mismatch.yaml", "scenarios/faults/measurement_nan_ekf.yaml",
-                           "scenarios/faults/stuck_then_jump.yaml"}) {
+  // burst_loss: lost commands ridden out on plan entries (u_in_force and
+  // the estimator's inputs); measurement_nan: faults applied to the
+  // measurement; model_mismatch: a set-point move; stuck_then_jump: the
+  // plausibility stop. The runs in which every command arrived in time
+  // replay to the bit from log.csv's columns alone.
+  struct Case {
+    const char* file;
+    bool log_csv_alone;
+  };
+  for (const Case c : {Case{"scenarios/tip_disturbance.yaml", true}, Case{"scenarios/packet_loss.yaml", false},
+                       Case{"scenarios/independent_loss.yaml", false}, Case{"scenarios/burst_loss.yaml", false},
+                       Case{"scenarios/model_mismatch.yaml", true},
+                       Case{"scenarios/faults/measurement_nan_ekf.yaml", true},
+                       Case{"scenarios/faults/stuck_then_jump.yaml", true}}) {
+    const std::string file = c.file;
     SCOPED_TRACE(file);
     const Recorded rec = Record(file);
-    const std::vector<ReplayFrame> frames = ReplayFramesOf(Logged(rec.log), rec.sc);
+    const std::vector<ReplayFrame> frames =
+        ReplayFramesOf(c.log_csv_alone ? Logged(rec.log) : LoggedWithEstimatorInputs(rec.log), rec.sc);
     const ReplayResult r = Replay(rec.sc, frames, 0.0);
     long stepped = 0, lost = 0, stopped = 0;
     for (const LoopSample& s : rec.log) {
@@ -64,10 +84,10 @@ TEST(Replay, ReproducesEveryCommandToTheBit) {
       if (!frames[i].stepped) continue;
       ASSERT_EQ(r.u_replayed[i], rec.log[i].control.u) << "sample " << i;
     }
-    if (std::string(file).find("packet_loss") != std::string::npos) {
+    if (file.find("packet_loss") != std::string::npos) {
       EXPECT_GT(lost, 0);
     }
-    if (std::string(file).find("stuck_then_jump") != std::string::npos) {
+    if (file.find("stuck_then_jump") != std::string::npos) {
       EXPECT_GT(stopped, 0);
     }
   }

@@ -228,6 +228,7 @@ Disposition BoardState::OnCommand(std::uint32_t seq, const wire::Command& comman
   }
   if (seq <= last_seq_) {
     ++counters_.stale;
+    ++counters_.older_plans_refused;
     return Disposition::kIgnoredStale;
   }
   for (std::uint32_t i = 0; i < command.plan_length; ++i) {

@@ -78,6 +78,7 @@ struct BoardCounters {
   std::uint64_t fault_trips = 0;
   std::uint64_t plan_steps = 0;      // ticks that moved to a later entry of the plan in force
   std::uint64_t plans_run_out = 0;   // plans that ran out (PWM 0 until the next COMMAND)
+  std::uint64_t older_plans_refused = 0;  // COMMANDs not newer than the last accepted seq (also in stale)
   // What SENSOR_FRAME reports as commands_ignored and packets_rejected.
   std::uint64_t ignored() const { return not_armed + wrong_source + stale + out_of_range + fault_refused; }
   std::uint64_t rejected_total() const;

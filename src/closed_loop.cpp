@@ -9,7 +9,7 @@ namespace nmpc {
 
 std::vector<LoopSample> RunClosedLoop(Plant& plant, EncoderPair& encoders,
                                       NmpcController& controller, const LoopOptions& options,
-                                      const ProgressFn& progress) {
+                                      const ProgressFn& progress, BoardCounters* board_counters) {
   const double sample_s = controller.config().sample_s;
   SimulatedBoard board(plant, encoders, sample_s, options, progress);
   ControllerLoopOptions lo;
@@ -28,6 +28,7 @@ std::vector<LoopSample> RunClosedLoop(Plant& plant, EncoderPair& encoders,
   sink.records.reserve(static_cast<size_t>(std::floor(options.duration_s / sample_s + 1e-9)) + 1);
   loop.Run(sink);
   loop.Stop();
+  if (board_counters != nullptr) *board_counters = board.board().counters();
   return MergeRecords(board.truth(), sink.records, options.events);
 }
 

@@ -18,6 +18,7 @@
 #include "controller/nmpc_controller.hpp"
 #include "plant/encoder.hpp"
 #include "plant/plant.hpp"
+#include "src/board_state.hpp"
 #include "src/loop_records.hpp"
 #include "src/scenario.hpp"
 #include "src/sim_link.hpp"
@@ -47,9 +48,10 @@ struct LoopOptions {
 using ProgressFn = std::function<void(double fraction)>;
 
 // Runs from the plant's current state (Reset it first) for duration_s; the
-// encoders are reset to that state. One merged row a sample.
+// encoders are reset to that state. One merged row a sample; the board's
+// counters at the end into *board_counters when given.
 std::vector<LoopSample> RunClosedLoop(Plant& plant, EncoderPair& encoders,
                                       NmpcController& controller, const LoopOptions& options,
-                                      const ProgressFn& progress = {});
+                                      const ProgressFn& progress = {}, BoardCounters* board_counters = nullptr);
 
 }  // namespace nmpc

@@ -178,6 +178,7 @@ void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) 
   rec.status = f.status;
   rec.pwm_reported = f.pwm_applied;
   rec.applied_sensor_seq = f.applied_sensor_seq;
+  rec.plan_index = f.plan_index;
   rec.board_commands_ignored = f.commands_ignored;
   rec.board_packets_rejected = f.packets_rejected;
   rec.received_s = link_.Now();

@@ -42,6 +42,7 @@ struct FrameRecord {
   std::uint32_t status = 0;            // wire::kStatus* bits as the frame reported them
   std::int32_t pwm_reported = 0;       // the frame's pwm_applied
   std::uint32_t applied_sensor_seq = 0;
+  std::uint32_t plan_index = 0;        // the entry of that COMMAND's plan in force (the frame's)
   std::uint32_t board_commands_ignored = 0;  // the board's totals as the frame reported them
   std::uint32_t board_packets_rejected = 0;
   std::uint32_t frames_missed = 0;     // the seq gap before this frame

@@ -56,7 +56,8 @@ Fallback FallbackNamed(const std::string& s) {
 }
 
 const char* kFramesHeader =
-    "seq,board_time_us,cart_count,pendulum_count,board_status,pwm_reported,applied_sensor_seq,frames_missed,dt_s,"
+    "seq,board_time_us,cart_count,pendulum_count,board_status,pwm_reported,applied_sensor_seq,plan_index,frames_missed,"
+    "dt_s,"
     "p_meas,theta_meas,set_point,p_est,theta_est,v_est,omega_est,u,solve_time_s,sqp_iterations,qp_iterations,"
     "status,fallback,cost,max_violation,kkt_residual,cost_eval_time_s,command_sent,rearmed,pwm,command_seq,"
     "received_s,latency_s";
@@ -80,10 +81,10 @@ void WriteFramesCsvHeader(OutputFile& f) { f.Print("{}\n", kFramesHeader); }
 
 void WriteFramesCsvRow(OutputFile& f, const FrameRecord& r) {
   const ControlRecord& c = r.control;
-  f.Print("{},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
+  f.Print("{},{},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
           "{:.9g},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.9g},{},{},{},{},{:.17g},{:.9g}\n",
           r.seq, r.board_time_us, r.cart_count, r.pendulum_count, r.status, r.pwm_reported, r.applied_sensor_seq,
-          r.frames_missed, r.dt_s, r.p_measured, r.theta_measured, r.set_point_m, c.estimate[0], c.estimate[1],
+          r.plan_index, r.frames_missed, r.dt_s, r.p_measured, r.theta_measured, r.set_point_m, c.estimate[0], c.estimate[1],
           c.estimate[2], c.estimate[3], c.u, c.solve_time_s, c.sqp_iterations, c.qp_iterations, ToString(c.status),
           ToString(c.fallback), c.cost, c.max_violation, c.kkt_residual, r.cost_eval_time_s, r.command_sent ? 1 : 0,
           r.rearmed ? 1 : 0, r.pwm, r.command_seq, r.received_s, r.latency_s);
@@ -101,6 +102,7 @@ std::vector<FrameRecord> ReadFramesCsv(const std::string& path) {
     r.status = static_cast<std::uint32_t>(Integer(v[i++]));
     r.pwm_reported = static_cast<std::int32_t>(Integer(v[i++]));
     r.applied_sensor_seq = static_cast<std::uint32_t>(Integer(v[i++]));
+    r.plan_index = static_cast<std::uint32_t>(Integer(v[i++]));
     r.frames_missed = static_cast<std::uint32_t>(Integer(v[i++]));
     r.dt_s = Number(v[i++]);
     r.p_measured = Number(v[i++]);

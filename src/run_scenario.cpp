@@ -127,7 +127,8 @@ void ReplaceFolder(const fs::path& from, const fs::path& to) {
   SyncFolder(to.has_parent_path() ? to.parent_path().string() : std::string("."));
 }
 
-std::vector<LoopSample> RunScenarioLoop(const Scenario& sc, NmpcController& controller, const ProgressFn& progress) {
+std::vector<LoopSample> RunScenarioLoop(const Scenario& sc, NmpcController& controller, const ProgressFn& progress,
+                                        BoardCounters* board_counters) {
   std::unique_ptr<Plant> plant = MakeScenarioPlant(sc);
   plant->Reset(sc.initial_state);
   EncoderPair encoders{QuadratureEncoder(sc.plant_parameters.encoders.cart_counts_per_rev,
@@ -151,15 +152,28 @@ std::vector<LoopSample> RunScenarioLoop(const Scenario& sc, NmpcController& cont
   options.sensor_noise_theta_counts = sc.sensor_noise ? sc.theta_noise_counts : 0.0;
   options.plausibility = sc.plausibility;
   options.excitation = sc.excitation;
-  return RunClosedLoop(*plant, encoders, controller, options, progress);
+  return RunClosedLoop(*plant, encoders, controller, options, progress, board_counters);
+}
+
+nlohmann::json BoardCountersJson(const BoardCounters& c) {
+  return {{"applied", c.applied},
+          {"ignored", c.ignored()},
+          {"rejected", c.rejected_total()},
+          {"stale", c.stale},
+          {"watchdog_trips", c.watchdog_trips},
+          {"plan_entries_used", c.plan_steps},
+          {"plans_run_out", c.plans_run_out},
+          {"older_plans_refused", c.older_plans_refused}};
 }
 
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,
                        const RunExtras& extras) {
   if (sc.transport == Transport::kUdp) return RunScenarioOverUdp(sc, out_dir, extras, progress);
   NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
-  const std::vector<LoopSample> log = RunScenarioLoop(sc, controller, progress);
+  BoardCounters board;
+  const std::vector<LoopSample> log = RunScenarioLoop(sc, controller, progress, &board);
   const nlohmann::json extra = {
+      {"board_counters", BoardCountersJson(board)},
       {"controller_counters",
        {{"fallbacks_to_shifted_plan", controller.counters().fallbacks_to_shifted_plan},
         {"fallbacks_to_zero", controller.counters().fallbacks_to_zero},

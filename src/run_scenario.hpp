@@ -47,9 +47,13 @@ RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const Pro
 
 // The scenario's closed loop in virtual time with `controller` (configured
 // from sc.controller and reset), as RunScenario runs it, without a run
-// folder: the plant, its encoders and the loop's options from the scenario.
+// folder: the plant, its encoders and the loop's options from the scenario;
+// the board's counters at the end into *board_counters when given.
 std::vector<LoopSample> RunScenarioLoop(const Scenario& sc, NmpcController& controller,
-                                        const ProgressFn& progress = {});
+                                        const ProgressFn& progress = {}, BoardCounters* board_counters = nullptr);
+
+// The board's counters as summary.json's `board_counters` has them.
+nlohmann::json BoardCountersJson(const BoardCounters& c);
 
 // Writes a run folder for the rows of a run (from any transport): log.csv,
 // timing.csv, horizon.csv, prediction.csv, scenario.yaml, parameters.yaml, summary.json

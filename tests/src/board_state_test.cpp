@@ -143,9 +143,12 @@ TEST(BoardState, IgnoresStaleSeqs) {
   EXPECT_EQ(Send(b, Cmd(20, 600), kController, 5000), Disposition::kApplied);  // gaps are fine
   EXPECT_EQ(b.pwm_applied(), 600);
   EXPECT_EQ(b.counters().stale, 4u);
-  // An ARM not newer than the last accepted seq is stale too.
+  EXPECT_EQ(b.counters().older_plans_refused, 4u);
+  // An ARM not newer than the last accepted seq is stale too, but no plan.
   EXPECT_EQ(Send(b, Arm(20), kController, 6000), Disposition::kIgnoredStale);
   EXPECT_EQ(b.pwm_applied(), 600);
+  EXPECT_EQ(b.counters().stale, 5u);
+  EXPECT_EQ(b.counters().older_plans_refused, 4u);
 }
 
 // The watchdog over schedules of ticks and commands arriving mid-interval:

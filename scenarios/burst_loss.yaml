@@ -4,8 +4,9 @@
 # command there: bursts of 4 lost commands on average, 20 % of them lost
 # (0.0625 / (0.0625 + 0.25)). Each command carries the next 8 inputs of its
 # plan, which the board applies through a burst (docs/protocol.md, "The plan
-# buffer"); the watchdog allows the whole plan (250 ms > 8 Delta), and the
-# controller re-arms a tripped board on the first frame that reports it. A
+# buffer"); the watchdog is the default, one period past the plan's end
+# (225 ms = (8 + 1) Delta), and the controller re-arms a tripped board on
+# the first frame that reports it. A
 # 1.0 N tip push at 1 s makes the loss matter. Seed 1 passes; over seeds
 # 1-12, 10 pass (docs/controller.md, "Lost commands").
 name: burst_loss
@@ -30,7 +31,6 @@ link:
     jitter: exponential
     jitter_s: 0.001
     burst: {p_good_bad: 0.0625, p_bad_good: 0.25, loss_in_bad: 1.0}
-  watchdog_timeout_s: 0.25
   rearm_after_frames: 1
 events:
   - {type: tip_impulse, t_s: 1.0, force_N: 1.0, duration_s: 0.05, direction_deg: 0}

@@ -4,9 +4,10 @@
 # (controller.plan_inputs_sent, the default), which the board applies while
 # answers are missing (docs/protocol.md, "The plan buffer"); the frames
 # report which input is in force, and the controller's estimator and delay
-# compensation use it. The watchdog allows the whole plan (250 ms > 8 Delta);
-# the controller re-arms a tripped board on the first frame that reports
-# it. A 1.0 N tip push at 1 s makes the loss matter.
+# compensation use it. The watchdog is the default, one period past the
+# plan's end (225 ms = (8 + 1) Delta); the controller re-arms a tripped
+# board on the first frame that reports it. A 1.0 N tip push at 1 s makes
+# the loss matter.
 name: independent_loss
 description: balancing with 30 % independent loss each way and a 1.0 N tip push, 8-input plans
 seed: 21
@@ -25,7 +26,6 @@ timing:
 link:
   uplink: {latency_s: 0.002, jitter: exponential, jitter_s: 0.001, loss_probability: 0.3}
   downlink: {latency_s: 0.002, jitter: exponential, jitter_s: 0.001, loss_probability: 0.3}
-  watchdog_timeout_s: 0.25
   rearm_after_frames: 1
 events:
   - {type: tip_impulse, t_s: 1.0, force_N: 1.0, duration_s: 0.05, direction_deg: 0}

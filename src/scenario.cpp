@@ -515,11 +515,25 @@ const Fields<LinkDirection>& LinkDirectionFields() {
   return f;
 }
 
+}  // namespace
+
+double DefaultWatchdogTimeout(const NmpcConfig& controller) {
+  const int k = std::min(controller.plan_inputs_sent, controller.horizon);
+  return static_cast<double>(std::max(k, 2) + 1) * controller.sample_s;
+}
+
+namespace {
+
 const Fields<Scenario>& LinkFields() {
   static const Fields<Scenario> f = [] {
     Fields<Scenario> v;
-    v.push_back(NumberField<Scenario>("watchdog_timeout_s", &Scenario::watchdog_timeout_s, Closed(0.001, 10.0), "s",
-                                      "the board zeroes the PWM when no command has arrived for this long"));
+    Field<Scenario> watchdog =
+        NumberField<Scenario>("watchdog_timeout_s", &Scenario::watchdog_timeout_s, Closed(0.001, 10.0), "s",
+                              "the board trips (PWM 0 until the controller re-arms it) when no command has arrived "
+                              "for this long; by default one period after the plan of the last command has run out "
+                              "(docs/controller.md, \"Lost commands\")");
+    watchdog.default_text = "(max(K, 2) + 1) Δ: K `controller.plan_inputs_sent`, Δ `controller.sample_s`";
+    v.push_back(watchdog);
     v.push_back(IntegerField("pwm_full_scale", &Scenario::pwm_full_scale, 1, 2147483647, "",
                              "the board's PWM resolution: the COMMAND value for 100 % duty"));
     v.push_back(ChoiceField<Scenario>("transport", &Scenario::transport, Transports(), ""));
@@ -871,6 +885,7 @@ void ReadScenario(YAML::Node root, const std::string& path, const std::vector<Se
   sc.plausibility = DefaultPlausibilityLimits(sc.parameters);
   ReadSection(top, "controller", ControllerFields(), sc.controller, sc);
   ReadSection(top, "timing", TimingFields(), sc, sc);
+  sc.watchdog_timeout_s = DefaultWatchdogTimeout(sc.controller);
   if (top.Has("link")) {
     MapReader r = top.Child("link");
     ReadSection(r, "uplink", LinkDirectionFields(), sc.link.uplink, sc);

@@ -102,6 +102,13 @@ struct Expectations {
   std::optional<PredictionLimit> rms_prediction_error_theta_rad;
 };
 
+// The watchdog's default for a controller configuration: (max(K, 2) + 1)
+// Delta, K the plan's inputs sent (at most the horizon). A plan is in force
+// max(K, 2) Delta from the tick it answers (entry 0 holds through the next
+// tick), so the board uses it to its end, holds 0 once it has run out, and
+// trips one period later (docs/controller.md, "Lost commands").
+double DefaultWatchdogTimeout(const NmpcConfig& controller);
+
 struct Scenario {
   std::string source_file;
   std::string name;
@@ -122,7 +129,7 @@ struct Scenario {
   double physics_rate_hz = 5000.0;
 
   LinkConfig link;
-  double watchdog_timeout_s = 0.1;
+  double watchdog_timeout_s = DefaultWatchdogTimeout(NmpcConfig{});  // the scenario's controller's, unless set
   // BOARD_INFO's pwm_full_scale of the simulated board and the emulator:
   // the COMMAND value for 100 % duty, so u is applied as round(u * it) / it.
   std::int32_t pwm_full_scale = 1000000;

@@ -59,6 +59,7 @@ nmpc_add_test(wire_protocol_test SOURCES src/wire_protocol_test.cpp src/allocati
 nmpc_add_test(udp_socket_test SOURCES src/udp_socket_test.cpp LIBS testbench_core LABELS udp)
 nmpc_add_test(udp_link_test SOURCES src/udp_link_test.cpp LIBS testbench_core LABELS udp)
 nmpc_add_test(board_state_test SOURCES src/board_state_test.cpp src/allocation_counter.cpp LIBS board_state contract LABELS unit)
+nmpc_add_test(protocol_doc_test SOURCES src/protocol_doc_test.cpp LIBS board_state LABELS unit)
 # Writes tests/fuzz/corpus/wire_decode (the decoder fuzzer's seeds; scripts/fuzz.sh).
 add_executable(write_wire_corpus fuzz/write_wire_corpus.cpp)
 target_link_libraries(write_wire_corpus PRIVATE wire nmpc_warnings)

@@ -32,8 +32,8 @@ int main(int argc, char** argv) {
       {"board_info", {1, BoardInfo{0x00010000u, 25000, 100000, 4096, 4096, 10000, 10000, 60000}}},
       {"arm", {2, Arm{}}},
       {"disarm", {3, Disarm{}}},
-      {"sensor_frame", {40, SensorFrame{4, 1000000, -1200, 2048, 500, 39, kStatusArmed, 0, 0, 0}}},
-      {"sensor_frame_plan", {42, SensorFrame{4, 1050000, -1190, 2040, -2800, 39, kStatusArmed, 0, 0, 2}}},
+      {"sensor_frame", {40, SensorFrame{3, 1000000, -1200, 2048, 500, 39, kStatusArmed, 0, 0, 0}}},
+      {"sensor_frame_plan", {42, SensorFrame{4, 1050000, -1190, 2040, -2800, 40, kStatusArmed, 0, 0, 2}}},
       {"sensor_frame_edges", {0xFFFFFFFFu, SensorFrame{0xFFFFFFFFu, ~0ull, lo, hi, lo, 0xFFFFFFFFu,
                                                        kStatusTripped | kStatusLeftEndSwitch |
                                                            kStatusRightEndSwitch | kStatusFault,

@@ -8,7 +8,7 @@
 # (225 ms = (8 + 1) Delta), and the controller re-arms a tripped board on
 # the first frame that reports it. A
 # 1.0 N tip push at 1 s makes the loss matter. Seed 1 passes; over seeds
-# 1-12, 10 pass (docs/controller.md, "Lost commands").
+# 1-12, 11 pass (docs/controller.md, "Lost commands").
 name: burst_loss
 description: balancing with bursts of 4 lost commands (mean), 20 % of them, and a 1.0 N tip push, 8-input plans
 seed: 1

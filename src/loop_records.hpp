@@ -23,6 +23,7 @@ struct TruthRecord {
   double p_measured = 0.0;        // those counts decoded with the plant's encoders
   double theta_measured = 0.0;
   double u_applied = 0.0;         // duty on the motor from t_k, after the tick's checks
+  double u_mean_before = 0.0;     // the mean duty on the motor over [t_{k-1}, t_k] (0 at k = 0)
   bool tripped = false;           // the board was TRIPPED at tick k
   bool frame_lost = false;        // the link dropped frame k
   bool command_lost = false;      // the link dropped the command answering frame k
@@ -41,6 +42,7 @@ struct FrameRecord {
   std::uint32_t status = 0;            // wire::kStatus* bits as the frame reported them
   std::int32_t pwm_reported = 0;       // the frame's pwm_applied
   std::uint32_t applied_sensor_seq = 0;
+  std::uint32_t plan_index = 0;        // the entry of that COMMAND's plan in force (the frame's)
   std::uint32_t board_commands_ignored = 0;  // the board's totals as the frame reported them
   std::uint32_t board_packets_rejected = 0;
   std::uint32_t frames_missed = 0;     // the seq gap before this frame
@@ -73,6 +75,7 @@ struct LoopSample {
   double p_measured = 0.0;       // what the device read at t_k
   double theta_measured = 0.0;
   double u_applied = 0.0;        // PWM on the motor at t_k
+  double u_mean_before = 0.0;    // the mean PWM on the motor over [t_{k-1}, t_k] (TruthRecord's)
   bool frame_lost = false;       // the sensor frame never reached the controller
   bool command_lost = false;     // the command never reached the device
   bool controlled = false;       // the controller ran for this sample

@@ -13,6 +13,7 @@ add_library(controller
   sqp.cpp
   state_estimator.cpp
   ekf_estimator.cpp
+  step_clock.cpp
   nmpc_controller.cpp)
 target_include_directories(controller PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(controller

@@ -21,6 +21,7 @@ const char* ToString(QpStatus s) {
     case QpStatus::kNotConvex: return "not_convex";
     case QpStatus::kNonFinite: return "non_finite";
     case QpStatus::kInvalidInput: return "invalid_input";
+    case QpStatus::kDeadline: return "deadline";
   }
   return "unknown";
 }
@@ -109,12 +110,16 @@ int GoldfarbIdnani::FixedBound(int b) const {
 // ---------------------------------------------------------------------------
 // Entry points
 
-QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* guess, int guess_count) {
+QpStatus GoldfarbIdnani::Solve(const QpView& qp, QpSolution* out, const int* guess, int guess_count,
+                               StepDeadline* deadline) {
+  deadline_ = deadline;
   refactored_ = false;
   restarted_cold_ = false;
   QpStatus status = Start(qp, out, guess, guess_count);
   if (status == QpStatus::kIterationLimit && guess != nullptr && guess_count > 0) status = RestartCold(qp, out);
-  return status == QpStatus::kOptimal ? Verified(qp, out) : status;
+  if (status == QpStatus::kOptimal) status = Verified(qp, out);
+  deadline_ = nullptr;
+  return status;
 }
 
 QpStatus GoldfarbIdnani::RestartCold(const QpView& qp, QpSolution* out) {
@@ -132,12 +137,21 @@ QpStatus GoldfarbIdnani::RestartCold(const QpView& qp, QpSolution* out) {
   return status;
 }
 
-QpStatus GoldfarbIdnani::Resolve(const QpView& qp, QpSolution* out, const int* guess, int guess_count) {
+QpStatus GoldfarbIdnani::Resolve(const QpView& qp, QpSolution* out, const int* guess, int guess_count,
+                                 StepDeadline* deadline) {
   // The last solve's end is a dual-feasible start for the new right-hand
   // sides once its active rows are re-solved as equalities: G, a, C and the
   // bounds are the same, so its fixed variables, factors and row scales stay
   // valid.
-  if (!resolvable_ || qp.num_variables() != n_ || qp.num_rows() != m_) return Solve(qp, out, guess, guess_count);
+  if (!resolvable_ || qp.num_variables() != n_ || qp.num_rows() != m_)
+    return Solve(qp, out, guess, guess_count, deadline);
+  deadline_ = deadline;
+  const QpStatus status = ResolveFromLast(qp, out);
+  deadline_ = nullptr;
+  return status;
+}
+
+QpStatus GoldfarbIdnani::ResolveFromLast(const QpView& qp, QpSolution* out) {
   resolvable_ = false;
   refactored_ = false;
   restarted_cold_ = false;
@@ -162,6 +176,7 @@ QpStatus GoldfarbIdnani::Resolve(const QpView& qp, QpSolution* out, const int* g
   std::fill(moved_before_.begin(), moved_before_.begin() + n_, 0);
   int changes = 0;
   if (!WarmStart(qp, nullptr, 0, &changes)) return Finish(qp, out, QpStatus::kNotConvex);
+  ChargeChanges(changes);
   out->iterations += changes;
   QpStatus status = DualLoop(qp, out);
   if (status == QpStatus::kIterationLimit) status = RestartCold(qp, out);
@@ -324,6 +339,7 @@ QpStatus GoldfarbIdnani::Start(const QpView& qp, QpSolution* out, const int* gue
   }
   FreeMinimum(qp);
   x_.head(n_) = x_base_.head(n_);
+  if (deadline_ != nullptr) deadline_->Charge(StepWork::kQpStart);
 
   // Rows are compared by their slack per unit normal.
   for (int r = 0; r < m_; ++r) row_scale_[r] = squared_norm[r] > 0.0 ? 1.0 / std::sqrt(squared_norm[r]) : 1.0;
@@ -334,6 +350,7 @@ QpStatus GoldfarbIdnani::Start(const QpView& qp, QpSolution* out, const int* gue
     int changes = 0;
     if (!WarmStart(qp, guess, guess == nullptr ? 0 : guess_count, &changes))
       return Finish(qp, out, QpStatus::kNotConvex);
+    ChargeChanges(changes);
     out->iterations += changes;
   }
   return DualLoop(qp, out);
@@ -527,6 +544,8 @@ QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
     double u_p = 0.0;
     for (;;) {
       if (out->iterations >= options_.max_iterations) return Finish(qp, out, QpStatus::kIterationLimit);
+      // The step's deadline: abandoned before a change that would begin after it.
+      if (deadline_ != nullptr && deadline_->Reached()) return Finish(qp, out, QpStatus::kDeadline);
       // Step 2(a): the step directions, z in the primal and r in the dual space.
       StepDirections(qp, p);
       // Step 2(b): the partial step t_1, to the first multiplier reaching
@@ -537,6 +556,7 @@ QpStatus GoldfarbIdnani::DualLoop(const QpView& qp, QpSolution* out) {
       // Step 2(c)(i): no step in either space: the constraints are infeasible.
       if (t == kInf) return Finish(qp, out, QpStatus::kInfeasible);
       ++out->iterations;
+      if (deadline_ != nullptr) deadline_->Charge(StepWork::kActiveSetChange);
       // Step 2(c)(ii) and (iii): the step in the dual space, u+ += t (-r, 1),
       // and in the primal one, x += t z, when t_2 is finite (else n+
       // depends on the active normals).
@@ -723,6 +743,11 @@ double GoldfarbIdnani::FullStep(const QpView& qp, int p) const {
   const double zn = jt_n_.segment(q_, free).squaredNorm();
   if (free == 0 || !(zn > tolerance::kLinearDependence * jt_n_.head(nf_).squaredNorm())) return kInf;
   return -Slack(qp, p) / zn;
+}
+
+void GoldfarbIdnani::ChargeChanges(int changes) {
+  if (deadline_ == nullptr) return;
+  for (int i = 0; i < changes; ++i) deadline_->Charge(StepWork::kActiveSetChange);
 }
 
 // ---------------------------------------------------------------------------

@@ -53,6 +53,7 @@
 
 #include "controller/paired_rows.hpp"
 #include "controller/qp_problem.hpp"
+#include "controller/step_clock.hpp"
 
 namespace nmpc {
 
@@ -73,8 +74,11 @@ class GoldfarbIdnani {
   // `guess` (optional): constraints believed active, e.g. the previous QP's,
   // in the numbering of QpSolution::active. The problem may be smaller than
   // the solver's capacity; `out` must hold at least its (n, m), and only the
-  // leading n (m) entries are written.
-  QpStatus Solve(const QpView& qp, QpSolution* out, const int* guess = nullptr, int guess_count = 0);
+  // leading n (m) entries are written. `deadline` (optional): the solve
+  // is abandoned (kDeadline, no answer) before the first active-set change
+  // at or after it, and its clock is charged each step 0 and each change.
+  QpStatus Solve(const QpView& qp, QpSolution* out, const int* guess = nullptr, int guess_count = 0,
+                 StepDeadline* deadline = nullptr);
 
   // The problem of the last Solve (or Resolve) again with other row
   // right-hand sides d, everything else equal (the caller's promise; a
@@ -82,7 +86,8 @@ class GoldfarbIdnani {
   // answer's active set and factors instead of starting over, to the same
   // optimum. When the last solve did not end optimal, or the size differs,
   // a plain Solve with the guess.
-  QpStatus Resolve(const QpView& qp, QpSolution* out, const int* guess = nullptr, int guess_count = 0);
+  QpStatus Resolve(const QpView& qp, QpSolution* out, const int* guess = nullptr, int guess_count = 0,
+                   StepDeadline* deadline = nullptr);
 
   const GoldfarbIdnaniOptions& options() const { return options_; }
   void set_max_iterations(int n) { options_.max_iterations = n < 0 ? 0 : n; }
@@ -138,6 +143,8 @@ class GoldfarbIdnani {
   bool Refined(const QpView& qp, QpSolution* out);  // refinement steps until the promise holds; false: it does not
   void RefineOnActiveSet(const QpView& qp);
   QpStatus RestartCold(const QpView& qp, QpSolution* out);  // after a warm start ran out of iterations
+  QpStatus ResolveFromLast(const QpView& qp, QpSolution* out);  // Resolve's own path
+  void ChargeChanges(int changes);  // a warm start's changes, to the deadline's clock
   bool KeepsPromise(const QpView& qp, const QpSolution& out);
 
   // Equality-constrained minimum on the current active set, and its multipliers.
@@ -221,6 +228,7 @@ class GoldfarbIdnani {
   bool refactored_ = false;
   bool restarted_cold_ = false;
   bool resolvable_ = false;  // the last solve ended optimal: Resolve may go on from it
+  StepDeadline* deadline_ = nullptr;  // the running Solve's or Resolve's (none outside them)
   std::vector<int> refactor_guess_;  // the active set a refactoring starts from
 };
 

@@ -51,6 +51,7 @@ std::string ValidateNmpcConfig(const NmpcConfig& c) {
   if (c.max_qp_iterations < 1) return "max_qp_iterations must be >= 1";
   if (c.max_line_search_steps < 1 || c.max_line_search_steps > kMaxLineSearchSteps)
     return fmt::format("max_line_search_steps outside [1, {}]", kMaxLineSearchSteps);
+  if (!(std::isfinite(c.step_deadline_s) && c.step_deadline_s >= 0.0)) return "step_deadline_s must be finite and >= 0";
   if (!(c.armijo_c1 > 0.0 && c.armijo_c1 < kMaxArmijoC1))
     return fmt::format("armijo_c1 must lie in (0, {})", kMaxArmijoC1);
   if (c.estimator == Estimator::kEkf) {

@@ -97,6 +97,12 @@ struct NmpcConfig {
   int max_qp_iterations = 400;  // active-set changes per QP
   int max_line_search_steps = 20;
   double armijo_c1 = 1e-4;
+  // The step's hard deadline in seconds from its start (0: none), read on
+  // the clock the caller injects (NmpcController::set_step_clock): no SQP
+  // iteration is begun that the longest one so far would carry past it,
+  // and at the deadline the running QP or line search is abandoned for the
+  // best plan the step has (docs/controller.md, "The step's deadline").
+  double step_deadline_s = 0.0;
   // A second SQP each step, started from the upright LQR's closed-loop
   // rollout from the estimate (u_k = clip(K phi(x_k)), K from the terminal
   // cost's Riccati matrix); the plan with the lower merit is kept. The

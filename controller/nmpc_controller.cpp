@@ -18,6 +18,15 @@ const char* ToString(Fallback f) {
   return "unknown";
 }
 
+const char* ToString(DeadlineOutcome d) {
+  switch (d) {
+    case DeadlineOutcome::kNone: return "none";
+    case DeadlineOutcome::kStopped: return "stopped";
+    case DeadlineOutcome::kHit: return "hit";
+  }
+  return "unknown";
+}
+
 namespace {
 const NmpcConfig& Validated(const NmpcConfig& c) {
   const std::string why = ValidateNmpcConfig(c);
@@ -49,8 +58,10 @@ NmpcController::NmpcController(const LumpedConstants& model_constants, const Nmp
   // They touch every page of the workspace and bind every library call, so
   // that the first real step does not pay for first-touch page faults and
   // symbol binding (docs/controller.md); Reset leaves nothing of them behind.
+  warming_up_ = true;
   Step(0.0, std::numbers::pi);
   Step(0.005, std::numbers::pi - 0.02);
+  warming_up_ = false;
   Reset();
 }
 
@@ -81,6 +92,10 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
 const ControlRecord& NmpcController::Step(double p_measured, double theta_measured,
                                           double dt) noexcept {
   const auto t_start = std::chrono::steady_clock::now();
+  // The deadline counts from here, on the injected clock.
+  StepDeadline deadline = config_.step_deadline_s > 0.0 && !warming_up_
+                              ? StepDeadline(clock_ != nullptr ? clock_ : &steady_clock_, config_.step_deadline_s)
+                              : StepDeadline();
   record_ = ControlRecord{};
   record_.u_in_force = last_u_;
   ++counters_.steps;
@@ -94,7 +109,8 @@ const ControlRecord& NmpcController::Step(double p_measured, double theta_measur
   // Warm start: the previous plan shifted by the samples elapsed.
   PrepareWarmStart(x0, dt);
   // Solve: the SQP from the warm start; whether its plan can be used.
-  const bool usable = SolvePlan(x0);
+  const bool usable = SolvePlan(x0, &deadline);
+  RecordDeadline(deadline);
   // Track: the plan's LQR gains for the next warm start, while balancing.
   KeepFeedbackGains(usable);
   // Choose the command: the plan's first input, else the shifted plan's, else zero.
@@ -162,7 +178,15 @@ void NmpcController::PrepareWarmStart(const State& x0, double dt) noexcept {
   if (!shifted_.allFinite()) shifted_.setZero();
 }
 
-bool NmpcController::SolvePlan(const State& x0) noexcept {
+void NmpcController::RecordDeadline(const StepDeadline& deadline) noexcept {
+  record_.deadline = deadline.hit()       ? DeadlineOutcome::kHit
+                     : deadline.stopped() ? DeadlineOutcome::kStopped
+                                          : DeadlineOutcome::kNone;
+  if (record_.deadline == DeadlineOutcome::kHit) ++counters_.deadline_hits;
+  if (record_.deadline == DeadlineOutcome::kStopped) ++counters_.deadline_stops;
+}
+
+bool NmpcController::SolvePlan(const State& x0, StepDeadline* deadline) noexcept {
   if (!x0.allFinite()) {
     record_.status = SqpStatus::kNonFinite;
     ++counters_.non_finite;
@@ -170,23 +194,26 @@ bool NmpcController::SolvePlan(const State& x0) noexcept {
   }
   plan_ = shifted_;
   kept_guess_ = false;
-  const SqpResult r = sqp_.Solve(x0, &plan_);
+  const SqpResult r = sqp_.Solve(x0, &plan_, deadline);
   if (r.status == SqpStatus::kQpFailed) ++counters_.qp_failures;
   if (r.status == SqpStatus::kNonFinite) ++counters_.non_finite;
-  // A failed QP after accepted steps still leaves a plan better than the
-  // warm start; only a plan the solver never improved counts as a fallback.
+  // A failed QP or a deadline after accepted steps still leaves a plan
+  // better than the warm start; only a plan the solver never improved
+  // counts as a fallback.
   auto usable = [](const SqpResult& res, const Eigen::VectorXd& plan) {
     const bool failed = res.status == SqpStatus::kNonFinite || res.status == SqpStatus::kInvalidInput ||
-                        (res.status == SqpStatus::kQpFailed && res.accepted_steps == 0);
+                        ((res.status == SqpStatus::kQpFailed || res.status == SqpStatus::kDeadline) &&
+                         res.accepted_steps == 0);
     return !failed && plan.allFinite() && std::isfinite(res.objective);
   };
   bool ok = usable(r, plan_);
   Record(r);
-  if (!guess_sqp_) return ok;
-  // The LQR guess's SQP: its plan is kept when it is usable and its merit
-  // is lower (or the warm-started plan is not usable).
+  // The LQR guess's SQP, when its first iteration fits in what is left of
+  // the deadline: its plan is kept when it is usable and its merit is
+  // lower (or the warm-started plan is not usable).
+  if (!guess_sqp_ || !deadline->NextIterationFits()) return ok;
   LqrGuess(x0);
-  const SqpResult g = guess_sqp_->Solve(x0, &guess_plan_);
+  const SqpResult g = guess_sqp_->Solve(x0, &guess_plan_, deadline);
   if (usable(g, guess_plan_) && (!ok || PlanMerit(g) < PlanMerit(r))) {
     plan_ = guess_plan_;
     kept_guess_ = true;

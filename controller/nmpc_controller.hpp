@@ -4,10 +4,12 @@
 //
 // Lifecycle: construct (sizes everything for the configured horizon) ->
 // Reset -> Step, Step, ... Step allocates nothing, throws nothing, does no
-// I/O and ends within the SQP and QP iteration caps. Its command is always
+// I/O and ends within the SQP and QP iteration caps, and with
+// NmpcConfig::step_deadline_s at the deadline on the injected clock
+// (set_step_clock; the steady clock by default). Its command is always
 // finite and within [-u_max, u_max]: when the solve fails or produces a
-// non-finite plan it falls back to the shifted previous plan, then to zero,
-// and counts it.
+// non-finite plan, or the deadline comes before any step was accepted, it
+// falls back to the shifted previous plan, then to zero, and counts it.
 
 #include <chrono>
 #include <optional>
@@ -19,11 +21,18 @@
 #include "controller/nmpc_config.hpp"
 #include "controller/sqp.hpp"
 #include "controller/state_estimator.hpp"
+#include "controller/step_clock.hpp"
 
 namespace nmpc {
 
 enum class Fallback { kNone, kShiftedPlan, kZero };
 const char* ToString(Fallback f);
+
+// What the step's deadline did: nothing; kept an SQP iteration (or the
+// LQR guess's SQP) from beginning, for want of time; or came while the
+// step was working, which abandoned that work.
+enum class DeadlineOutcome { kNone, kStopped, kHit };
+const char* ToString(DeadlineOutcome d);
 
 struct ControlRecord {
   double u = 0.0;                 // the command to apply
@@ -38,6 +47,7 @@ struct ControlRecord {
   double kkt_residual = 0.0;
   double input_bias = 0.0;        // the estimated input disturbance the plan compensates (EKF; else 0)
   double u_in_force = 0.0;        // the input on the motor as the step took it (AppliedInputs::now, or its last command)
+  DeadlineOutcome deadline = DeadlineOutcome::kNone;
 };
 
 struct ControllerCounters {
@@ -46,6 +56,8 @@ struct ControllerCounters {
   long fallbacks_to_zero = 0;
   long qp_failures = 0;
   long non_finite = 0;
+  long deadline_stops = 0;  // steps whose deadline was DeadlineOutcome::kStopped
+  long deadline_hits = 0;   // ... kHit
 };
 
 // The inputs the board reports it applied (SENSOR_FRAME: the command and
@@ -75,6 +87,10 @@ class NmpcController {
   // (which they equal while every command arrives in time).
   const ControlRecord& Step(double p_measured, double theta_measured, double dt,
                             const AppliedInputs& applied) noexcept;
+  // The clock the step's deadline is read on, not owned (it must outlive
+  // the steps); nullptr: the steady clock.
+  void set_step_clock(StepClock* clock) { clock_ = clock; }
+  StepClock* step_clock() const { return clock_; }
   // Cart set-point: the cost penalises p - set_point instead of p.
   void set_set_point(double p_ref) {
     sqp_.set_set_point(p_ref);
@@ -102,7 +118,8 @@ class NmpcController {
   void SetInputOffset(double offset) noexcept;  // the models' (EulerModel::set_input_offset)
   int SamplesElapsed(double dt) const noexcept;  // the warm start's shift, in [1, N]
   void PrepareWarmStart(const State& x0, double dt) noexcept;
-  bool SolvePlan(const State& x0) noexcept;
+  bool SolvePlan(const State& x0, StepDeadline* deadline) noexcept;
+  void RecordDeadline(const StepDeadline& deadline) noexcept;  // record_.deadline, counted
   void KeepFeedbackGains(bool usable) noexcept;
   double ChooseCommand(bool usable) noexcept;
   void FallBack(Fallback to) noexcept;  // the plan and record of a fallback, counted
@@ -115,6 +132,9 @@ class NmpcController {
   const Sqp& kept() const { return kept_guess_ ? *guess_sqp_ : sqp_; }
 
   NmpcConfig config_;
+  StepClock* clock_ = nullptr;  // injected; nullptr: steady_clock_
+  SteadyStepClock steady_clock_;
+  bool warming_up_ = false;  // the constructor's warm-up steps run without a deadline
   EulerModel model_;
   Sqp sqp_;
   // With NmpcConfig::lqr_guess: the second SQP, its start and the gain.

@@ -59,6 +59,7 @@ enum class QpStatus {
   kNotConvex,       // H is not numerically positive definite
   kNonFinite,       // non-finite data or iterates
   kInvalidInput,    // sizes that do not fit the solver or each other (a caller's bug)
+  kDeadline,        // the control step's deadline came first: the solve was abandoned
 };
 
 const char* ToString(QpStatus s);

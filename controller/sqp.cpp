@@ -18,6 +18,7 @@ const char* ToString(SqpStatus s) {
     case SqpStatus::kQpFailed: return "qp_failed";
     case SqpStatus::kNonFinite: return "non_finite";
     case SqpStatus::kInvalidInput: return "invalid_input";
+    case SqpStatus::kDeadline: return "deadline";
   }
   return "unknown";
 }
@@ -53,7 +54,9 @@ Sqp::Sqp(const EulerModel& model, const NmpcConfig& config)
       soc_remainder_(config.horizon),
       warm_active_(static_cast<size_t>(config.horizon + 1)) {}
 
-SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
+SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp, StepDeadline* deadline_or_null) {
+  StepDeadline none;  // never reached: one code path with and without a deadline
+  StepDeadline& deadline = deadline_or_null != nullptr ? *deadline_or_null : none;
   Eigen::VectorXd& z = *zp;
   SqpResult result;
   cost_eval_time_s_ = 0.0;
@@ -72,11 +75,18 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
   bool have_rollout = false;  // ... once this holds
 
   for (int it = 0; it < config_.max_sqp_iterations; ++it) {
+    // Budget: no iteration that the longest one so far would carry past the deadline.
+    if (!deadline.NextIterationFits()) {
+      result.status = SqpStatus::kDeadline;
+      break;
+    }
+    const double iteration_start = deadline.Now();
     SqpIterate& trace = trace_[static_cast<size_t>(it)];
     trace = SqpIterate{};
     // Linearise: the QP at z, with the Gauss-Newton Hessian (15) and the
     // sensitivities of the chain rule (14).
     qp_.Update(model_, weights_, x0, z, rolled_out, &shooting_);
+    deadline.Charge(StepWork::kLinearisation);
     // Check: a non-finite cost ends the solve (the plan is restored); the
     // QP solver checks its data itself.
     if (!std::isfinite(shooting_.cost)) {
@@ -86,9 +96,13 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     objective = shooting_.cost + SlackCost(z[n_]);
     have_rollout = true;
     // Solve the QP: the step dz and the multipliers.
-    const QpStatus qs = SolveQp(z, &trace);
+    const QpStatus qs = SolveQp(z, &trace, &deadline);
     result.iterations = it + 1;
     result.qp_iterations += trace.qp_iterations;
+    if (qs == QpStatus::kDeadline) {
+      result.status = SqpStatus::kDeadline;
+      break;
+    }
     if (qs != QpStatus::kOptimal) {
       result.status = qs == QpStatus::kNonFinite ? SqpStatus::kNonFinite : SqpStatus::kQpFailed;
       break;
@@ -110,7 +124,11 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
       break;
     }
     // Line search: backtracking on the merit, the full step also corrected.
-    const Step step = LineSearch(x0, z, merit, !trace.unconstrained_qp);
+    const Step step = LineSearch(x0, z, merit, !trace.unconstrained_qp, &deadline);
+    if (step.deadline) {
+      result.status = SqpStatus::kDeadline;
+      break;
+    }
     if (!step.accepted) {
       result.status = SqpStatus::kLineSearchStalled;
       break;
@@ -124,23 +142,25 @@ SqpResult Sqp::Solve(const State& x0, Eigen::VectorXd* zp) {
     rolled_out = true;
     ++result.accepted_steps;
     result.status = SqpStatus::kIterationLimit;
+    deadline.EndIteration(iteration_start);
   }
   return Finish(x0, &z, result, objective, have_rollout);
 }
 
-QpStatus Sqp::SolveQp(const Eigen::VectorXd& z, SqpIterate* trace) {
+QpStatus Sqp::SolveQp(const Eigen::VectorXd& z, SqpIterate* trace, StepDeadline* deadline) {
   // By the Riccati recursion when the warm start predicts that nothing but
   // the slack's bound binds (and its answer confirms it), else by
   // Goldfarb-Idnani from the last QP's active set.
-  const bool unconstrained = UnconstrainedQp(z);
-  const QpStatus qs = unconstrained
-                          ? QpStatus::kOptimal
-                          : qp_solver_.Solve(qp_.problem(), &qp_solution_, warm_active_.data(), warm_count_);
-  // The answer's active set is the next QP's guess.
+  const bool unconstrained = UnconstrainedQp(z, deadline);
+  const QpStatus qs = unconstrained ? QpStatus::kOptimal
+                                    : qp_solver_.Solve(qp_.problem(), &qp_solution_, warm_active_.data(),
+                                                       warm_count_, deadline);
+  // The answer's active set is the next QP's guess; an abandoned solve
+  // leaves the guess it began from.
   if (qs == QpStatus::kOptimal) {
     warm_count_ = qp_solution_.active_count;
     std::copy_n(qp_solution_.active.begin(), warm_count_, warm_active_.begin());
-  } else {
+  } else if (qs != QpStatus::kDeadline) {
     warm_count_ = 0;
   }
   trace->qp_status = qs;
@@ -165,7 +185,8 @@ Sqp::Merit Sqp::MeritAt(const Eigen::VectorXd& z, double objective) const {
   return merit;
 }
 
-Sqp::Step Sqp::LineSearch(const State& x0, const Eigen::VectorXd& z, const Merit& merit, bool qp_by_solver) {
+Sqp::Step Sqp::LineSearch(const State& x0, const Eigen::VectorXd& z, const Merit& merit, bool qp_by_solver,
+                          StepDeadline* deadline) {
   // Backtracking with the Armijo condition. When the full step fails, it is
   // first tried with a second-order correction (Nocedal & Wright, Alg.
   // 18.3): the curvature of p(u) makes the full step violate the position
@@ -174,30 +195,35 @@ Sqp::Step Sqp::LineSearch(const State& x0, const Eigen::VectorXd& z, const Merit
   // curvature restores full steps near a solution.
   const Eigen::VectorXd& dz = qp_solution_.z;
   double alpha = 1.0;
+  Step abandoned;
+  abandoned.deadline = true;
   for (int tried = 0; tried < config_.max_line_search_steps; ++tried, alpha *= 0.5) {
+    if (deadline->Reached()) return abandoned;
     trial_.z = z + alpha * dz;
     ClipToBounds(&trial_.z);
     double violation = 0.0;
-    const double phi = TrialMerit(x0, merit.penalty, &violation);
+    const double phi = TrialMerit(x0, merit.penalty, &violation, deadline);
     if (std::isfinite(phi) && phi <= merit.value + config_.armijo_c1 * alpha * merit.slope)
-      return Step{true, alpha, phi, false};
+      return Step{true, alpha, phi, false, false};
     // The correction only moves the rows: with none active in the QP and
     // none violated at the full step, dz itself solves the corrected QP.
     if (tried == 0 && (RowsActive() || violation > 0.0) &&
-        SecondOrderCorrection(z, dz, trial_.x, qp_by_solver, &trial_.z)) {
-      const double corrected = TrialMerit(x0, merit.penalty, &violation);
+        SecondOrderCorrection(z, dz, trial_.x, qp_by_solver, deadline, &trial_.z)) {
+      if (deadline->Reached()) return abandoned;
+      const double corrected = TrialMerit(x0, merit.penalty, &violation, deadline);
       if (std::isfinite(corrected) && corrected <= merit.value + config_.armijo_c1 * merit.slope)
-        return Step{true, 1.0, corrected, true};
+        return Step{true, 1.0, corrected, true, false};
     }
   }
   return Step{};
 }
 
-double Sqp::TrialMerit(const State& x0, double penalty, double* violation) {
+double Sqp::TrialMerit(const State& x0, double penalty, double* violation, StepDeadline* deadline) {
   const auto t0 = std::chrono::steady_clock::now();
   trial_.f = Rollout(model_, weights_, x0, trial_.z.head(n_), &trial_.x, &trial_.substeps) + SlackCost(trial_.z[n_]);
   cost_eval_time_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ++cost_evals_;
+  deadline->Charge(StepWork::kRollout);
   *violation = Violation(trial_.z, trial_.x, nullptr);
   return trial_.f + penalty * *violation;
 }
@@ -226,7 +252,7 @@ SqpResult Sqp::Finish(const State& x0, Eigen::VectorXd* z, SqpResult result, dou
 }
 
 bool Sqp::SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd& dz, const Trajectory& full,
-                                bool qp_by_solver, Eigen::VectorXd* corrected) {
+                                bool qp_by_solver, StepDeadline* deadline, Eigen::VectorXd* corrected) {
   // The rows' second-order remainder along the full step:
   // e_k = p_k(u + du) - p_k(u) - S_k du.
   qp_.PositionChange(dz.head(n_), &soc_remainder_);
@@ -236,9 +262,9 @@ bool Sqp::SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd&
   qp_.ShiftRows(soc_remainder_);
   // Only the rows moved: the solver goes on from the QP's answer when it
   // solved that QP (not the Riccati recursion).
-  const QpStatus qs = qp_by_solver
-                          ? qp_solver_.Resolve(qp_.problem(), &soc_solution_, warm_active_.data(), warm_count_)
-                          : qp_solver_.Solve(qp_.problem(), &soc_solution_, warm_active_.data(), warm_count_);
+  const QpStatus qs =
+      qp_by_solver ? qp_solver_.Resolve(qp_.problem(), &soc_solution_, warm_active_.data(), warm_count_, deadline)
+                   : qp_solver_.Solve(qp_.problem(), &soc_solution_, warm_active_.data(), warm_count_, deadline);
   qp_.RestoreRows();
   if (qs != QpStatus::kOptimal) return false;
   *corrected = z + soc_solution_.z;
@@ -298,14 +324,16 @@ void Sqp::ClipToBounds(Eigen::VectorXd* z) const {
   (*z)[n_] = std::max((*z)[n_], 0.0);
 }
 
-bool Sqp::UnconstrainedQp(const Eigen::VectorXd& z) {
+bool Sqp::UnconstrainedQp(const Eigen::VectorXd& z, StepDeadline* deadline) {
   // Only when the warm start predicts no active constraint but the slack's
   // lower bound (index n_ in the QP's numbering).
   for (int i = 0; i < warm_count_; ++i)
     if (warm_active_[static_cast<size_t>(i)] != n_) return false;
   const QpProblem& qp = qp_.problem();
   Eigen::VectorXd& dz = qp_solution_.z;
-  if (!lq_step_.Solve(shooting_, weights_, z.head(n_), &dz, &lq_dp_)) return false;
+  const bool solved = lq_step_.Solve(shooting_, weights_, z.head(n_), &dz, &lq_dp_);
+  deadline->Charge(StepWork::kRiccatiStep);
+  if (!solved) return false;
   // The slack goes to zero (ds = -s: its bound holds it with multiplier
   // g_s + H_ss ds = slack_l1), and then every row reads |p_k + dp_k| <= p_max.
   for (int k = 0; k < n_; ++k) {

@@ -13,7 +13,11 @@
 // search, accept.
 //
 // Model (EulerModel, NmpcConfig) and workspace (everything below) are apart;
-// Solve allocates nothing and ends within max_sqp_iterations iterations.
+// Solve allocates nothing and ends within max_sqp_iterations iterations,
+// or earlier at a deadline (StepDeadline): no iteration is begun that the
+// longest one so far would carry past it, and at the deadline itself the
+// running QP or line search is abandoned and z is the last accepted
+// iterate (the start when none was).
 
 #include <vector>
 
@@ -34,6 +38,7 @@ enum class SqpStatus {
   kQpFailed,           // a QP subproblem did not return a solution
   kNonFinite,          // a non-finite value appeared; the plan was restored
   kInvalidInput,       // z's size or a non-finite x0 or guess: nothing solved, z untouched
+  kDeadline,           // the step's deadline ended it: z is the last accepted iterate, or the start
 };
 
 const char* ToString(SqpStatus s);
@@ -70,8 +75,9 @@ class Sqp {
   // z holds the initial guess on entry (clipped to the bounds) and the result
   // on return. x0 is the state at the start of the horizon. z must have
   // num_variables() entries, and z and x0 must be finite, or the result is
-  // kInvalidInput with z untouched.
-  SqpResult Solve(const State& x0, Eigen::VectorXd* z);
+  // kInvalidInput with z untouched. `deadline` (optional): the step's, with
+  // its clock charged for the work done (see above).
+  SqpResult Solve(const State& x0, Eigen::VectorXd* z, StepDeadline* deadline = nullptr);
 
   // Rollout of the returned plan: column k is the predicted x_k, k = 0..N.
   const Trajectory& predicted() const { return predicted_; }
@@ -122,12 +128,14 @@ class Sqp {
     double length = 0.0;  // alpha
     double merit = 0.0;   // phi at the accepted point
     bool second_order_correction = false;
+    bool deadline = false;  // abandoned at the step's deadline
   };
 
   // The phases of an iteration.
-  QpStatus SolveQp(const Eigen::VectorXd& z, SqpIterate* trace);
+  QpStatus SolveQp(const Eigen::VectorXd& z, SqpIterate* trace, StepDeadline* deadline);
   Merit MeritAt(const Eigen::VectorXd& z, double objective) const;
-  Step LineSearch(const State& x0, const Eigen::VectorXd& z, const Merit& merit, bool qp_by_solver);
+  Step LineSearch(const State& x0, const Eigen::VectorXd& z, const Merit& merit, bool qp_by_solver,
+                  StepDeadline* deadline);
   void Accept(Eigen::VectorXd* z);
   SqpResult Finish(const State& x0, Eigen::VectorXd* z, SqpResult result, double objective, bool have_rollout);
 
@@ -135,16 +143,16 @@ class Sqp {
   // predicts nothing active but the slack's bound and the unconstrained
   // minimiser satisfies every bound and row: qp_solution_ is then the QP's
   // exact solution, as Goldfarb-Idnani would return it. False: solve it.
-  bool UnconstrainedQp(const Eigen::VectorXd& z);
+  bool UnconstrainedQp(const Eigen::VectorXd& z, StepDeadline* deadline);
   // The full step corrected for the position rows' curvature, given the
   // full step's rollout in `full`: into *corrected (clipped); false when its
   // QP has no answer. `qp_by_solver`: qp_solver_ solved this iteration's QP
   // (not the Riccati recursion), so that it can go on from that answer.
   bool SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd& dz, const Trajectory& full,
-                             bool qp_by_solver, Eigen::VectorXd* corrected);
+                             bool qp_by_solver, StepDeadline* deadline, Eigen::VectorXd* corrected);
   // phi's parts at a trial point: f from its rollout (into trial_), then
   // the l1 violation.
-  double TrialMerit(const State& x0, double penalty, double* violation);
+  double TrialMerit(const State& x0, double penalty, double* violation, StepDeadline* deadline);
   double KktResidual(const Eigen::VectorXd& z, double max_violation) const;
   bool RowsActive() const;  // a position row is in the last QP's active set
   void ClipToBounds(Eigen::VectorXd* z) const;

@@ -40,6 +40,7 @@ nmpc_add_test(nmpc_qp_test SOURCES controller/nmpc_qp_test.cpp LIBS controller L
 nmpc_add_test(paired_rows_test SOURCES controller/paired_rows_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(goldfarb_idnani_sequence_test SOURCES controller/goldfarb_idnani_sequence_test.cpp
   controller/qp_test_support.cpp controller/nmpc_qp_support.cpp LIBS controller LABELS unit)
+nmpc_add_test(step_clock_test SOURCES controller/step_clock_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(sqp_test SOURCES controller/sqp_test.cpp LIBS ipopt_reference LABELS unit)
 nmpc_add_test(state_estimator_test SOURCES controller/state_estimator_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(ekf_estimator_test SOURCES controller/ekf_estimator_test.cpp LIBS controller plant LABELS unit)

@@ -6,11 +6,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <numbers>
 
 #include "plant/physical_parameters.hpp"
+#include "tests/controller/fake_step_clock.hpp"
 #include "tests/src/allocation_counter.hpp"
 #include "tests/plant/contract_expect.hpp"
 
@@ -204,6 +207,143 @@ TEST(NmpcController, ZeroQpBudgetFallsBackAndStaysBounded) {
     EXPECT_LE(std::abs(r.u), c.u_max);
   }
   EXPECT_GT(ctl.counters().qp_failures, 0);
+}
+
+// The step's deadline, on fake clocks (tests/controller/fake_step_clock.hpp)
+// whose time is a count of one kind of work, so that it falls at a chosen
+// point of the step.
+
+// Measurements of a swing, the pendulum falling from near upright.
+constexpr double kSwing[][2] = {{0.0, 0.6}, {0.01, 0.7}, {0.03, 0.85}, {0.06, 1.0}, {0.1, 1.2}, {0.15, 1.4}};
+
+// Between SQP iterations: with the paper's one SQP, a deadline of 2.5
+// linearisations lets two iterations run and stops the third, so that
+// every command is the one a controller capped at two iterations gives.
+TEST(NmpcController, DeadlineBetweenIterationsGivesTheCommandOfFewerIterations) {
+  NmpcConfig c;
+  c.profile = Profile::kPaper;
+  ApplyProfile(&c);
+  c.kkt_tolerance = 0.0;
+  NmpcConfig capped = c;
+  capped.max_sqp_iterations = 2;
+  c.step_deadline_s = 2.5;
+  NmpcController ctl(Model(), c);
+  NmpcController reference(Model(), capped);
+  testing::CountingClock clock(StepWork::kLinearisation);
+  ctl.set_step_clock(&clock);
+  int stopped = 0;
+  for (const auto& m : kSwing) {
+    const ControlRecord& r = ctl.Step(m[0], m[1]);
+    const ControlRecord& expected = reference.Step(m[0], m[1]);
+    ASSERT_EQ(expected.sqp_iterations, 2);
+    EXPECT_EQ(r.u, expected.u);
+    EXPECT_EQ(ctl.plan(), reference.plan());
+    EXPECT_EQ(r.sqp_iterations, 2);
+    EXPECT_EQ(r.status, SqpStatus::kDeadline);
+    EXPECT_EQ(r.fallback, Fallback::kNone);
+    stopped += r.deadline == DeadlineOutcome::kStopped;
+  }
+  EXPECT_EQ(stopped, static_cast<int>(std::size(kSwing)));
+  EXPECT_EQ(ctl.counters().deadline_stops, static_cast<long>(std::size(kSwing)));
+  EXPECT_EQ(ctl.counters().deadline_hits, 0);
+}
+
+// In the first QP of the step: nothing was accepted, so the command comes
+// from the shifted previous plan (the warm start), counted as a fallback;
+// the LQR guess's SQP is not begun.
+TEST(NmpcController, DeadlineInTheFirstQpFallsBackToTheShiftedPlan) {
+  NmpcConfig c;  // the default, with the LQR guess's second SQP
+  c.step_deadline_s = 1.0;  // one active-set change
+  NmpcController ctl(Model(), c);
+  NmpcConfig free_config = c;
+  free_config.step_deadline_s = 0.0;
+  // Plans from two frames without a deadline, the same in both.
+  NmpcController reference(Model(), free_config);
+  for (int k = 0; k < 2; ++k) {
+    ctl.Step(kSwing[k][0], kSwing[k][1]);
+    reference.Step(kSwing[k][0], kSwing[k][1]);
+  }
+  ASSERT_EQ(ctl.plan(), reference.plan());
+  testing::CountingClock clock(StepWork::kActiveSetChange);
+  ctl.set_step_clock(&clock);
+  const ControlRecord& r = ctl.Step(kSwing[2][0], kSwing[2][1]);
+  EXPECT_EQ(r.deadline, DeadlineOutcome::kHit);
+  EXPECT_EQ(r.status, SqpStatus::kDeadline);
+  EXPECT_EQ(r.fallback, Fallback::kShiftedPlan);
+  EXPECT_FALSE(ctl.kept_lqr_guess());
+  EXPECT_EQ(ctl.plan(), ctl.warm_start());
+  EXPECT_EQ(r.u, std::clamp(ctl.warm_start()[0], -c.u_max, c.u_max));
+  // The warm start is the previous plan moved on by a sample, under its
+  // feedback or shifted: what the reference's next step starts from.
+  reference.Step(kSwing[2][0], kSwing[2][1]);
+  EXPECT_EQ(ctl.warm_start(), reference.warm_start());
+  EXPECT_EQ(ctl.counters().deadline_hits, 1);
+  EXPECT_EQ(ctl.counters().fallbacks_to_shifted_plan, 1);
+}
+
+// In the QP of the LQR guess's SQP: the first SQP's plan was complete, the
+// guess's is abandoned before any step, so the command is the first SQP's:
+// the same as a controller without the LQR guess gives.
+TEST(NmpcController, DeadlineInTheGuessSqpKeepsTheFirstSqpsPlan) {
+  NmpcConfig c;
+  c.kkt_tolerance = 0.0;
+  NmpcConfig single = c;
+  single.lqr_guess = false;
+  NmpcController reference(Model(), single);
+  // Only the changes after the guess's SQP has linearised count (the first
+  // SQP's max_sqp_iterations linearisations come before): the first SQP
+  // takes no time, and the deadline falls after the guess QP's first change.
+  c.step_deadline_s = 1.0;
+  NmpcController ctl(Model(), c);
+  testing::CountingClock clock(StepWork::kActiveSetChange, c.max_sqp_iterations + 1);
+  ctl.set_step_clock(&clock);
+  const ControlRecord& r = ctl.Step(kSwing[0][0], kSwing[0][1]);
+  const ControlRecord& expected = reference.Step(kSwing[0][0], kSwing[0][1]);
+  EXPECT_EQ(r.deadline, DeadlineOutcome::kHit);
+  EXPECT_EQ(clock.linearisations(), c.max_sqp_iterations + 1);
+  EXPECT_EQ(ctl.counters().deadline_hits, 1);
+  EXPECT_FALSE(ctl.kept_lqr_guess());
+  EXPECT_EQ(r.fallback, Fallback::kNone);
+  EXPECT_EQ(r.status, expected.status);
+  EXPECT_EQ(ctl.plan(), reference.plan());
+  EXPECT_EQ(r.u, expected.u);
+}
+
+TEST_P(EachEstimator, DeadlinePathAllocatesNothingAndBoundsTheCommand) {
+  // Budgets of 0 to 40 active-set changes: the deadline falls before the
+  // first iteration, in QPs, line searches and between iterations, of
+  // both SQPs, along a swing, a balance near the soft limit and bad input.
+  NmpcConfig c = WithEstimator(GetParam());
+  c.step_deadline_s = 1.0;
+  long total = 0, hits = 0, stops = 0;
+  for (double budget : {0.5, 3.0, 12.0, 40.0}) {
+    c.step_deadline_s = budget;
+    NmpcController ctl(Model(), c);
+    testing::CountingClock clock(StepWork::kActiveSetChange);
+    ctl.set_step_clock(&clock);
+    const EulerModel model(Model(), c.sample_s, c.euler_substeps);
+    auto step = [&](double p, double th) {
+      const long before = testing::AllocationCount();
+      const ControlRecord& r = ctl.Step(p, th);
+      total += testing::AllocationCount() - before;
+      EXPECT_TRUE(std::isfinite(r.u));
+      EXPECT_LE(std::abs(r.u), c.u_max);
+      hits += r.deadline == DeadlineOutcome::kHit;
+      stops += r.deadline == DeadlineOutcome::kStopped;
+      return r.u;
+    };
+    State x;
+    x << 0.0, std::numbers::pi - 0.1, 0.0, 0.0;
+    for (int k = 0; k < 30; ++k) x = model.Step(x, step(x[kP], x[kTheta]));
+    x << 0.45, 0.05, 1.2, 0.0;
+    for (int k = 0; k < 20; ++k) x = model.Step(x, step(x[kP], x[kTheta]));
+    const double nasty[] = {0.0, 1e300, NAN, INFINITY, -5.0};
+    for (double p : nasty)
+      for (double th : nasty) step(p, th);
+  }
+  EXPECT_EQ(total, 0) << "heap allocations inside Step() on the deadline's paths";
+  EXPECT_GT(hits, 0);
+  EXPECT_GT(stops, 0);
 }
 
 // How far the warm start's rollout from the step's estimate strays from the

@@ -9,6 +9,7 @@
 
 #include "plant/physical_parameters.hpp"
 #include "reference/ipopt_reference.hpp"
+#include "tests/controller/fake_step_clock.hpp"
 #include "tests/plant/contract_expect.hpp"
 
 namespace nmpc {
@@ -160,6 +161,90 @@ TEST(Sqp, RespectsTheIterationCap) {
     const double s = z[c.horizon];
     EXPECT_EQ(sqp.predicted(), x);
     EXPECT_EQ(r.objective, v + c.slack_l1 * s + c.slack_l2 * s * s);
+  }
+}
+
+// The deadline between SQP iterations: on a clock that counts
+// linearisations (one unit an iteration), a deadline of 2.5 leaves 0.5
+// after two iterations, less than the longest iteration (1): the third is
+// not begun, and the plan is the second accepted iterate, the same to the
+// bit as a solve capped at two iterations.
+TEST(Sqp, DeadlineBetweenIterationsReturnsTheLastAcceptedIterate) {
+  const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
+  NmpcConfig c;
+  c.max_sqp_iterations = 4;
+  c.kkt_tolerance = 0.0;  // no early end: the iterations the deadline allows are the ones run
+  const EulerModel model(lc, c.sample_s, c.euler_substeps);
+  for (const Case& cs : Cases()) {
+    SCOPED_TRACE(cs.name);
+    NmpcConfig capped = c;
+    capped.max_sqp_iterations = 2;
+    Sqp reference(model, capped);
+    Eigen::VectorXd expected = Eigen::VectorXd::Zero(c.num_variables());
+    const SqpResult ref = reference.Solve(cs.x0, &expected);
+    ASSERT_EQ(ref.accepted_steps, 2) << "the case must take two steps for the comparison to say anything";
+
+    Sqp sqp(model, c);
+    testing::CountingClock clock(StepWork::kLinearisation);
+    StepDeadline deadline(&clock, 2.5);
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(c.num_variables());
+    const SqpResult r = sqp.Solve(cs.x0, &z, &deadline);
+    EXPECT_EQ(r.status, SqpStatus::kDeadline);
+    EXPECT_EQ(r.iterations, 2);
+    EXPECT_EQ(r.accepted_steps, 2);
+    EXPECT_TRUE(deadline.stopped());
+    EXPECT_FALSE(deadline.hit());
+    EXPECT_EQ(deadline.longest_iteration_s(), 1.0);
+    EXPECT_EQ(z, expected);
+    EXPECT_EQ(r.objective, ref.objective);
+    EXPECT_EQ(sqp.predicted(), reference.predicted());
+  }
+}
+
+// The deadline inside a QP: on a clock that counts the active-set changes
+// made after the (k+1)-th linearisation (the iterations before take no
+// time, so each next one fits), a deadline of one change falls in
+// iteration k's QP, which is abandoned; the plan is the k-th accepted
+// iterate, the same to the bit as a solve capped at k iterations (k = 0:
+// the start, untouched), and its prediction and objective are that plan's.
+TEST(Sqp, DeadlineInTheQpAbandonsItForTheLastAcceptedIterate) {
+  const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
+  NmpcConfig c;
+  c.max_sqp_iterations = 4;
+  c.kkt_tolerance = 0.0;
+  const EulerModel model(lc, c.sample_s, c.euler_substeps);
+  const State x0 = Cases()[2].x0;  // mid-swing: every QP goes by Goldfarb-Idnani, with changes
+  Eigen::VectorXd start = Eigen::VectorXd::Zero(c.num_variables());
+  start.head(c.horizon).setConstant(0.2);
+  for (int k = 0; k < 4; ++k) {
+    SCOPED_TRACE(k);
+    Sqp sqp(model, c);
+    testing::CountingClock clock(StepWork::kActiveSetChange, k + 1);
+    StepDeadline deadline(&clock, 1.0);
+    Eigen::VectorXd z = start;
+    const SqpResult r = sqp.Solve(x0, &z, &deadline);
+    EXPECT_EQ(r.status, SqpStatus::kDeadline);
+    EXPECT_TRUE(deadline.hit());
+    EXPECT_EQ(r.iterations, k + 1);
+    EXPECT_EQ(r.accepted_steps, k);
+    EXPECT_EQ(sqp.trace()[static_cast<size_t>(k)].qp_status, QpStatus::kDeadline) << "abandoned in the QP";
+
+    Eigen::VectorXd expected = start;
+    if (k > 0) {
+      NmpcConfig capped = c;
+      capped.max_sqp_iterations = k;
+      Sqp reference(model, capped);
+      const SqpResult ref = reference.Solve(x0, &expected);
+      ASSERT_EQ(ref.accepted_steps, k);
+      EXPECT_EQ(sqp.predicted(), reference.predicted());
+      EXPECT_EQ(r.objective, ref.objective);
+    }
+    EXPECT_EQ(z, expected);
+    Trajectory x(4, c.horizon + 1);
+    const double v = Rollout(model, CostWeightsOf(c, model), x0, expected.head(c.horizon), &x);
+    const double s = expected[c.horizon];
+    EXPECT_NEAR((sqp.predicted() - x).cwiseAbs().maxCoeff(), 0.0, 1e-12);
+    EXPECT_NEAR(r.objective, v + c.slack_l1 * s + c.slack_l2 * s * s, 1e-9 * std::abs(v));
   }
 }
 

@@ -21,6 +21,13 @@ std::vector<LoopSample> RunClosedLoop(Plant& plant, EncoderPair& encoders,
   lo.events = options.events;
   lo.plausibility = options.plausibility;
   lo.excitation = options.excitation;
+  // With a fixed compute delay the run is bit-reproducible, so the step's
+  // deadline (controller.step_deadline_s) is read on the modelled clock:
+  // the work done at fixed costs, the same on every machine. A measured
+  // delay is the wall time, and so is the deadline's clock then.
+  ModelledStepClock modelled;
+  StepClock* const caller_clock = controller.step_clock();
+  if (options.delay_mode == DelayMode::kFixed) controller.set_step_clock(&modelled);
   ControllerLoop loop(controller, board, lo);
   loop.Connect();
   loop.Arm();
@@ -28,6 +35,7 @@ std::vector<LoopSample> RunClosedLoop(Plant& plant, EncoderPair& encoders,
   sink.records.reserve(static_cast<size_t>(std::floor(options.duration_s / sample_s + 1e-9)) + 1);
   loop.Run(sink);
   loop.Stop();
+  controller.set_step_clock(caller_clock);
   return MergeRecords(board.truth(), sink.records, options.events);
 }
 

@@ -8,7 +8,9 @@
 // command arrives. A lost or late command leaves the last one applied until
 // the watchdog trips the board to zero, where it stays until the controller
 // re-arms it (its policy: rearm_after_frames). The compute delay is a fixed
-// model (bit-reproducible runs) or the measured time.
+// model (bit-reproducible runs) or the measured time; the step's deadline
+// is read on the modelled clock (ModelledStepClock) in the first case and
+// on the steady clock in the second.
 
 #include <cstdint>
 #include <functional>

@@ -412,6 +412,9 @@ const Fields<NmpcConfig>& ControllerFields() {
     v.push_back(IntegerField("max_sqp_iterations", &C::max_sqp_iterations, 1, 1000, "", "1 is a real-time iteration"));
     v.push_back(NumberField<C>("kkt_tolerance", &C::kkt_tolerance, Range::NonNegative(), "", "early exit"));
     v.push_back(IntegerField("max_qp_iterations", &C::max_qp_iterations, 1, 100000, "", "active-set changes per QP"));
+    v.push_back(NumberField<C>("step_deadline_s", &C::step_deadline_s, Range::NonNegative(), "s",
+                               "the step's hard deadline from its start, 0: none; with compute_delay: fixed "
+                               "on the modelled clock (docs/controller.md, \"The step's deadline\")"));
     v.push_back(ChoiceField<C>("theta_cost", &C::theta_cost, ThetaCosts(), "the stage cost's θ term"));
     v.push_back(ChoiceField<C>("terminal_cost", &C::terminal_cost, TerminalCosts(), "added to x_N's stage cost"));
     v.push_back(NumberField<C>("q_energy", &C::q_energy, Range::NonNegative(), "",

@@ -140,10 +140,13 @@ RunRecording LoadRunRecording(const std::string& dir) {
   }
   r.has_u_in_force = log.columns.count("u_in_force") > 0;
   const size_t cif = r.has_u_in_force ? Column(log, "u_in_force", log_path) : 0;
+  const bool has_deadline = log.columns.count("step_deadline") > 0;
+  const size_t cdl = has_deadline ? Column(log, "step_deadline", log_path) : 0;
   for (size_t i = 0; i < log.rows.size(); ++i) {
     const auto& row = log.rows[i];
     RecordedSample s;
     if (r.has_u_in_force) s.u_in_force = ParseNumber(row[cif], log_path, log.lines[i]);
+    if (has_deadline) s.step_deadline = row[cdl];
     if (r.has_controller_view) {
       s.u_command = ParseNumber(row[cv[2]], log_path, log.lines[i]);
       s.set_point_m = ParseNumber(row[cv[3]], log_path, log.lines[i]);

@@ -27,6 +27,7 @@ struct RecordedSample {
   double set_point_m = 0.0;
   double u_in_force = 0.0;  // log.csv's u_in_force (RunRecording::has_u_in_force)
   std::string status;
+  std::string step_deadline = "none";  // log.csv's step_deadline: none, stopped or hit (none without the column)
 };
 
 struct DisturbanceWindow {

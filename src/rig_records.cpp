@@ -15,14 +15,18 @@
 namespace nmpc {
 namespace {
 
-// The comma-separated fields of each data line, with the header checked.
-std::vector<std::vector<std::string>> ReadCsv(const std::string& path, const std::string& header) {
+// The comma-separated fields of each data line, with the header checked:
+// `header`, or `older` (a format before a column was appended) when given.
+std::vector<std::vector<std::string>> ReadCsv(const std::string& path, const std::string& header,
+                                              const char* older = nullptr) {
   std::ifstream in(path);
   if (!in) throw InputError({path, 0, 0}, "cannot read");
   std::string line;
-  if (!std::getline(in, line) || line != header) throw InputError({path, 1, 1}, "not the expected header");
+  if (!std::getline(in, line) || (line != header && (older == nullptr || line != older)))
+    throw InputError({path, 1, 1}, "not the expected header");
+  const std::string& found = line;
   std::vector<std::vector<std::string>> rows;
-  const size_t columns = static_cast<size_t>(std::count(header.begin(), header.end(), ',')) + 1;
+  const size_t columns = static_cast<size_t>(std::count(found.begin(), found.end(), ',')) + 1;
   int n = 1;
   while (std::getline(in, line)) {
     ++n;
@@ -43,10 +47,17 @@ long long Integer(const std::string& s) { return std::strtoll(s.c_str(), nullptr
 
 SqpStatus StatusNamed(const std::string& s) {
   for (SqpStatus v : {SqpStatus::kConverged, SqpStatus::kIterationLimit, SqpStatus::kLineSearchStalled,
-                      SqpStatus::kQpFailed, SqpStatus::kNonFinite, SqpStatus::kInvalidInput}) {
+                      SqpStatus::kQpFailed, SqpStatus::kNonFinite, SqpStatus::kInvalidInput,
+                      SqpStatus::kDeadline}) {
     if (s == ToString(v)) return v;
   }
   return SqpStatus::kIterationLimit;
+}
+DeadlineOutcome DeadlineNamed(const std::string& s) {
+  for (DeadlineOutcome v : {DeadlineOutcome::kNone, DeadlineOutcome::kStopped, DeadlineOutcome::kHit}) {
+    if (s == ToString(v)) return v;
+  }
+  return DeadlineOutcome::kNone;
 }
 Fallback FallbackNamed(const std::string& s) {
   for (Fallback v : {Fallback::kNone, Fallback::kShiftedPlan, Fallback::kZero}) {
@@ -55,11 +66,13 @@ Fallback FallbackNamed(const std::string& s) {
   return Fallback::kNone;
 }
 
+// Its last column, step_deadline, was appended: a file without it reads as
+// steps the deadline never touched.
 const char* kFramesHeader =
     "seq,board_time_us,cart_count,pendulum_count,board_status,pwm_reported,applied_sensor_seq,frames_missed,dt_s,"
     "p_meas,theta_meas,set_point,p_est,theta_est,v_est,omega_est,u,solve_time_s,sqp_iterations,qp_iterations,"
     "status,fallback,cost,max_violation,kkt_residual,cost_eval_time_s,command_sent,rearmed,pwm,command_seq,"
-    "received_s,latency_s";
+    "received_s,latency_s,step_deadline";
 
 const char* kTruthHeader =
     "seq,t,p,theta,v,omega,cart_count,pendulum_count,p_meas,theta_meas,u_applied,tripped,frame_lost,"
@@ -81,17 +94,19 @@ void WriteFramesCsvHeader(OutputFile& f) { f.Print("{}\n", kFramesHeader); }
 void WriteFramesCsvRow(OutputFile& f, const FrameRecord& r) {
   const ControlRecord& c = r.control;
   f.Print("{},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
-          "{:.9g},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.9g},{},{},{},{},{:.17g},{:.9g}\n",
+          "{:.9g},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.9g},{},{},{},{},{:.17g},{:.9g},{}\n",
           r.seq, r.board_time_us, r.cart_count, r.pendulum_count, r.status, r.pwm_reported, r.applied_sensor_seq,
           r.frames_missed, r.dt_s, r.p_measured, r.theta_measured, r.set_point_m, c.estimate[0], c.estimate[1],
           c.estimate[2], c.estimate[3], c.u, c.solve_time_s, c.sqp_iterations, c.qp_iterations, ToString(c.status),
           ToString(c.fallback), c.cost, c.max_violation, c.kkt_residual, r.cost_eval_time_s, r.command_sent ? 1 : 0,
-          r.rearmed ? 1 : 0, r.pwm, r.command_seq, r.received_s, r.latency_s);
+          r.rearmed ? 1 : 0, r.pwm, r.command_seq, r.received_s, r.latency_s, ToString(c.deadline));
 }
 
 std::vector<FrameRecord> ReadFramesCsv(const std::string& path) {
   std::vector<FrameRecord> out;
-  for (const auto& v : ReadCsv(path, kFramesHeader)) {
+  const std::string header = kFramesHeader;
+  const std::string before = header.substr(0, header.rfind(','));
+  for (const auto& v : ReadCsv(path, header, before.c_str())) {
     FrameRecord r;
     size_t i = 0;
     r.seq = static_cast<std::uint32_t>(Integer(v[i++]));
@@ -123,6 +138,7 @@ std::vector<FrameRecord> ReadFramesCsv(const std::string& path) {
     r.command_seq = static_cast<std::uint32_t>(Integer(v[i++]));
     r.received_s = Number(v[i++]);
     r.latency_s = Number(v[i++]);
+    if (i < v.size()) r.control.deadline = DeadlineNamed(v[i++]);
     out.push_back(std::move(r));
   }
   return out;

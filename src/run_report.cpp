@@ -65,6 +65,8 @@ RunMetrics ComputeMetrics(const std::vector<LoopSample>& log, const Scenario& sc
       m.max_abs_u = std::isfinite(s.control.u) ? std::max(m.max_abs_u, std::abs(s.control.u))
                                                : std::numeric_limits<double>::infinity();
       if (s.control.fallback != Fallback::kNone) ++m.fallbacks;
+      if (s.control.deadline == DeadlineOutcome::kStopped) ++m.step_deadline_stops;
+      if (s.control.deadline == DeadlineOutcome::kHit) ++m.step_deadline_hits;
       times.push_back(s.control.solve_time_s * 1e3);
       evals.push_back(s.cost_eval_time_s * 1e6);
       const int it = s.control.sqp_iterations;
@@ -210,6 +212,7 @@ nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass) 
       {"commands_lost", m.commands_lost},
       {"watchdog_samples", m.watchdog_samples},
       {"fallbacks", m.fallbacks},
+      {"step_deadline", {{"stopped", m.step_deadline_stops}, {"hit", m.step_deadline_hits}}},
       {"solve_time_ms", {{"p50", m.solve_p50_ms}, {"p90", m.solve_p90_ms}, {"p99", m.solve_p99_ms}, {"max", m.solve_max_ms}}},
       {"cost_eval_time_us", {{"p50", m.cost_eval_p50_us}, {"max", m.cost_eval_max_us}}},
       {"sqp_iteration_counts", m.sqp_iteration_counts},
@@ -241,19 +244,20 @@ void WriteLogCsv(const std::string& path, const std::vector<LoopSample>& log) {
   OutputFile f(path);
   f.Print("t,p,theta,v,omega,p_meas,theta_meas,p_est,theta_est,v_est,omega_est,u,u_applied,"
           "set_point,compute_delay_s,loop_delay_s,frame_lost,command_lost,watchdog,"
-          "sqp_iterations,qp_iterations,status,fallback,cost,max_violation,u_in_force\n");
+          "sqp_iterations,qp_iterations,status,fallback,cost,max_violation,u_in_force,step_deadline\n");
   for (const LoopSample& s : log) {
     const ControlRecord& c = s.control;
     // 17 significant digits: the text round-trips to the same doubles.
     f.Print("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
-            "{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g}\n",
+            "{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{}\n",
             s.t, s.x_true[0], s.x_true[1], s.x_true[2], s.x_true[3], s.p_measured,
             s.theta_measured, c.estimate[0], c.estimate[1], c.estimate[2], c.estimate[3],
             c.u, s.u_applied, s.set_point_m, s.compute_delay_s, s.loop_delay_s,
             s.frame_lost ? 1 : 0, s.command_lost ? 1 : 0, s.watchdog ? 1 : 0,
             c.sqp_iterations, c.qp_iterations,
             s.stopped ? "stopped" : !s.controlled ? "no_frame" : s.open_loop ? "open_loop" : ToString(c.status),
-            ToString(c.fallback), c.cost, c.max_violation, c.u_in_force);
+            ToString(c.fallback), c.cost, c.max_violation, c.u_in_force,
+            s.controlled ? ToString(c.deadline) : ToString(DeadlineOutcome::kNone));
   }
   f.Close();
 }

@@ -27,6 +27,10 @@ struct RunMetrics {
   int commands_lost = 0;
   int watchdog_samples = 0;
   long fallbacks = 0;
+  // Steps whose deadline (controller.step_deadline_s) kept an iteration
+  // from beginning, and steps it abandoned work in (DeadlineOutcome).
+  long step_deadline_stops = 0;
+  long step_deadline_hits = 0;
   // Faults (scenarios/faults/).
   long end_stop_hits = 0;
   // The largest age, at a sample whose motor was driven (PWM applied != 0),

@@ -28,6 +28,7 @@ std::vector<ReplayFrame> ReplayFramesOf(const std::vector<LoggedSample>& log, co
     f.set_point_m = s.set_point_m;
     f.u_recorded = s.u;
     f.u_in_force = s.u_in_force;
+    f.step_deadline = s.step_deadline;
     if (s.status == "no_frame") continue;  // the loop never had this frame
     if (!have_frame) t_first = s.t;
     f.dt_s = have_frame ? static_cast<double>(Microseconds(s.t) - Microseconds(t_last)) / 1e6 : 0.0;
@@ -51,15 +52,30 @@ std::vector<ReplayFrame> ReplayFramesOf(const std::vector<LoggedSample>& log, co
   return out;
 }
 
-ReplayResult Replay(const Scenario& sc, const std::vector<ReplayFrame>& frames, double tolerance) {
-  NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
+bool DeadlineOnModelledClock(const Scenario& sc, bool rig_folder) {
+  return !rig_folder && sc.transport == Transport::kVirtual && sc.delay_mode == DelayMode::kFixed;
+}
+
+ReplayResult Replay(const Scenario& sc, const std::vector<ReplayFrame>& frames, double tolerance,
+                    bool modelled_deadline) {
+  NmpcConfig config = sc.controller;
+  if (!modelled_deadline) config.step_deadline_s = 0.0;
+  NmpcController controller(DeriveLumpedConstants(sc.parameters), config);
+  ModelledStepClock modelled;
+  if (modelled_deadline) controller.set_step_clock(&modelled);
   ReplayResult r;
   r.tolerance = tolerance;
+  r.deadline_modelled = modelled_deadline;
   r.u_replayed.assign(frames.size(), std::numeric_limits<double>::quiet_NaN());
   double set_point = 0.0, sum2 = 0.0, in_force_before = 0.0;
   for (size_t i = 0; i < frames.size(); ++i) {
     const ReplayFrame& f = frames[i];
     if (!f.stepped) continue;
+    if (f.step_deadline != "none") {
+      r.deadline_stopped += f.step_deadline == "stopped";
+      r.deadline_hit += f.step_deadline == "hit";
+      if (r.first_deadline < 0) r.first_deadline = static_cast<long>(i);
+    }
     if (f.set_point_m != set_point) {
       set_point = f.set_point_m;
       controller.set_set_point(set_point);

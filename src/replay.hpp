@@ -29,6 +29,8 @@ struct ReplayFrame {
   // u_in_force: with lost commands the board plays the plan's later
   // entries); none in folders that predate the column.
   std::optional<double> u_in_force;
+  // The recorded step's DeadlineOutcome ("none", "stopped", "hit").
+  std::string step_deadline = "none";
 };
 
 struct ReplayResult {
@@ -37,6 +39,13 @@ struct ReplayResult {
   double max_abs_diff = 0.0, rms_diff = 0.0;  // PWM
   long first_beyond = -1;          // the first frame whose difference exceeds the tolerance; -1: none
   double tolerance = 0.0;
+  // The step's deadline: whether the replay reads it on the modelled clock
+  // as the recording did (then it reproduces the recorded deadline's
+  // effects to the bit), or runs without it (ReplayDeadlineClock); the
+  // recorded steps it touched, and the first of them (-1: none).
+  bool deadline_modelled = false;
+  long deadline_stopped = 0, deadline_hit = 0;
+  long first_deadline = -1;
   bool pass() const { return first_beyond < 0; }
 };
 
@@ -49,12 +58,23 @@ struct LoggedSample {
   std::string status;  // log.csv's: a solver status, no_frame or stopped
   double p_meas = 0.0, theta_meas = 0.0, set_point_m = 0.0, u = 0.0;
   std::optional<double> u_in_force;
+  std::string step_deadline = "none";
 };
 std::vector<ReplayFrame> ReplayFramesOf(const std::vector<LoggedSample>& log, const Scenario& sc);
 
+// Whether the recording's step deadline ran on the modelled clock: a
+// virtual-time run with a fixed compute delay (src/closed_loop.hpp).
+// Otherwise it ran on the wall clock, which no replay can reproduce.
+bool DeadlineOnModelledClock(const Scenario& sc, bool rig_folder);
+
 // A fresh controller of sc.controller on the model of sc.parameters,
 // stepped on every frame that was. A NaN on either side of a comparison
-// counts as beyond any tolerance.
-ReplayResult Replay(const Scenario& sc, const std::vector<ReplayFrame>& frames, double tolerance);
+// counts as beyond any tolerance. With `modelled_deadline` the step's
+// deadline is read on a ModelledStepClock, as the recording's was; without,
+// the replay runs with none (step_deadline_s 0), deterministic, and the
+// recorded steps the deadline touched are counted for the report: from
+// the first of them on the replay's commands may differ for that reason.
+ReplayResult Replay(const Scenario& sc, const std::vector<ReplayFrame>& frames, double tolerance,
+                    bool modelled_deadline);
 
 }  // namespace nmpc

@@ -70,11 +70,12 @@ int ReplayCommand::Run() const {
   std::vector<LoggedSample> log;
   for (const RecordedSample& s : rec.samples) {
     log.push_back({s.t, s.status, s.p_measured, s.theta_measured, s.set_point_m, s.u_command,
-                   rec.has_u_in_force ? std::optional<double>(s.u_in_force) : std::nullopt});
+                   rec.has_u_in_force ? std::optional<double>(s.u_in_force) : std::nullopt, s.step_deadline});
   }
   std::vector<ReplayFrame> frames = ReplayFramesOf(log, sc);
   // A rig's log.csv has nominal sample times; the board's clock is in frames.csv.
-  if (const std::string path = FramesFile(dir_); !path.empty()) {
+  const std::string frames_path = FramesFile(dir_);
+  if (const std::string& path = frames_path; !path.empty()) {
     // One row a handled frame, in the order of log.csv's handled rows.
     const std::vector<FrameRecord> board = ReadFramesCsv(path);
     size_t next = 0;
@@ -89,7 +90,7 @@ int ReplayCommand::Run() const {
       throw InputError({path, 0, 0}, fmt::format("{} frames, but log.csv has {} handled ones", board.size(), handled));
     }
   }
-  const ReplayResult r = Replay(sc, frames, tolerance_);
+  const ReplayResult r = Replay(sc, frames, tolerance_, DeadlineOnModelledClock(sc, !frames_path.empty()));
 
   const std::string out = out_.empty() ? (fs::path(dir_) / "replay").string() : out_;
   try {
@@ -109,7 +110,16 @@ int ReplayCommand::Run() const {
                                            {"t", frames[static_cast<size_t>(r.first_beyond)].t},
                                            {"recorded", frames[static_cast<size_t>(r.first_beyond)].u_recorded},
                                            {"replayed", r.u_replayed[static_cast<size_t>(r.first_beyond)]}}},
-      {"pass", r.pass()}};
+      {"pass", r.pass()},
+      {"step_deadline",
+       {{"clock", r.deadline_modelled ? "modelled" : "wall (not replayed: the replay runs without a deadline)"},
+        {"stopped", r.deadline_stopped},
+        {"hit", r.deadline_hit},
+        {"first",
+         r.first_deadline < 0 ? nlohmann::json(nullptr)
+                              : nlohmann::json{{"sample", r.first_deadline},
+                                               {"t", frames[static_cast<size_t>(r.first_deadline)].t},
+                                               {"outcome", frames[static_cast<size_t>(r.first_deadline)].step_deadline}}}}}};
   try {
     OutputFile csv((fs::path(out) / "replay.csv").string());
     csv.Print("t,u_recorded,u_replayed,difference\n");
@@ -134,6 +144,19 @@ int ReplayCommand::Run() const {
     const size_t k = static_cast<size_t>(r.first_beyond);
     fmt::print("  first beyond the tolerance: sample {} (t = {:.6g} s), recorded {:.17g}, replayed {:.17g}\n", k,
                frames[k].t, frames[k].u_recorded, r.u_replayed[k]);
+  }
+  if (r.first_deadline >= 0) {
+    const ReplayFrame& f = frames[static_cast<size_t>(r.first_deadline)];
+    if (r.deadline_modelled) {
+      fmt::print("  the step's deadline touched {} recorded steps ({} hit, {} stopped; the first at t = {:.6g} s, {}): "
+                 "replayed on the modelled clock, as recorded\n",
+                 r.deadline_hit + r.deadline_stopped, r.deadline_hit, r.deadline_stopped, f.t, f.step_deadline);
+    } else {
+      fmt::print("  warning: the step's deadline, on the wall clock, touched {} recorded steps ({} hit, {} stopped; "
+                 "the first at t = {:.6g} s, {}): the replay runs without a deadline, so its commands may differ "
+                 "from there on for that reason\n",
+                 r.deadline_hit + r.deadline_stopped, r.deadline_hit, r.deadline_stopped, f.t, f.step_deadline);
+    }
   }
   fmt::print("{}: replay of {} -> {}\n", r.pass() ? "PASS" : "FAIL", dir_, out);
   return r.pass() ? kExitPass : kExitFail;

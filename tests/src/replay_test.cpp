@@ -20,7 +20,8 @@ std::vector<LoggedSample> Logged(const std::vector<LoopSample>& log) {
   std::vector<LoggedSample> out;
   for (const LoopSample& s : log) {
     out.push_back({s.t, s.stopped ? "stopped" : s.controlled ? ToString(s.control.status) : "no_frame",
-                   s.p_measured, s.theta_measured, s.set_point_m, s.control.u, s.control.u_in_force});
+                   s.p_measured, s.theta_measured, s.set_point_m, s.control.u, s.control.u_in_force,
+                   s.controlled ? ToString(s.control.deadline) : "none"});
   }
   return out;
 }
@@ -49,7 +50,7 @@ TEST(Replay, ReproducesEveryCommandToTheBit) {
     SCOPED_TRACE(file);
     const Recorded rec = Record(file);
     const std::vector<ReplayFrame> frames = ReplayFramesOf(Logged(rec.log), rec.sc);
-    const ReplayResult r = Replay(rec.sc, frames, 0.0);
+    const ReplayResult r = Replay(rec.sc, frames, 0.0, DeadlineOnModelledClock(rec.sc, false));
     long stepped = 0, lost = 0, stopped = 0;
     for (const LoopSample& s : rec.log) {
       stepped += s.controlled && !s.stopped;
@@ -73,11 +74,52 @@ TEST(Replay, ReproducesEveryCommandToTheBit) {
   }
 }
 
+// A run whose step deadline (on the modelled clock, as a fixed compute
+// delay has it) stopped and cut off steps replays to the bit on that
+// clock, and the steps it touched are counted; replayed without the
+// deadline, as a wall-clock recording must be, the same steps are
+// reported and the commands differ from the first of them on.
+TEST(Replay, ReproducesAModelledDeadlineAndReportsItsSteps) {
+  Recorded rec{LoadScenario("scenarios/swing_up.yaml"), {}};
+  rec.sc.duration_s = 3.0;
+  rec.sc.controller.step_deadline_s = 2e-4;
+  ASSERT_TRUE(DeadlineOnModelledClock(rec.sc, false));
+  NmpcController controller(DeriveLumpedConstants(rec.sc.parameters), rec.sc.controller);
+  rec.log = RunScenarioLoop(rec.sc, controller);
+  long stopped = 0, hit = 0, first = -1;
+  for (size_t i = 0; i < rec.log.size(); ++i) {
+    const ControlRecord& c = rec.log[i].control;
+    if (!rec.log[i].controlled || c.deadline == DeadlineOutcome::kNone) continue;
+    stopped += c.deadline == DeadlineOutcome::kStopped;
+    hit += c.deadline == DeadlineOutcome::kHit;
+    if (first < 0) first = static_cast<long>(i);
+  }
+  ASSERT_GT(stopped, 0);
+  ASSERT_GT(hit, 0);
+  const std::vector<ReplayFrame> frames = ReplayFramesOf(Logged(rec.log), rec.sc);
+
+  const ReplayResult r = Replay(rec.sc, frames, 0.0, true);
+  EXPECT_TRUE(r.pass());
+  EXPECT_EQ(r.max_abs_diff, 0.0);
+  EXPECT_TRUE(r.deadline_modelled);
+  EXPECT_EQ(r.deadline_stopped, stopped);
+  EXPECT_EQ(r.deadline_hit, hit);
+  EXPECT_EQ(r.first_deadline, first);
+
+  const ReplayResult without = Replay(rec.sc, frames, 0.0, false);
+  EXPECT_FALSE(without.deadline_modelled);
+  EXPECT_EQ(without.deadline_stopped, stopped);
+  EXPECT_EQ(without.deadline_hit, hit);
+  EXPECT_EQ(without.first_deadline, first);
+  EXPECT_FALSE(without.pass());
+  EXPECT_GE(without.first_beyond, first) << "the commands agree until the deadline first acted";
+}
+
 TEST(Replay, AnotherHorizonDiffers) {
   const Recorded rec = Record("scenarios/tip_disturbance.yaml");
   Scenario other = rec.sc;
   other.controller.horizon = 40;
-  const ReplayResult r = Replay(other, ReplayFramesOf(Logged(rec.log), rec.sc), 1e-9);
+  const ReplayResult r = Replay(other, ReplayFramesOf(Logged(rec.log), rec.sc), 1e-9, false);
   EXPECT_FALSE(r.pass());
   EXPECT_GE(r.first_beyond, 0);
   EXPECT_GT(r.max_abs_diff, 1e-3);
@@ -89,7 +131,7 @@ TEST(Replay, WithoutTheMeasurementFaultsItDiffers) {
   const Recorded rec = Record("scenarios/faults/measurement_nan_ekf.yaml");
   Scenario without = rec.sc;
   without.events.clear();
-  const ReplayResult r = Replay(rec.sc, ReplayFramesOf(Logged(rec.log), without), 0.0);
+  const ReplayResult r = Replay(rec.sc, ReplayFramesOf(Logged(rec.log), without), 0.0, false);
   ASSERT_GE(r.first_beyond, 0);
   EXPECT_NEAR(rec.log[static_cast<size_t>(r.first_beyond)].t, 1.5, 1e-9);
 }

@@ -2,7 +2,7 @@
 // over UDP (docs/protocol.md): a real board or rig-emulator.
 //   nmpc-controller --device udp://HOST:PORT --parameters FILE [--config FILE]
 //                   [--duration S] [--out RUN_DIR] [--rt-priority N] [--cpu K [--keep-cpu-awake]]
-//                   [--no-arm]
+//                   [--no-arm] [--step-deadline S]
 // Exit status: 0 the run ended (duration, SIGINT or SIGTERM), 2 bad input,
 // 3 internal error, 4 the handshake refused to arm (or no board answered),
 // 5 the board went silent during the run, 3 also when the socket cannot be
@@ -69,7 +69,22 @@ struct Args {
   bool no_figures = false;
   double silence_s = 0.5;
   std::size_t ring = 8192;
+  std::optional<double> step_deadline_s;  // --step-deadline; none: StepDeadlineOf's default
 };
+
+// The step's deadline on the rig (docs/controller.md, "The step's
+// deadline"): --step-deadline when given, else the configuration's
+// controller.step_deadline_s when it sets one, else kRigStepDeadlineS.
+// 10 ms is 40 % of the 25 ms sample: it leaves 15 ms for the frame's and
+// the command's way over the link and the scheduler's wake-up, so that a
+// step cut off at its deadline still answers before the next frame, and
+// it lies far above any step of the shipped configuration (a few ms), so
+// that it cuts off only a step whose caps run out of bounds.
+constexpr double kRigStepDeadlineS = 0.010;
+double StepDeadlineOf(const Args& a, const nmpc::NmpcConfig& config) {
+  if (a.step_deadline_s) return *a.step_deadline_s;
+  return config.step_deadline_s > 0.0 ? config.step_deadline_s : kRigStepDeadlineS;
+}
 
 // Drains the ring into frames.csv and memory until told to stop, then once
 // more: the real-time thread never waits for it. When frames.csv cannot be
@@ -129,7 +144,13 @@ class Writer {
 };
 
 int RunController(const Args& a) {
-  const nmpc::Scenario sc = nmpc::LoadControllerConfig(a.config, a.parameters);
+  nmpc::Scenario sc = nmpc::LoadControllerConfig(a.config, a.parameters);
+  sc.controller.step_deadline_s = StepDeadlineOf(a, sc.controller);
+  if (!(sc.controller.step_deadline_s < sc.controller.sample_s)) {
+    throw nmpc::InputError({"--step-deadline", 0, 0},
+                           fmt::format("{} s is not below the sample period {} s", sc.controller.step_deadline_s,
+                                       sc.controller.sample_s));
+  }
   nmpc::Endpoint board;
   try {
     board = nmpc::ParseUdpDevice(a.device);
@@ -223,6 +244,12 @@ int RunController(const Args& a) {
   };
   fmt::print(stderr, "nmpc-controller: HELLO to {} from {} (protocol {}, {} us)\n", nmpc::ToString(board),
              nmpc::ToString(link.local()), nmpc::wire::kVersion, lo.sample_period_us);
+  if (sc.controller.step_deadline_s > 0.0) {
+    fmt::print(stderr, "nmpc-controller: step deadline {:.3g} ms (--step-deadline)\n",
+               sc.controller.step_deadline_s * 1e3);
+  } else {
+    fmt::print(stderr, "nmpc-controller: no step deadline (--step-deadline 0): a step ends at its caps only\n");
+  }
   try {
     const nmpc::wire::BoardInfo& info = loop.Connect();
     fmt::print(stderr,
@@ -288,7 +315,10 @@ int RunController(const Args& a) {
        {{"fallbacks_to_shifted_plan", controller.counters().fallbacks_to_shifted_plan},
         {"fallbacks_to_zero", controller.counters().fallbacks_to_zero},
         {"qp_failures", controller.counters().qp_failures},
-        {"non_finite", controller.counters().non_finite}}}};
+        {"non_finite", controller.counters().non_finite},
+        {"step_deadline_stops", controller.counters().deadline_stops},
+        {"step_deadline_hits", controller.counters().deadline_hits}}},
+      {"step_deadline_s", sc.controller.step_deadline_s}};
   if (!frames.empty()) {
     // The board's own totals, as its last frame reported them.
     extra["board_counters"] = {{"commands_ignored", frames.back().board_commands_ignored},
@@ -362,6 +392,11 @@ int main(int argc, char** argv) {
   app.add_option("--silence-timeout", a.silence_s, "Seconds without a frame after which the board counts as silent")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--step-deadline", a.step_deadline_s,
+                 "Seconds from a control step's start at which it returns the best plan it has, 0 for none "
+                 "(default: the --config file's controller.step_deadline_s when above 0, else 0.010; "
+                 "docs/controller.md, \"The step's deadline\")")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--no-figures", a.no_figures, "Skip response.png, timing.png and deadline.png");
   app.add_flag("--no-arm", a.no_arm, "Never ARM: watch the frames with the motor off (a first run)");
   try {

@@ -218,7 +218,9 @@ RunOutcome RunScenarioOverUdp(const Scenario& sc, const std::string& out_dir, co
   const std::string device = "udp://127.0.0.1:" + line.substr(colon + 1);
   std::vector<std::string> controller_args = {bin + "/nmpc-controller", "--device", device, "--parameters",
                                               sc.parameters_file, "--config", scenario.string(), "--duration",
-                                              duration, "--out", (work / "controller").string(), "--no-figures"};
+                                              duration, "--out", (work / "controller").string(), "--no-figures",
+                                              // the scenario's deadline, 0 (none) included
+                                              "--step-deadline", fmt::format("{:.17g}", sc.controller.step_deadline_s)};
   controller_args.insert(controller_args.end(), controller_cpu.begin(), controller_cpu.end());
   const pid_t controller = Spawn(controller_args, controller_log, -1);
   RunProgress run_progress(work / "controller.frames.csv", sc.duration_s);

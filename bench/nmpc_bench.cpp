@@ -136,6 +136,61 @@ void BM_QpSolveWarm(benchmark::State& state) {
   state.counters["active"] = cold.active_count;
 }
 
+// Step 0 of the same cold solve alone (a solver allowed no active-set
+// change): the pair detection, the Cholesky factorisation, J = L^-T and
+// the first search for a violated constraint. With BM_QpSolve it gives
+// the cost of one active-set change: (solve - start) / changes.
+void BM_QpStart(benchmark::State& state) {
+  const QpProblem qp = MidSwingQp();
+  const int n = qp.num_variables(), m = qp.num_rows();
+  GoldfarbIdnani solver(n, m, {0, 1e-9});
+  QpSolution sol(n, m);
+  for (auto _ : state) {
+    TimeOneCall(state, [&] { solver.Solve(qp, &sol); });
+    benchmark::DoNotOptimize(sol.z.data());
+  }
+}
+
+// One rollout of a mid-swing plan with its cost: the line search's unit.
+void BM_Rollout(benchmark::State& state) {
+  Shooting s;
+  State x0;
+  x0 << 0.36, 2.05, 2.4, -6.0;
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(s.cfg.horizon, 0.3);
+  Trajectory x(4, s.cfg.horizon + 1);
+  SubstepStates substeps(EulerModel::kRecord, s.cfg.horizon * s.cfg.euler_substeps);
+  for (auto _ : state) {
+    double f = 0.0;
+    TimeOneCall(state, [&] { f = Rollout(s.model, s.w, x0, u, &x, &substeps); });
+    benchmark::DoNotOptimize(f);
+  }
+}
+
+// A step whose caps never end it (1000 SQP iterations, no KKT exit), ended
+// by a 1 ms deadline on the steady clock: its time is the deadline plus
+// what the step does after the check that stopped it.
+void BM_ControlStepAtDeadline(benchmark::State& state) {
+  static NmpcController& ctl = *[] {
+    NmpcConfig c = ConfigOf(Profile::kDefault);
+    c.max_sqp_iterations = 1000;
+    c.kkt_tolerance = 0.0;
+    c.step_deadline_s = 1e-3;
+    return new NmpcController(DeriveLumpedConstants(PhysicalParameters{}), c);
+  }();
+  const Situation s = Swing();
+  int hits = 0, iterations = 0;
+  for (auto _ : state) {
+    ctl.Reset();
+    ctl.Step(s.p_prev, s.theta_prev);
+    const ControlRecord* r = nullptr;
+    TimeOneCall(state, [&] { r = &ctl.Step(s.p, s.theta); });
+    hits += r->deadline == DeadlineOutcome::kHit;
+    iterations = r->sqp_iterations;
+  }
+  state.counters["hit"] = hits;
+  state.counters["sqp_iterations"] = iterations;
+}
+
 // The Gauss-Newton step of an upright state with nothing binding, by the
 // Riccati recursion (what the SQP uses for such QPs instead of the solver).
 void BM_LqStep(benchmark::State& state) {
@@ -250,6 +305,9 @@ NMPC_PER_CALL(BM_Linearize);
 NMPC_PER_CALL(BM_QpSolve);
 NMPC_PER_CALL(BM_QpSolveWarm);
 NMPC_PER_CALL(BM_LqStep);
+NMPC_PER_CALL(BM_QpStart);
+NMPC_PER_CALL(BM_Rollout);
+NMPC_PER_CALL(BM_ControlStepAtDeadline);
 BENCHMARK_CAPTURE(BM_ClosedLoopStep, default, Profile::kDefault)
     ->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 400);
 BENCHMARK_CAPTURE(BM_ClosedLoopStep, paper, Profile::kPaper)->NMPC_PER_CALL_OPTIONS(benchmark::kMicrosecond, 400);

@@ -40,11 +40,11 @@ class SteadyStepClock final : public StepClock {
 // medians measured by bench/nmpc_bench on the development machine
 // (docs/controller.md, "The step's deadline").
 struct StepWorkCosts {
-  double linearisation_s = 16.5e-6;
-  double riccati_step_s = 5.0e-6;
-  double qp_start_s = 14.0e-6;
-  double active_set_change_s = 2.0e-6;
-  double rollout_s = 2.5e-6;
+  double linearisation_s = 20.4e-6;
+  double riccati_step_s = 4.9e-6;
+  double qp_start_s = 51.5e-6;
+  double active_set_change_s = 2.2e-6;
+  double rollout_s = 6.8e-6;
 };
 
 // Time as the work charged to it, each unit at its cost: the same steps

@@ -17,7 +17,7 @@ bool LqStep::Solve(const ShootingWorkspace& ws, const CostWeights& w, const Eige
     const double step = gain_[static_cast<size_t>(k)].dot(dx) + feedforward_[k];
     (*du)[k] = step;
     dx = ws.A[static_cast<size_t>(k)] * dx + ws.B[static_cast<size_t>(k)] * step;
-    (*dp)[k] = dx[kP];
+    (*dp)[k] = w.stopping_gain == 0.0 ? dx[kP] : dx[kP] + BoundedPositionSlope(w, ws.x.col(k + 1)) * dx[kV];
   }
   return std::isfinite(dx.squaredNorm()) && std::isfinite(du->head(n_).squaredNorm());
 }

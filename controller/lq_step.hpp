@@ -29,7 +29,8 @@ class LqStep {
   explicit LqStep(int horizon);
 
   // du (N) minimises the QP without its inequalities; dp (N) holds the
-  // predicted change of p_k, k = 1..N (entry k-1). u is the current plan
+  // predicted change of the bounded position y_k (BoundedPosition, p_k
+  // without a stopping gain), k = 1..N (entry k-1). u is the current plan
   // (N inputs). False when a curvature s_k is not positive or a value is not
   // finite: the caller then solves the QP in full.
   bool Solve(const ShootingWorkspace& ws, const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u,

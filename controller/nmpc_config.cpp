@@ -23,6 +23,7 @@ void ApplyProfile(NmpcConfig* c) {
   c->q_energy = 0.0;
   c->lqr_guess = false;
   c->terminal_cost = TerminalCost::kNone;
+  c->position_bound = PositionBound::kPosition;
   c->estimator = Estimator::kFiniteDifference;
 }
 
@@ -39,6 +40,7 @@ std::string ValidateNmpcConfig(const NmpcConfig& c) {
   if (!(std::isfinite(c.q_energy) && c.q_energy >= 0.0)) return "q_energy must be finite and >= 0";
   if (!finite_pos(c.u_max)) return "u_max must be positive";
   if (!finite_pos(c.p_max)) return "p_max must be positive";
+  if (!finite_pos(c.braking_fraction)) return "braking_fraction must be positive";
   if (!finite_pos(c.slack_l1)) return "slack_l1 must be positive";
   if (!finite_pos(c.slack_l2)) return "slack_l2 must be positive";
   if (c.plan_inputs_sent < 1 || c.plan_inputs_sent > kMaxPlanInputsSent)

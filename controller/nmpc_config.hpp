@@ -43,6 +43,17 @@ enum class TerminalCost { kNone, kLqr };
 // its logs to the bit.
 enum class Profile { kDefault, kPaper };
 
+// What the position rows bound. kPosition is the paper's: |p_k| <= p_max + s.
+// kStoppingPoint bounds where the cart would come to rest braking at a_b,
+// |p_k + v_k |v_k| / (2 a_b)| <= p_max + s, with a_b = braking_fraction
+// times the model's acceleration of the whole rig at full drive, u_max
+// F / M (k1 a1 u_max / b in the lumped constants): a cart that may brake
+// less than the model says (a weaker drive, less friction) is kept far
+// enough from the bound that its true braking still stops it there. The
+// rows keep their number and their paired structure (paired_rows.hpp); the
+// bounded quantity is C^1 in the state.
+enum class PositionBound { kPosition, kStoppingPoint };
+
 // Where the NMPC's x_0 comes from. kEkf, the default, is an extended Kalman
 // filter on the Euler model with an input-disturbance state, whose
 // estimate the plan compensates (ekf_estimator.hpp, docs/controller.md
@@ -74,6 +85,9 @@ struct NmpcConfig {
   double r = 0.1;              // R
   double u_max = 0.5;          // |u| <= u_max (PWM)
   double p_max = 0.7;          // |p| <= p_max + s (m)
+  PositionBound position_bound = PositionBound::kStoppingPoint;
+  // a_b over the model's full-drive acceleration, with kStoppingPoint.
+  double braking_fraction = 0.8;
   // Exact penalty on the slack: slack_l1 * s + slack_l2 * s^2. The linear
   // weight exceeds any multiplier the position constraints reach, so the
   // slack stays zero whenever the hard constraint can be met; the small
@@ -119,7 +133,8 @@ struct NmpcConfig {
 };
 
 // Sets the formulation of c.profile: for kPaper theta_cost, q_energy,
-// lqr_guess, terminal_cost and the estimator take the paper's values;
+// lqr_guess, terminal_cost, position_bound and the estimator take the
+// paper's values;
 // kDefault leaves them.
 void ApplyProfile(NmpcConfig* c);
 

@@ -47,7 +47,7 @@ void NmpcQp::Update(const EulerModel& model, const CostWeights& weights, const S
   // -S below S, from the diagonal down.
   for (int j = 0; j < n; ++j) qp_.C.col(j).segment(n + j, n - j) = -qp_.C.col(j).segment(j, n - j);
   for (int k = 1; k <= n; ++k) {
-    const double p = ws->x(kP, k);
+    const double p = BoundedPosition(weights, ws->x.col(k));
     qp_.d[k - 1] = config_.p_max - p + s;
     qp_.d[n + k - 1] = config_.p_max + p + s;
   }

@@ -61,6 +61,14 @@ CostWeights CostWeightsOf(const NmpcConfig& config, const EulerModel& model) {
   w.periodic_theta = config.theta_cost == ThetaCost::kPeriodic;
   w.energy_weight = config.q_energy;
   w.energy_inertia = model.constants().a1 / model.constants().g;
+  if (config.position_bound == PositionBound::kStoppingPoint) {
+    // The rig's acceleration at full drive, cart and pendulum as one mass: u_max F / M =
+    // u_max k1 a1 / b (lumped_constants.cpp: k1 = F / (m l), a1 = J / (m l),
+    // b = M J / (m l)^2).
+    const LumpedConstants& k = model.constants();
+    const double braking = config.braking_fraction * config.u_max * k.k1 * k.a1 / k.b;
+    w.stopping_gain = 0.5 / braking;
+  }
   if (config.terminal_cost == TerminalCost::kLqr) {
     w.has_terminal = true;
     w.terminal = UprightRiccatiMatrix(model, w.q, w.r) - StateMatrix(w.q.asDiagonal());
@@ -105,6 +113,15 @@ double TerminalCost(const CostWeights& w, const State& x) {
   if (!w.has_terminal) return 0.0;
   const State phi = TerminalResidual(w, x, nullptr);
   return phi.dot(w.terminal * phi);
+}
+
+double BoundedPosition(const CostWeights& w, const State& x) {
+  if (w.stopping_gain == 0.0) return x[kP];
+  return x[kP] + w.stopping_gain * x[kV] * std::abs(x[kV]);
+}
+
+double BoundedPositionSlope(const CostWeights& w, const State& x) {
+  return 2.0 * w.stopping_gain * std::abs(x[kV]);
 }
 
 ShootingWorkspace::ShootingWorkspace(int n, int substeps_per_sample)
@@ -206,7 +223,8 @@ void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, 
   // Column i of the Hessian (entries 0..i) and row i of the position
   // sensitivities come from one forward sweep: G_{i+1} = [A_i G_i, B_i]
   // holds d x_{i+1} / d u_j for j <= i, so H(j, i) = 2 G_{i+1}(j)^T P_{i+1} B_i
-  // (+ 2 r on the diagonal) and S(i, j) = G_{i+1}(p, j). Each step is one
+  // (+ 2 r on the diagonal) and S(i, j) = G_{i+1}(p, j) (with a stopping
+  // gain, + dy/dv G_{i+1}(v, j)). Each step is one
   // 4 x 4 by 4 x i product of independent columns, and G fits in L1.
   //
   // G is kept by state component (four contiguous arrays over j), so that a
@@ -245,16 +263,19 @@ void Condense(const CostWeights& w, const Eigen::Ref<const Eigen::VectorXd>& u, 
       gw[j] = nw;
       h[j] = 2.0 * ((np * bp + nv * bv) + (nt * bt + nw * bw));
     }
-    for (int j = 0; j < i; ++j) {
-      H(i, j) = h[j];
-      S(i, j) = gp[j];
-    }
+    for (int j = 0; j < i; ++j) H(i, j) = h[j];
     gp[i] = B[kP];
     gt[i] = B[kTheta];
     gv[i] = B[kV];
     gw[i] = B[kOmega];
     H(i, i) = 2.0 * B.dot(pb) + 2.0 * w.r;
-    S(i, i) = B[kP];
+    // Row i of S: d y_{i+1} / d u_j = G(p, j) + dy/dv G(v, j).
+    if (w.stopping_gain == 0.0) {
+      for (int j = 0; j <= i; ++j) S(i, j) = gp[j];
+    } else {
+      const double slope = BoundedPositionSlope(w, ws->x.col(i + 1));
+      for (int j = 0; j <= i; ++j) S(i, j) = gp[j] + slope * gv[j];
+    }
   }
 }
 }  // namespace

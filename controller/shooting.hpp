@@ -46,6 +46,10 @@ struct CostWeights {
   double energy_inertia = 0.0;
   bool has_terminal = false;
   StateMatrix terminal = StateMatrix::Zero();  // T, symmetric positive semidefinite
+  // The position rows bound y(x) = p + stopping_gain v |v|, the cart's
+  // stopping point at the deceleration 1 / (2 stopping_gain)
+  // (PositionBound::kStoppingPoint); zero: y = p, the paper's rows.
+  double stopping_gain = 0.0;
 };
 
 // The weights of a configuration (Q, R, the theta and energy terms;
@@ -65,6 +69,11 @@ double EnergyResidual(const CostWeights& w, const State& x, State* gradient);
 State TerminalResidual(const CostWeights& w, const State& x, State* jacobian_diagonal);
 // x_N's terminal term phi^T T phi (zero without one).
 double TerminalCost(const CostWeights& w, const State& x);
+// What the position rows bound, y(x) = p + stopping_gain v |v| (p itself,
+// to the bit, when the gain is zero), and dy/dv = 2 stopping_gain |v|
+// (dy/dp = 1).
+double BoundedPosition(const CostWeights& w, const State& x);
+double BoundedPositionSlope(const CostWeights& w, const State& x);
 
 // Everything one linearisation produces; sized once for a horizon N.
 struct ShootingWorkspace {
@@ -78,7 +87,10 @@ struct ShootingWorkspace {
   std::vector<State> adjoint;          // N+1 (entries 1..N used)
   Eigen::MatrixXd hessian;             // N x N
   Eigen::VectorXd gradient;            // N
-  Eigen::MatrixXd position_sensitivity;  // N x N: row k-1 = d p_k / d u (lower triangular; zeros above from construction)
+  // N x N: row k-1 = d y_k / d u, y the bounded position (BoundedPosition;
+  // p_k itself without a stopping gain); lower triangular, zeros above from
+  // construction.
+  Eigen::MatrixXd position_sensitivity;
   // N x 4 scratch of the condensing sweep: column r holds d x_r / d u_j
   // over j, contiguous, so that the sweep is vector arithmetic across j.
   Eigen::Matrix<double, Eigen::Dynamic, 4> forward_sensitivity;

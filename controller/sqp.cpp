@@ -228,10 +228,11 @@ SqpResult Sqp::Finish(const State& x0, Eigen::VectorXd* z, SqpResult result, dou
 bool Sqp::SecondOrderCorrection(const Eigen::VectorXd& z, const Eigen::VectorXd& dz, const Trajectory& full,
                                 bool qp_by_solver, Eigen::VectorXd* corrected) {
   // The rows' second-order remainder along the full step:
-  // e_k = p_k(u + du) - p_k(u) - S_k du.
+  // e_k = y_k(u + du) - y_k(u) - S_k du (y the bounded position).
   qp_.PositionChange(dz.head(n_), &soc_remainder_);
   for (int k = 1; k <= n_; ++k) {
-    soc_remainder_[k - 1] = full(kP, k) - shooting_.x(kP, k) - soc_remainder_[k - 1];
+    soc_remainder_[k - 1] =
+        BoundedPosition(weights_, full.col(k)) - BoundedPosition(weights_, shooting_.x.col(k)) - soc_remainder_[k - 1];
   }
   qp_.ShiftRows(soc_remainder_);
   // Only the rows moved: the solver goes on from the QP's answer when it
@@ -307,10 +308,10 @@ bool Sqp::UnconstrainedQp(const Eigen::VectorXd& z) {
   Eigen::VectorXd& dz = qp_solution_.z;
   if (!lq_step_.Solve(shooting_, weights_, z.head(n_), &dz, &lq_dp_)) return false;
   // The slack goes to zero (ds = -s: its bound holds it with multiplier
-  // g_s + H_ss ds = slack_l1), and then every row reads |p_k + dp_k| <= p_max.
+  // g_s + H_ss ds = slack_l1), and then every row reads |y_k + dy_k| <= p_max.
   for (int k = 0; k < n_; ++k) {
     if (!(std::abs(z[k] + dz[k]) <= config_.u_max)) return false;
-    if (!(std::abs(shooting_.x(kP, k + 1) + lq_dp_[k]) <= config_.p_max)) return false;
+    if (!(std::abs(BoundedPosition(weights_, shooting_.x.col(k + 1)) + lq_dp_[k]) <= config_.p_max)) return false;
   }
   const double ds = -z[n_];
   dz[n_] = ds;
@@ -344,7 +345,7 @@ double Sqp::Violation(const Eigen::VectorXd& z, const Trajectory& x, double* max
   };
   for (int k = 0; k < n_; ++k) {
     add(std::abs(z[k]) - config_.u_max);
-    const double p = x(kP, k + 1);
+    const double p = BoundedPosition(weights_, x.col(k + 1));
     add(p - s - config_.p_max);
     add(-p - s - config_.p_max);
   }
@@ -362,7 +363,7 @@ double Sqp::KktResidual(const Eigen::VectorXd& z, double max_violation) const {
   for (int k = 0; k < n_; ++k) {
     complementarity = std::max(complementarity, qs.lambda_lower[k] * std::abs(z[k] + config_.u_max));
     complementarity = std::max(complementarity, qs.lambda_upper[k] * std::abs(config_.u_max - z[k]));
-    const double p = shooting_.x(kP, k + 1);
+    const double p = BoundedPosition(weights_, shooting_.x.col(k + 1));
     complementarity =
         std::max(complementarity, qs.lambda_rows[k] * std::abs(config_.p_max + z[n_] - p));
     complementarity =

@@ -1,7 +1,8 @@
 #pragma once
 // The paper's SQP (Section III) for the NMPC problem over z = [u_0..u_{N-1}, s]:
 //   minimise  V(u) + l1 s + l2 s^2
-//   s.t.      |u_k| <= u_max,  |p_k(u)| <= p_max + s  (k = 1..N),  s >= 0,
+//   s.t.      |u_k| <= u_max,  |y_k(u)| <= p_max + s  (k = 1..N),  s >= 0,
+// y_k the bounded position of x_k (p_k, or its stopping point: shooting.hpp),
 // with the Gauss-Newton Hessian (15), QP subproblems by Goldfarb-Idnani
 // (warm-started, the guessed bounds' inputs eliminated), and a
 // backtracking (Armijo) line search on the l1 merit function (8),
@@ -182,7 +183,7 @@ class Sqp {
   Trajectory predicted_;
   std::vector<SqpIterate> trace_;
   QpSolution soc_solution_;
-  Eigen::VectorXd soc_remainder_;  // e_k = p_k(u + du) - p_k(u) - S_k du
+  Eigen::VectorXd soc_remainder_;  // e_k = y_k(u + du) - y_k(u) - S_k du
   std::vector<int> warm_active_;   // constraint indices of the last QP's active set
   int warm_count_ = 0;
   double cost_eval_time_s_ = 0.0;

@@ -33,7 +33,8 @@ class NmpcNlp : public Ipopt::TNLP {
     for (int k = 0; k < n_; ++k) { xl[k] = -c_.u_max; xu[k] = c_.u_max; }
     xl[n_] = 0.0;
     xu[n_] = 2e19;
-    // g_k = p_k - s <= p_max and g_{N+k} = p_k + s >= -p_max
+    // g_k = y_k - s <= p_max and g_{N+k} = y_k + s >= -p_max, y_k = p_k or,
+    // with PositionBound::kStoppingPoint, p_k + v_k |v_k| / (2 a_b)
     for (int k = 0; k < n_; ++k) {
       gl[k] = -2e19; gu[k] = c_.p_max;
       gl[n_ + k] = -c_.p_max; gu[n_ + k] = 2e19;
@@ -48,6 +49,13 @@ class NmpcNlp : public Ipopt::TNLP {
   double Cost(const Number* x) const {
     Trajectory tr(4, n_ + 1);
     return Rollout(model_, CostWeightsOf(c_, model_), x0_, U(x), &tr) + c_.slack_l1 * x[n_] + c_.slack_l2 * x[n_] * x[n_];
+  }
+  // 1 / (2 a_b), written out from nmpc_config.hpp's definition of a_b.
+  double StoppingGain() const {
+    if (c_.position_bound != PositionBound::kStoppingPoint) return 0.0;
+    const LumpedConstants& k = model_.constants();
+    const double mass_over_force = k.b / (k.k1 * k.a1);  // M / F
+    return 0.5 * mass_over_force / (c_.braking_fraction * c_.u_max);
   }
   Trajectory States(const Number* x) const {
     Trajectory tr(4, n_ + 1);
@@ -94,9 +102,12 @@ class NmpcNlp : public Ipopt::TNLP {
   }
   bool eval_g(Index, const Number* x, bool, Index, Number* g) override {
     const Trajectory tr = States(x);
+    const double c = StoppingGain();
     for (int k = 0; k < n_; ++k) {
-      g[k] = tr(kP, k + 1) - x[n_];
-      g[n_ + k] = tr(kP, k + 1) + x[n_];
+      const double v = tr(kV, k + 1);
+      const double y = tr(kP, k + 1) + c * v * std::abs(v);
+      g[k] = y - x[n_];
+      g[n_ + k] = y + x[n_];
     }
     return true;
   }
@@ -109,10 +120,14 @@ class NmpcNlp : public Ipopt::TNLP {
       return true;
     }
     const Eigen::MatrixXd S = DenseSensitivities(model_, x0_, U(x));
+    const Trajectory tr = States(x);
+    const double c = StoppingGain();
     for (int k = 0; k < n_; ++k) {
+      const double dy_dv = 2.0 * c * std::abs(tr(kV, k + 1));
       for (int j = 0; j < n_; ++j) {
-        values[k * cols + j] = S(4 * k, j);
-        values[(n_ + k) * cols + j] = S(4 * k, j);
+        const double dy = S(4 * k + kP, j) + dy_dv * S(4 * k + kV, j);
+        values[k * cols + j] = dy;
+        values[(n_ + k) * cols + j] = dy;
       }
       values[k * cols + n_] = -1.0;
       values[(n_ + k) * cols + n_] = 1.0;

@@ -104,6 +104,14 @@ const std::vector<Named<Profile>>& Profiles() {
   return names;
 }
 
+const std::vector<Named<PositionBound>>& PositionBounds() {
+  static const std::vector<Named<PositionBound>> names = {
+      {PositionBound::kStoppingPoint, "stopping_point",
+       "\\|p + v\\|v\\|/(2 a_b)\\| ≤ p_max: where the cart stops braking at a_b"},
+      {PositionBound::kPosition, "position", "the paper's \\|p\\| ≤ p_max"}};
+  return names;
+}
+
 const std::vector<Named<Estimator>>& Estimators() {
   static const std::vector<Named<Estimator>> names = {
       {Estimator::kFiniteDifference, "finite_difference", "the paper's (19)"},
@@ -394,6 +402,10 @@ const Fields<NmpcConfig>& ControllerFields() {
     v.push_back(NumberField<C>("r", &C::r, Range::Positive(), "", "R, the weight on u"));
     v.push_back(NumberField<C>("u_max", &C::u_max, Range{0.0, 1.0, true, false}, "PWM", "\\|u\\| ≤ u_max"));
     v.push_back(NumberField<C>("p_max", &C::p_max, Range::Positive(), "m", "soft limit (slack)"));
+    v.push_back(ChoiceField<C>("position_bound", &C::position_bound, PositionBounds(),
+                               "what the position rows bound; see docs/controller.md"));
+    v.push_back(NumberField<C>("braking_fraction", &C::braking_fraction, Range::Positive(), "",
+                               "with `stopping_point`: a_b over the model's full-drive acceleration u_max F / M"));
     v.push_back(NumberField<C>("slack_l1", &C::slack_l1, Range::Positive(), "", "exact-penalty weight on the slack"));
     v.push_back(NumberField<C>("slack_l2", &C::slack_l2, Range::Positive(), "", "quadratic weight on the slack"));
     v.push_back(NumberField<C>(
@@ -436,7 +448,7 @@ const Fields<NmpcConfig>& ControllerFields() {
                                "EKF: the input disturbance's estimate is kept within ±ekf_bias_max, "
                                "which must be below u_max when the EKF is used"));
     Field<C> profile = ChoiceField<C>("profile", &C::profile, Profiles(),
-                                      "`paper` sets theta_cost, q_energy, lqr_guess, terminal_cost and estimator to "
+                                      "`paper` sets theta_cost, q_energy, lqr_guess, terminal_cost, position_bound and estimator to "
                                       "the paper's formulation, whatever they say; see docs/controller.md");
     profile.load = [load = profile.load](MapReader& r, C& k, const Scenario& sc) {
       load(r, k, sc);

@@ -57,12 +57,33 @@ TEST_P(EachEstimator, ControlStepAllocatesNothing) {
   };
   for (const auto& s : samples) step(s[0], s[1]);
   // And a closed loop on the controller's own model, started upright and
-  // moving fast towards the soft limit, where the position rows bind.
+  // moving fast towards the soft limit, where the position rows bind: on
+  // the stopping point (the default's position bound), which is at p_max
+  // in some step's plan while the cart is still short of it.
+  ASSERT_EQ(ctl.config().position_bound, PositionBound::kStoppingPoint);
   ctl.Reset();
   const EulerModel model(Model(), 0.025, 10);
+  const CostWeights weights = CostWeightsOf(ctl.config(), model);
   State x;
   x << 0.45, 0.05, 1.2, 0.0;
-  for (int k = 0; k < 60; ++k) x = model.Step(x, step(x[kP], x[kTheta]));
+  int stopping_point_at_bound = 0;
+  for (int k = 0; k < 60; ++k) {
+    x = model.Step(x, step(x[kP], x[kTheta]));
+    const Trajectory& plan = ctl.predicted();
+    for (int j = 1; j < plan.cols(); ++j) {
+      if (std::abs(BoundedPosition(weights, plan.col(j))) > ctl.config().p_max - 1e-3 &&
+          std::abs(plan(kP, j)) < ctl.config().p_max - 0.02) {
+        ++stopping_point_at_bound;
+        break;
+      }
+    }
+  }
+  EXPECT_GT(stopping_point_at_bound, 0) << "the stopping point's rows never bound";
+  // Faster and closer: the stopping point starts beyond p_max (the slack
+  // takes it up) and the full steps overshoot the curved rows.
+  ctl.Reset();
+  x << 0.5, 0.05, 1.6, 0.0;
+  for (int k = 0; k < 40; ++k) x = model.Step(x, step(x[kP], x[kTheta]));
   // And balancing near the centre, where nothing binds.
   ctl.Reset();
   x << 0.02, 0.03, 0.0, 0.0;

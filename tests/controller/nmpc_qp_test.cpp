@@ -1,7 +1,8 @@
 // The NMPC's QP against its definition (nmpc_qp.hpp), assembled
 // independently from the linearisation's own outputs, and its rows against
 // finite differences of the rollout: the linear model the QP holds must be
-// the first-order change of the constraints it stands for.
+// the first-order change of the constraints it stands for. Both position
+// bounds: the paper's |p_k| and the stopping point's |p_k + v_k |v_k| / (2 a_b)|.
 
 #include "controller/nmpc_qp.hpp"
 
@@ -9,17 +10,43 @@
 
 #include <limits>
 
+#include "plant/lumped_constants.hpp"
 #include "plant/physical_parameters.hpp"
 
 namespace nmpc {
 namespace {
 
+NmpcConfig WithBound(PositionBound bound) {
+  NmpcConfig c;
+  c.position_bound = bound;
+  return c;
+}
+
 struct Rig {
+  explicit Rig(PositionBound bound) : cfg(WithBound(bound)) {}
   NmpcConfig cfg;
   EulerModel model{DeriveLumpedConstants(PhysicalParameters{}), cfg.sample_s, cfg.euler_substeps};
   CostWeights w = CostWeightsOf(cfg, model);
   int n = cfg.horizon;
 };
+
+// What the rows bound, from its definition (nmpc_config.hpp) and the rig's
+// physical parameters: a_b = braking_fraction u_max F / M, with F the
+// drive's force at full PWM and M the cart's (rotor included) and
+// pendulum's mass.
+double BoundedY(const NmpcConfig& c, const State& x) {
+  if (c.position_bound == PositionBound::kPosition) return x[kP];
+  const RigidDriveModel m = DeriveRigidDriveModel(PhysicalParameters{});
+  const double a_b = c.braking_fraction * c.u_max * m.force_per_pwm_N / (m.equivalent_cart_mass_kg + m.pendulum_mass_kg);
+  return x[kP] + x[kV] * std::abs(x[kV]) / (2.0 * a_b);
+}
+
+constexpr PositionBound kBounds[] = {PositionBound::kPosition, PositionBound::kStoppingPoint};
+
+class EachBound : public ::testing::TestWithParam<PositionBound> {};
+INSTANTIATE_TEST_SUITE_P(NmpcQp, EachBound, ::testing::ValuesIn(kBounds), [](const auto& param_info) {
+  return param_info.param == PositionBound::kPosition ? "position" : "stopping_point";
+});
 
 // A plan with inputs of both signs and a slack, so that every term is non-zero.
 Eigen::VectorXd Plan(int n, double scale) {
@@ -30,8 +57,8 @@ Eigen::VectorXd Plan(int n, double scale) {
 
 const State kStates[] = {State(0.6, 0.05, 0.5, 0.0), State(-0.2, 2.2, -1.0, 4.0), State(0.05, 0.02, 0.0, 0.1)};
 
-TEST(NmpcQp, EqualsTheQpAssembledFromTheLinearisation) {
-  const Rig s;
+TEST_P(EachBound, EqualsTheQpAssembledFromTheLinearisation) {
+  const Rig s(GetParam());
   const int n = s.n;
   NmpcQp nmpc_qp(s.cfg);
   ShootingWorkspace ws(n, s.cfg.euler_substeps);
@@ -57,8 +84,9 @@ TEST(NmpcQp, EqualsTheQpAssembledFromTheLinearisation) {
       expected.C.bottomLeftCorner(n, n) = -S;
       expected.C.col(n).setConstant(-1.0);
       for (int k = 1; k <= n; ++k) {
-        expected.d[k - 1] = s.cfg.p_max - reference.x(kP, k) + z[n];
-        expected.d[n + k - 1] = s.cfg.p_max + reference.x(kP, k) + z[n];
+        const double y = BoundedY(s.cfg, reference.x.col(k));
+        expected.d[k - 1] = s.cfg.p_max - y + z[n];
+        expected.d[n + k - 1] = s.cfg.p_max + y + z[n];
       }
       // Linearised fresh, and along a rollout already in the workspace.
       for (bool rolled_out : {false, true}) {
@@ -70,17 +98,23 @@ TEST(NmpcQp, EqualsTheQpAssembledFromTheLinearisation) {
         EXPECT_TRUE(qp.lb == expected.lb) << scale << rolled_out;
         EXPECT_TRUE(qp.ub == expected.ub) << scale << rolled_out;
         EXPECT_TRUE(qp.C == expected.C) << scale << rolled_out;
-        EXPECT_TRUE(qp.d == expected.d) << scale << rolled_out;
+        // The paper's rows to the bit; the stopping point's written out
+        // another way (a_b from the physical parameters), to rounding.
+        if (GetParam() == PositionBound::kPosition) {
+          EXPECT_TRUE(qp.d == expected.d) << scale << rolled_out;
+        } else {
+          EXPECT_LT((qp.d - expected.d).lpNorm<Eigen::Infinity>(), 1e-14) << scale << rolled_out;
+        }
       }
     }
   }
 }
 
-TEST(NmpcQp, RowsAreTheFirstOrderChangeOfThePositionConstraints) {
+TEST_P(EachBound, RowsAreTheFirstOrderChangeOfThePositionConstraints) {
   // Row r of the QP at dz reads d_r - C_r dz >= 0; at dz = (eps du, 0) that
-  // is p_max + s -+ p_k(u + eps du) to O(eps^2): central differences of two
+  // is p_max + s -+ y_k(u + eps du) to O(eps^2): central differences of two
   // rollouts give the truth.
-  const Rig s;
+  const Rig s(GetParam());
   const int n = s.n;
   NmpcQp nmpc_qp(s.cfg);
   ShootingWorkspace ws(n, s.cfg.euler_substeps);
@@ -97,7 +131,7 @@ TEST(NmpcQp, RowsAreTheFirstOrderChangeOfThePositionConstraints) {
     dz.head(n) = du;
     const Eigen::VectorXd row_change = -(qp.C * dz);  // d/d eps of d - C (eps dz)
     for (int k = 1; k <= n; ++k) {
-      const double dp = (plus(kP, k) - minus(kP, k)) / (2.0 * eps);
+      const double dp = (BoundedY(s.cfg, plus.col(k)) - BoundedY(s.cfg, minus.col(k))) / (2.0 * eps);
       const double tol = 1e-6 * (1.0 + std::abs(dp));
       EXPECT_NEAR(row_change[k - 1], -dp, tol) << k;
       EXPECT_NEAR(row_change[n + k - 1], dp, tol) << k;
@@ -109,7 +143,7 @@ TEST(NmpcQp, RowsAreTheFirstOrderChangeOfThePositionConstraints) {
 }
 
 TEST(NmpcQp, ShiftedRowsAreRestored) {
-  const Rig s;
+  const Rig s(PositionBound::kStoppingPoint);
   const int n = s.n;
   NmpcQp nmpc_qp(s.cfg);
   ShootingWorkspace ws(n, s.cfg.euler_substeps);

@@ -101,6 +101,49 @@ TEST(Shooting, StructuredHessianEqualsDenseGaussNewtonProduct) {
   EXPECT_LT((ws.gradient - g).lpNorm<Eigen::Infinity>(), 1e-9 * (1.0 + g.lpNorm<Eigen::Infinity>()));
 }
 
+TEST(Shooting, StoppingPointSensitivitiesMatchCentralDifferences) {
+  // With a stopping gain c the position rows bound y_k = p_k + c v_k |v_k|:
+  // row k-1 of position_sensitivity is d y_k / du, against central
+  // differences of y written out from two rollouts.
+  Fixture f;
+  f.w.stopping_gain = 0.07;  // about the rig's 1 / (2 a_b), a_b = 7.4 m/s^2
+  ShootingWorkspace ws(f.n, f.model.substeps());
+  Linearize(f.model, f.w, f.x0, f.u, &ws);
+  auto y = [&](const Eigen::VectorXd& uu) {
+    const Eigen::VectorXd x = f.States(uu);
+    Eigen::VectorXd out(f.n);
+    for (int k = 0; k < f.n; ++k) {
+      const double v = x[4 * k + kV];
+      out[k] = x[4 * k + kP] + 0.07 * v * std::abs(v);
+    }
+    return out;
+  };
+  const double h = 1e-6;
+  Eigen::MatrixXd fd(f.n, f.n);
+  for (int j = 0; j < f.n; ++j) {
+    Eigen::VectorXd up = f.u, um = f.u;
+    up[j] += h;
+    um[j] -= h;
+    fd.col(j) = (y(up) - y(um)) / (2 * h);
+  }
+  const Eigen::MatrixXd& S = ws.position_sensitivity;
+  const double err = (S - fd).lpNorm<Eigen::Infinity>();
+  EXPECT_LT(err, 1e-6 * (1.0 + S.lpNorm<Eigen::Infinity>())) << "max |S - FD| = " << err;
+  // The velocity's share is there: the rows differ from p's alone.
+  const Eigen::MatrixXd dense = DenseSensitivities(f.model, f.x0, f.u);
+  double velocity_share = 0.0;
+  for (int k = 0; k < f.n; ++k) velocity_share = std::max(velocity_share, (S.row(k) - dense.row(4 * k)).lpNorm<Eigen::Infinity>());
+  EXPECT_GT(velocity_share, 0.01);
+  // And the bounded quantity itself, from the same definition.
+  for (int k = 1; k <= f.n; ++k) {
+    const double v = ws.x(kV, k);
+    EXPECT_DOUBLE_EQ(BoundedPosition(f.w, ws.x.col(k)), ws.x(kP, k) + 0.07 * v * std::abs(v)) << k;
+  }
+  // Without a gain, y is p to the bit.
+  f.w.stopping_gain = 0.0;
+  for (int k = 1; k <= f.n; ++k) EXPECT_EQ(BoundedPosition(f.w, ws.x.col(k)), ws.x(kP, k)) << k;
+}
+
 // The robust formulation's weights: the periodic theta term, the energy
 // term and the upright LQR's terminal term, with a cart set-point.
 CostWeights RobustWeights(const Fixture& f) {

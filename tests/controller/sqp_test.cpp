@@ -116,6 +116,38 @@ TEST(Sqp, ConvergedRobustSolutionMatchesIpopt) {
   }
 }
 
+TEST(Sqp, ConvergedStoppingPointSolutionMatchesIpopt) {
+  // The rows on the stopping point p + v |v| / (2 a_b) instead of p: the
+  // SQP's converged point against Ipopt's on the same NLP (its rows and
+  // their Jacobian written out from the definition, reference/ipopt_reference.cpp).
+  const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
+  NmpcConfig c = ConvergedConfig(1e-9, 300);
+  c.position_bound = PositionBound::kStoppingPoint;
+  const EulerModel model(lc, c.sample_s, c.euler_substeps);
+  const CostWeights w = CostWeightsOf(c, model);
+  // Upright, moving at 1.5 m/s towards the limit: the stopping point binds
+  // where p does not.
+  State fast;
+  fast << 0.3, 0.05, 1.5, 0.0;
+  const std::vector<Case> cases = {Cases()[1], {"fast", fast}};
+  int binding = 0;
+  for (const Case& cs : cases) {
+    Sqp sqp(model, c);
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(c.num_variables());
+    const SqpResult r = sqp.Solve(cs.x0, &z);
+    ASSERT_LT(r.kkt_residual, 1e-9) << cs.name << " " << ToString(r.status);
+    const IpoptReferenceResult ref = SolveWithIpopt(model, c, cs.x0, z);
+    ASSERT_TRUE(ref.solved) << cs.name << " Ipopt status " << ref.status;
+    EXPECT_LT((z.head(c.horizon) - ref.z.head(c.horizon)).lpNorm<Eigen::Infinity>(), 1e-5) << cs.name;
+    EXPECT_NEAR(r.objective, ref.objective, 1e-5 * std::abs(ref.objective) + c.slack_l1 * 1e-6) << cs.name;
+    EXPECT_NEAR(z[c.horizon], ref.z[c.horizon], 1e-6) << cs.name << ": slack";
+    double y_max = 0.0;
+    for (int k = 1; k <= c.horizon; ++k) y_max = std::max(y_max, std::abs(BoundedPosition(w, sqp.predicted().col(k))));
+    binding += y_max > c.p_max + z[c.horizon] - 1e-6;
+  }
+  EXPECT_GE(binding, 1) << "the stopping point's rows did not bind";
+}
+
 TEST(Sqp, MeritDecreasesOnAcceptedSteps) {
   const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
   const NmpcConfig c = ConvergedConfig(1e-10, 30);

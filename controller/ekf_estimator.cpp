@@ -7,6 +7,7 @@
 
 #include <Eigen/LU>  // the 2 x 2 inverse
 
+#include "controller/samples_elapsed.hpp"
 #include "plant/angle.hpp"
 #include "plant/contract.hpp"
 
@@ -97,8 +98,7 @@ void EkfCorrect(const EkfModel& m, double p, double theta, EkfWorkspace* ws) noe
 }
 
 int EkfEstimator::SamplesOver(double dt) const noexcept {
-  const double ratio = dt > 0.0 ? dt / model_.sample_s() : 1.0;
-  return std::clamp(static_cast<int>(std::lround(std::isfinite(ratio) ? ratio : 1.0)), 1, kEkfMaxSamplesPredicted);
+  return SamplesElapsed(dt, model_.sample_s(), kEkfMaxSamplesPredicted);
 }
 
 State EkfEstimator::Update(double p, double theta, double dt, std::span<const double> u) noexcept {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include "controller/samples_elapsed.hpp"
 #include "controller/terminal_cost.hpp"
 #include "plant/angle.hpp"
 #include "plant/contract.hpp"
@@ -165,8 +166,7 @@ State NmpcController::PredictOverDelay(const State& x0) const noexcept {
 }
 
 int NmpcController::SamplesElapsed(double dt) const noexcept {
-  const double ratio = dt > 0.0 ? dt / config_.sample_s : 1.0;
-  return std::clamp(static_cast<int>(std::lround(std::isfinite(ratio) ? ratio : 1.0)), 1, config_.horizon);
+  return nmpc::SamplesElapsed(dt, config_.sample_s, config_.horizon);
 }
 
 void NmpcController::PrepareWarmStart(const State& x0, double dt) noexcept {

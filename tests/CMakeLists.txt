@@ -29,6 +29,7 @@ nmpc_add_test(contract_test SOURCES plant/contract_test.cpp LIBS contract LABELS
 # The Bullet plant's tests carry the prefix "bullet." so that `ctest -R bullet` selects them.
 nmpc_add_test(bullet_plant_test SOURCES plant/bullet_plant_test.cpp LIBS plant LABELS bullet PREFIX bullet.)
 nmpc_add_test(all_finite_test SOURCES controller/all_finite_test.cpp LIBS controller LABELS unit)
+nmpc_add_test(samples_elapsed_test SOURCES controller/samples_elapsed_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(euler_model_test SOURCES controller/euler_model_test.cpp LIBS controller LABELS unit)
 nmpc_add_test(shooting_test SOURCES controller/shooting_test.cpp LIBS ipopt_reference LABELS unit)
 nmpc_add_test(terminal_cost_test SOURCES controller/terminal_cost_test.cpp LIBS controller LABELS unit)

@@ -222,8 +222,8 @@ const std::vector<EventKind>& EventKinds() {
        false, false},
       {Kind::kComputeOverrun, "compute_overrun",
        "The modelled compute delay set to compute_delay_s (above Δ) for the frames of the ticks in "
-       "[t_s, t_s + duration_s): their commands arrive late (deadline misses), the board holds the last one "
-       "until its watchdog",
+       "[t_s, t_s + duration_s): their commands arrive late (deadline misses); until one arrives the board "
+       "applies the last plan's entries, holds 0 once they run out and trips at its watchdog",
        false, true}};
   return kinds;
 }

@@ -1,8 +1,9 @@
 # The modelled compute delay above the sample period: 40 ms (> 25 ms) for
 # 0.5 s, every command late (20 deadline misses) but within the watchdog's
-# 0.1 s, so the board holds each until the next; then 150 ms (> the watchdog)
-# for 0.25 s, so the board trips and zeroes the motor per spec until the
-# controller re-arms it (link.rearm_after_frames: 1).
+# 0.1 s, so the board runs on the last plan's entries until the next arrives;
+# then 150 ms (> the watchdog) for 0.25 s, so the board trips and zeroes
+# the motor per spec until the controller re-arms it
+# (link.rearm_after_frames: 1).
 name: compute_overrun
 description: compute delay of 40 ms, then 150 ms, while balancing
 seed: 7

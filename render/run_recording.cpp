@@ -252,9 +252,11 @@ RecordedState StateAt(const RunRecording& r, double t) {
       s.theta = a.theta;
     } else {
       const RecordedSample& b = *it;
+      // std::lerp stays finite between finite ends: a + w (b - a) does not
+      // when b - a overflows (p = 1e308 then -1e308).
       const double w = (t - a.t) / (b.t - a.t);
-      s.p = a.p + w * (b.p - a.p);
-      s.theta = a.theta + w * (b.theta - a.theta);
+      s.p = std::lerp(a.p, b.p, w);
+      s.theta = std::lerp(a.theta, b.theta, w);
     }
   }
   s.u = s.last->u;  // the PWM is held between samples

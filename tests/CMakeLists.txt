@@ -177,6 +177,7 @@ foreach(name swing_up tip_disturbance)
   set_tests_properties(video.${name} PROPERTIES LABELS video TIMEOUT 900)
 endforeach()
 
+nmpc_add_test(run_recording_test SOURCES render/run_recording_test.cpp LIBS render LABELS unit)
 nmpc_add_test(render_video_test SOURCES render/render_video_test.cpp render/video_probe.cpp
               LIBS render testbench_core PkgConfig::LIBAV LABELS render)
 nmpc_add_test(render_picture_test SOURCES render/render_picture_test.cpp render/ssim.cpp render/video_probe.cpp

@@ -87,7 +87,7 @@ struct NmpcConfig {
   double p_max = 0.7;          // |p| <= p_max + s (m)
   PositionBound position_bound = PositionBound::kStoppingPoint;
   // a_b over the model's full-drive acceleration, with kStoppingPoint.
-  double braking_fraction = 0.8;
+  double braking_fraction = 0.85;
   // Exact penalty on the slack: slack_l1 * s + slack_l2 * s^2. The linear
   // weight exceeds any multiplier the position constraints reach, so the
   // slack stays zero whenever the hard constraint can be met; the small

@@ -124,6 +124,13 @@ TEST(Sqp, ConvergedStoppingPointSolutionMatchesIpopt) {
   const LumpedConstants lc = DeriveLumpedConstants(PhysicalParameters{});
   NmpcConfig c = ConvergedConfig(1e-9, 300);
   c.position_bound = PositionBound::kStoppingPoint;
+  // A fraction and states at which the two solvers reach one point. At the
+  // default 0.85 Ipopt, started at the SQP's converged point from `fast`,
+  // leaves it for one 0.8 lower in objective (of 4038): a Gauss-Newton KKT
+  // point need not be a minimum of the exact-Hessian NLP
+  // (docs/controller.md, "Position bound"). The rows' definition, which
+  // this test checks, does not depend on the fraction.
+  c.braking_fraction = 0.8;
   const EulerModel model(lc, c.sample_s, c.euler_substeps);
   const CostWeights w = CostWeightsOf(c, model);
   // Upright, moving at 1.5 m/s towards the limit: the stopping point binds

@@ -4,7 +4,7 @@ name: tilt
 base: balance.yaml
 vary:
   - key: initial_state.theta_rad
-    values: [0.0, 0.2, 0.5, 1.2]
+    values: [0.0, 0.2, 0.5, 1.5]
   - name: r
     key: controller.r
     relative: true

@@ -109,6 +109,8 @@ const ControlRecord& NmpcController::StepWithApplied(double p_measured, double t
                               : StepDeadline();
   record_ = ControlRecord{};
   record_.u_in_force = last_u_;
+  record_.u_intervals = applied_.interval;
+  record_.intervals = applied_.intervals;
   ++counters_.steps;
 
   // Estimate: x_0 by the finite differences (19) or the EKF, theta wrapped;

@@ -52,6 +52,12 @@ struct ControlRecord {
   // measurement, oldest first (0 samples: no prediction, or no EKF).
   std::array<double, kEkfMaxSamplesPredicted> u_predicted{};
   int samples_predicted = 0;
+  // The step's AppliedInputs::interval as it took them (its first
+  // `intervals`, oldest first; 0: no step): the loop's reconstruction, or
+  // without one the step's own last two commands. Fed back to a step with
+  // the same measurements and u_in_force, they give it the same estimate.
+  std::array<double, kEkfMaxSamplesPredicted> u_intervals{};
+  int intervals = 0;
   DeadlineOutcome deadline = DeadlineOutcome::kNone;
 };
 

@@ -4,25 +4,26 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
-#include <sstream>
 
 #include <fmt/format.h>
 
 #include "plant/input_error.hpp"
 #include "src/output_file.hpp"
+#include "src/run_report.hpp"  // IntervalInputsField
 #include "src/wire_protocol.hpp"
 
 namespace nmpc {
 namespace {
 
 // The comma-separated fields of each data line, with the header checked:
-// `header`, or `older` (a format before a column was appended) when given.
+// `header`, or one of `older` (formats before columns were appended).
 std::vector<std::vector<std::string>> ReadCsv(const std::string& path, const std::string& header,
-                                              const char* older = nullptr) {
+                                              const std::vector<std::string>& older = {}) {
   std::ifstream in(path);
   if (!in) throw InputError({path, 0, 0}, "cannot read");
   std::string line;
-  if (!std::getline(in, line) || (line != header && (older == nullptr || line != older)))
+  if (!std::getline(in, line) ||
+      (line != header && std::find(older.begin(), older.end(), line) == older.end()))
     throw InputError({path, 1, 1}, "not the expected header");
   const std::string& found = line;
   std::vector<std::vector<std::string>> rows;
@@ -30,10 +31,14 @@ std::vector<std::vector<std::string>> ReadCsv(const std::string& path, const std
   int n = 1;
   while (std::getline(in, line)) {
     ++n;
+    // Every field, an empty last one too (a row with no u_intervals).
     std::vector<std::string> fields;
-    std::stringstream ss(line);
-    std::string field;
-    while (std::getline(ss, field, ',')) fields.push_back(field);
+    for (size_t start = 0;;) {
+      const size_t comma = line.find(',', start);
+      fields.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
     if (fields.size() != columns) {
       throw InputError({path, n, 1}, fmt::format("{} fields, expected {}", fields.size(), columns));
     }
@@ -73,14 +78,46 @@ StopReason StopReasonNamed(const std::string& s) {
   return StopReason::kNone;
 }
 
-// Its last column, step_deadline, was appended: a file without it reads as
-// steps the deadline never touched.
+// Its last columns were appended: step_deadline, then u_in_force and
+// u_intervals. A file without step_deadline reads as steps the deadline
+// never touched; one without the last two as steps given no inputs (0,
+// none), as log.csv's columns then show.
 const char* kFramesHeader =
     "seq,board_time_us,cart_count,pendulum_count,board_status,pwm_reported,applied_sensor_seq,plan_index,frames_missed,"
     "dt_s,"
     "p_meas,theta_meas,set_point,p_est,theta_est,v_est,omega_est,u,solve_time_s,sqp_iterations,qp_iterations,"
     "status,fallback,cost,max_violation,kkt_residual,cost_eval_time_s,command_sent,rearmed,pwm,command_seq,"
-    "received_s,latency_s,stop_reason,stop_value,stop_bound,stopped,step_deadline";
+    "received_s,latency_s,stop_reason,stop_value,stop_bound,stopped,step_deadline,u_in_force,u_intervals";
+
+// Header without its last `n` columns.
+std::string WithoutLastColumns(std::string header, int n) {
+  for (int i = 0; i < n; ++i) header.erase(header.rfind(','));
+  return header;
+}
+
+// frames.csv's u_intervals field (IntervalInputsField) into c; `column` is
+// the field's 1-based character column on line `line`.
+void ReadIntervalInputs(const std::string& field, const std::string& path, int line, int column, ControlRecord& c) {
+  c.intervals = 0;
+  if (field.empty()) return;
+  size_t start = 0;
+  for (;;) {
+    const size_t end = std::min(field.find(';', start), field.size());
+    const std::string entry = field.substr(start, end - start);
+    const int at = column + static_cast<int>(start);
+    if (c.intervals == kEkfMaxSamplesPredicted) {
+      throw InputError({path, line, at}, fmt::format("u_intervals: more than {} inputs", kEkfMaxSamplesPredicted));
+    }
+    char* stop = nullptr;
+    const double v = std::strtod(entry.c_str(), &stop);
+    if (entry.empty() || stop != entry.c_str() + entry.size()) {
+      throw InputError({path, line, at}, fmt::format("u_intervals: '{}' is not a number", entry));
+    }
+    c.u_intervals[static_cast<size_t>(c.intervals++)] = v;
+    if (end == field.size()) return;
+    start = end + 1;
+  }
+}
 
 const char* kTruthHeader =
     "seq,t,p,theta,v,omega,cart_count,pendulum_count,p_meas,theta_meas,u_applied,tripped,frame_lost,"
@@ -102,20 +139,22 @@ void WriteFramesCsvHeader(OutputFile& f) { f.Print("{}\n", kFramesHeader); }
 void WriteFramesCsvRow(OutputFile& f, const FrameRecord& r) {
   const ControlRecord& c = r.control;
   f.Print("{},{},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
-          "{:.9g},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.9g},{},{},{},{},{:.17g},{:.9g},{},{:.17g},{:.17g},{},{}\n",
+          "{:.9g},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.9g},{},{},{},{},{:.17g},{:.9g},{},{:.17g},{:.17g},{},{},{:.17g},"
+          "{}\n",
           r.seq, r.board_time_us, r.cart_count, r.pendulum_count, r.status, r.pwm_reported, r.applied_sensor_seq,
           r.plan_index, r.frames_missed, r.dt_s, r.p_measured, r.theta_measured, r.set_point_m, c.estimate[0], c.estimate[1],
           c.estimate[2], c.estimate[3], c.u, c.solve_time_s, c.sqp_iterations, c.qp_iterations, ToString(c.status),
           ToString(c.fallback), c.cost, c.max_violation, c.kkt_residual, r.cost_eval_time_s, r.command_sent ? 1 : 0,
           r.rearmed ? 1 : 0, r.pwm, r.command_seq, r.received_s, r.latency_s, ToString(r.stop.reason),
-          r.stop.value, r.stop.bound, r.stopped ? 1 : 0, ToString(c.deadline));
+          r.stop.value, r.stop.bound, r.stopped ? 1 : 0, ToString(c.deadline), c.u_in_force, IntervalInputsField(c));
 }
 
 std::vector<FrameRecord> ReadFramesCsv(const std::string& path) {
   std::vector<FrameRecord> out;
   const std::string header = kFramesHeader;
-  const std::string before = header.substr(0, header.rfind(','));
-  for (const auto& v : ReadCsv(path, header, before.c_str())) {
+  int line = 1;
+  for (const auto& v : ReadCsv(path, header, {WithoutLastColumns(header, 2), WithoutLastColumns(header, 3)})) {
+    ++line;
     FrameRecord r;
     size_t i = 0;
     r.seq = static_cast<std::uint32_t>(Integer(v[i++]));
@@ -153,6 +192,12 @@ std::vector<FrameRecord> ReadFramesCsv(const std::string& path) {
     r.stop.bound = Number(v[i++]);
     r.stopped = Integer(v[i++]) != 0;
     if (i < v.size()) r.control.deadline = DeadlineNamed(v[i++]);
+    if (i < v.size()) r.control.u_in_force = Number(v[i++]);
+    if (i < v.size()) {
+      int column = 1;
+      for (size_t k = 0; k < i; ++k) column += static_cast<int>(v[k].size()) + 1;
+      ReadIntervalInputs(v[i++], path, line, column, r.control);
+    }
     out.push_back(std::move(r));
   }
   return out;

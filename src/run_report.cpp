@@ -240,16 +240,21 @@ nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass) 
   return summary;
 }
 
+std::string IntervalInputsField(const ControlRecord& c) {
+  const auto n = static_cast<std::ptrdiff_t>(std::clamp<int>(c.intervals, 0, kEkfMaxSamplesPredicted));
+  return fmt::format("{:.17g}", fmt::join(c.u_intervals.begin(), c.u_intervals.begin() + n, ";"));
+}
+
 void WriteLogCsv(const std::string& path, const std::vector<LoopSample>& log) {
   OutputFile f(path);
   f.Print("t,p,theta,v,omega,p_meas,theta_meas,p_est,theta_est,v_est,omega_est,u,u_applied,"
           "set_point,compute_delay_s,loop_delay_s,frame_lost,command_lost,watchdog,"
-          "sqp_iterations,qp_iterations,status,fallback,cost,max_violation,u_in_force,step_deadline\n");
+          "sqp_iterations,qp_iterations,status,fallback,cost,max_violation,u_in_force,step_deadline,u_intervals\n");
   for (const LoopSample& s : log) {
     const ControlRecord& c = s.control;
     // 17 significant digits: the text round-trips to the same doubles.
     f.Print("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
-            "{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{}\n",
+            "{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{},{}\n",
             s.t, s.x_true[0], s.x_true[1], s.x_true[2], s.x_true[3], s.p_measured,
             s.theta_measured, c.estimate[0], c.estimate[1], c.estimate[2], c.estimate[3],
             c.u, s.u_applied, s.set_point_m, s.compute_delay_s, s.loop_delay_s,
@@ -257,7 +262,7 @@ void WriteLogCsv(const std::string& path, const std::vector<LoopSample>& log) {
             c.sqp_iterations, c.qp_iterations,
             s.stopped ? "stopped" : !s.controlled ? "no_frame" : s.open_loop ? "open_loop" : ToString(c.status),
             ToString(c.fallback), c.cost, c.max_violation, c.u_in_force,
-            s.controlled ? ToString(c.deadline) : ToString(DeadlineOutcome::kNone));
+            s.controlled ? ToString(c.deadline) : ToString(DeadlineOutcome::kNone), IntervalInputsField(c));
   }
   f.Close();
 }

@@ -73,6 +73,12 @@ std::vector<int> PredictionHorizons(const Expectations& e, bool standard = true)
 // Evaluates the expectations; returns the summary document.
 nlohmann::json MakeSummary(const Scenario& sc, const RunMetrics& m, bool* pass);
 
+// The step's interval inputs as log.csv's and frames.csv's u_intervals
+// field: ControlRecord::u_intervals, its first `intervals`, ';'-joined with
+// 17 significant digits (they read back to the same doubles); empty for no
+// step.
+std::string IntervalInputsField(const ControlRecord& c);
+
 // Each throws WriteError (src/output_file.hpp) naming the file and the
 // system's reason when it cannot be written.
 void WriteLogCsv(const std::string& path, const std::vector<LoopSample>& log);

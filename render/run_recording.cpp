@@ -82,6 +82,37 @@ Csv ReadCsv(const std::string& path) {
   return csv;
 }
 
+// log.csv's u_intervals field: empty, or 1 to kMaxRecordedIntervals finite
+// numbers joined by ';'. `column` is the field's character column (from 1).
+std::vector<double> ParseIntervals(const std::string& field, const std::string& file, int line, size_t column) {
+  std::vector<double> out;
+  if (field.empty()) return out;
+  for (size_t start = 0;;) {
+    const size_t end = std::min(field.find(';', start), field.size());
+    const std::string entry = field.substr(start, end - start);
+    if (out.size() == kMaxRecordedIntervals) {
+      throw RenderError(fmt::format("{}:{}:{}: u_intervals: more than {} inputs", file, line, column + start,
+                                    kMaxRecordedIntervals));
+    }
+    double v = 0.0;
+    const auto r = std::from_chars(entry.data(), entry.data() + entry.size(), v);
+    if (r.ec != std::errc() || r.ptr != entry.data() + entry.size() || !std::isfinite(v)) {
+      throw RenderError(
+          fmt::format("{}:{}:{}: u_intervals: '{}' is not a finite number", file, line, column + start, entry));
+    }
+    out.push_back(v);
+    if (end == field.size()) return out;
+    start = end + 1;
+  }
+}
+
+// The character column (from 1) of field `index` of a row.
+size_t FieldColumn(const std::vector<std::string>& row, size_t index) {
+  size_t column = 1;
+  for (size_t k = 0; k < index; ++k) column += row[k].size() + 1;
+  return column;
+}
+
 size_t Column(const Csv& c, const std::string& name, const std::string& path) {
   const auto it = c.columns.find(name);
   if (it == c.columns.end()) throw RenderError(fmt::format("{}:1: no column '{}'", path, name));
@@ -140,6 +171,8 @@ RunRecording LoadRunRecording(const std::string& dir) {
   }
   r.has_u_in_force = log.columns.count("u_in_force") > 0;
   const size_t cif = r.has_u_in_force ? Column(log, "u_in_force", log_path) : 0;
+  r.has_u_intervals = log.columns.count("u_intervals") > 0;
+  const size_t civ = r.has_u_intervals ? Column(log, "u_intervals", log_path) : 0;
   const bool has_deadline = log.columns.count("step_deadline") > 0;
   const size_t cdl = has_deadline ? Column(log, "step_deadline", log_path) : 0;
   for (size_t i = 0; i < log.rows.size(); ++i) {
@@ -151,6 +184,18 @@ RunRecording LoadRunRecording(const std::string& dir) {
       s.u_command = ParseNumber(row[cv[2]], log_path, log.lines[i]);
       s.set_point_m = ParseNumber(row[cv[3]], log_path, log.lines[i]);
       s.status = row[cv[4]];
+    }
+    if (r.has_u_intervals) {
+      const size_t column = FieldColumn(row, civ);
+      s.u_intervals = ParseIntervals(row[civ], log_path, log.lines[i], column);
+      // Every step was given at least one interval's input; a row without
+      // a step none.
+      const bool stepped = r.has_controller_view && s.status != "no_frame" && s.status != "stopped" &&
+                           s.status != "open_loop";
+      if (r.has_controller_view && stepped == s.u_intervals.empty()) {
+        throw RenderError(fmt::format("{}:{}:{}: u_intervals: {} on a row {}", log_path, log.lines[i], column,
+                                      stepped ? "no input" : "inputs", stepped ? "with a step" : "without a step"));
+      }
     }
     s.t = ParseFinite(row[ct], log_path, log.lines[i]);
     s.p = ParseFinite(row[cp], log_path, log.lines[i]);

@@ -5,6 +5,7 @@
 // replay`, the controller's view of each sample. It comes from a run
 // folder on disk (a simulated run, and later a log recorded on the rig).
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -26,9 +27,17 @@ struct RecordedSample {
   double u_command = 0.0;
   double set_point_m = 0.0;
   double u_in_force = 0.0;  // log.csv's u_in_force (RunRecording::has_u_in_force)
+  // log.csv's u_intervals (RunRecording::has_u_intervals): the mean input
+  // on the motor over each sample interval since the previous frame that
+  // the step was given, oldest first; empty on a row without a step.
+  std::vector<double> u_intervals;
   std::string status;
   std::string step_deadline = "none";  // log.csv's step_deadline: none, stopped or hit (none without the column)
 };
+
+// The most inputs a row's u_intervals holds: the controller's estimator
+// predicts over at most this many samples (kEkfMaxSamplesPredicted).
+constexpr size_t kMaxRecordedIntervals = 8;
 
 struct DisturbanceWindow {
   double start_s = 0.0, end_s = 0.0;
@@ -50,6 +59,7 @@ struct RunRecording {
   // folder this project writes; `testbench replay` needs them).
   bool has_controller_view = false;
   bool has_u_in_force = false;  // log.csv has the u_in_force column
+  bool has_u_intervals = false;  // ... and the u_intervals column
   double duration_s() const;
 };
 

@@ -29,7 +29,7 @@ std::vector<ReplayFrame> ReplayFramesOf(const std::vector<LoggedSample>& log, co
     f.set_point_m = s.set_point_m;
     f.u_recorded = s.u;
     f.u_in_force = s.u_in_force;
-    f.u_predicted = s.u_predicted;
+    f.u_intervals = s.u_intervals;
     f.step_deadline = s.step_deadline;
     if (s.status == "no_frame") continue;  // the loop never had this frame
     if (!have_frame) t_first = s.t;
@@ -82,15 +82,15 @@ ReplayResult Replay(const Scenario& sc, const std::vector<ReplayFrame>& frames, 
       set_point = f.set_point_m;
       controller.set_set_point(set_point);
     }
-    // The loop's AppliedInputs: the estimator's recorded inputs, else the
+    // The loop's AppliedInputs: the recorded ones, else rebuilt from the
     // input in force at the previous stepped frame and at this one.
     double u;
     if (f.u_in_force) {
       AppliedInputs applied;
       applied.now = *f.u_in_force;
-      if (f.u_predicted && !f.u_predicted->empty()) {
-        applied.intervals = static_cast<int>(std::min<size_t>(f.u_predicted->size(), applied.interval.size()));
-        std::copy_n(f.u_predicted->begin(), applied.intervals, applied.interval.begin());
+      if (f.u_intervals && !f.u_intervals->empty()) {
+        applied.intervals = static_cast<int>(std::min<size_t>(f.u_intervals->size(), applied.interval.size()));
+        std::copy_n(f.u_intervals->begin(), applied.intervals, applied.interval.begin());
       } else {
         applied.interval[0] = MeanInputOverInterval(sc.controller, in_force_before, *f.u_in_force);
       }

@@ -30,13 +30,13 @@ struct ReplayFrame {
   // u_in_force: with lost commands the board plays the plan's later
   // entries); none in folders that predate the column.
   std::optional<double> u_in_force;
-  // The inputs the step's estimator predicted with over each sample since
-  // the last frame (ControlRecord::u_predicted), when the recording has
-  // them: a run in memory. log.csv has only u_in_force, and the replay
+  // The mean input over each sample interval since the last frame that the
+  // loop gave the step (log.csv's u_intervals, ControlRecord::u_intervals),
+  // oldest first. None in folders that predate the column: the replay then
   // takes the motor to have had the previous frame's input in force, then
-  // this one's from delay_compensation_s into the interval: what the loop
-  // gives the step while every command arrives in time.
-  std::optional<std::vector<double>> u_predicted;
+  // this one's from delay_compensation_s into the interval, which is what
+  // the loop gives the step while every frame and command arrives in time.
+  std::optional<std::vector<double>> u_intervals;
   // The recorded step's DeadlineOutcome ("none", "stopped", "hit").
   std::string step_deadline = "none";
 };
@@ -66,7 +66,7 @@ struct LoggedSample {
   std::string status;  // log.csv's: a solver status, no_frame or stopped
   double p_meas = 0.0, theta_meas = 0.0, set_point_m = 0.0, u = 0.0;
   std::optional<double> u_in_force;
-  std::optional<std::vector<double>> u_predicted;  // as ReplayFrame's
+  std::optional<std::vector<double>> u_intervals;  // as ReplayFrame's
   std::string step_deadline = "none";
 };
 std::vector<ReplayFrame> ReplayFramesOf(const std::vector<LoggedSample>& log, const Scenario& sc);

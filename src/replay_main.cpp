@@ -67,10 +67,12 @@ int ReplayCommand::Run() const {
       throw RenderError(dir_ + "/log.csv: an open-loop (excitation) run: no controller commands to replay");
     }
   }
+  static_assert(kMaxRecordedIntervals == static_cast<size_t>(kEkfMaxSamplesPredicted));
   std::vector<LoggedSample> log;
   for (const RecordedSample& s : rec.samples) {
     log.push_back({s.t, s.status, s.p_measured, s.theta_measured, s.set_point_m, s.u_command,
-                   rec.has_u_in_force ? std::optional<double>(s.u_in_force) : std::nullopt, std::nullopt,
+                   rec.has_u_in_force ? std::optional<double>(s.u_in_force) : std::nullopt,
+                   rec.has_u_intervals ? std::optional<std::vector<double>>(s.u_intervals) : std::nullopt,
                    s.step_deadline});
   }
   std::vector<ReplayFrame> frames = ReplayFramesOf(log, sc);
@@ -145,6 +147,11 @@ int ReplayCommand::Run() const {
     const size_t k = static_cast<size_t>(r.first_beyond);
     fmt::print("  first beyond the tolerance: sample {} (t = {:.6g} s), recorded {:.17g}, replayed {:.17g}\n", k,
                frames[k].t, frames[k].u_recorded, r.u_replayed[k]);
+  }
+  if (!rec.has_u_intervals) {
+    fmt::print("  warning: log.csv has no u_intervals column (a folder written before it): the steps' interval "
+               "inputs are rebuilt as the loop has them while every frame and command arrives in time, so from the "
+               "first lost or late one on the commands may differ for that reason\n");
   }
   if (r.first_deadline >= 0) {
     const ReplayFrame& f = frames[static_cast<size_t>(r.first_deadline)];

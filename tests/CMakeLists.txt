@@ -150,6 +150,16 @@ foreach(scenario tip_disturbance swing_up faults/stuck_then_jump)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(hil.${name} PROPERTIES LABELS hil TIMEOUT 120 FIXTURES_SETUP udp.${name} RUN_SERIAL TRUE)
 endforeach()
+# Its folders replay every command to the bit (docs/prediction.md): the
+# joined one, its dt from controller/frames.csv, and nmpc-controller's own.
+foreach(folder tip_disturbance tip_disturbance/controller)
+  string(REPLACE "/" "_" name ${folder})
+  add_test(NAME hil.replay_${name}
+           COMMAND testbench replay ${CMAKE_BINARY_DIR}/hil-runs/${folder} --tolerance 0 --no-figures
+                   --out ${CMAKE_BINARY_DIR}/hil-replays/${name}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(hil.replay_${name} PROPERTIES LABELS hil TIMEOUT 60 FIXTURES_REQUIRED udp.tip_disturbance)
+endforeach()
 add_executable(udp_vs_virtual_test src/udp_vs_virtual_test.cpp)
 target_link_libraries(udp_vs_virtual_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main
                       nmpc_warnings)

@@ -8,8 +8,9 @@
 // nothing else; and a recording it returns is one the renderer can draw:
 // at least two samples, finite and strictly increasing times, a finite
 // positive sample interval and duration, a finite state and PWM at every
-// sample and between samples (StateAt), and horizons of equal length in p
-// and theta.
+// sample and between samples (StateAt), horizons of equal length in p
+// and theta, and at most kMaxRecordedIntervals finite interval inputs a
+// sample (log.csv's u_intervals).
 
 #include <unistd.h>
 
@@ -72,6 +73,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     Check(std::isfinite(s.t) && std::isfinite(s.p) && std::isfinite(s.theta) && std::isfinite(s.u));
     if (i > 0) Check(s.t > r.samples[i - 1].t);
     Check(s.horizon_p.size() == s.horizon_theta.size());
+    Check(s.u_intervals.size() <= nmpc::kMaxRecordedIntervals);
+    for (double u : s.u_intervals) Check(std::isfinite(u));
   }
   auto check_state_at = [&r](double t) {
     const nmpc::RecordedState st = nmpc::StateAt(r, t);

@@ -1,7 +1,8 @@
 // The replay (src/replay.hpp): a fresh controller fed a run's recorded
-// measurements reproduces the run's commands to the bit, through lost
-// frames, measurement faults and a plausibility stop; another controller
-// setting does not.
+// measurements and interval inputs reproduces the run's commands to the
+// bit, through lost frames and commands, measurement faults and a
+// plausibility stop; without the interval inputs only up to the first
+// loss; another controller setting does not reproduce them.
 
 #include "src/replay.hpp"
 
@@ -19,20 +20,20 @@ namespace {
 std::vector<LoggedSample> Logged(const std::vector<LoopSample>& log) {
   std::vector<LoggedSample> out;
   for (const LoopSample& s : log) {
-    out.push_back({s.t, s.stopped ? "stopped" : s.controlled ? ToString(s.control.status) : "no_frame",
-                   s.p_measured, s.theta_measured, s.set_point_m, s.control.u, s.control.u_in_force,
-                   std::nullopt, s.controlled ? ToString(s.control.deadline) : "none"});
+    const ControlRecord& c = s.control;
+    out.push_back({s.t, s.stopped ? "stopped" : s.controlled ? ToString(c.status) : "no_frame", s.p_measured,
+                   s.theta_measured, s.set_point_m, c.u, c.u_in_force,
+                   std::vector<double>(c.u_intervals.begin(), c.u_intervals.begin() + c.intervals),
+                   s.controlled ? ToString(c.deadline) : "none"});
   }
   return out;
 }
 
-// The same with the estimator's inputs, which a run in memory keeps.
-std::vector<LoggedSample> LoggedWithEstimatorInputs(const std::vector<LoopSample>& log) {
+// The same without u_intervals, as a folder of the format before that
+// column reads.
+std::vector<LoggedSample> LoggedWithoutIntervalInputs(const std::vector<LoopSample>& log) {
   std::vector<LoggedSample> out = Logged(log);
-  for (size_t i = 0; i < log.size(); ++i) {
-    const ControlRecord& c = log[i].control;
-    out[i].u_predicted.emplace(c.u_predicted.begin(), c.u_predicted.begin() + c.samples_predicted);
-  }
+  for (LoggedSample& s : out) s.u_intervals.reset();
   return out;
 }
 
@@ -51,24 +52,16 @@ Recorded Record(const std::string& file) {
 TEST(Replay, ReproducesEveryCommandToTheBit) {
   // packet_loss: lost frames (dt of 2 Delta); independent_loss and
   // burst_loss: lost commands ridden out on plan entries (u_in_force and
-  // the estimator's inputs); measurement_nan: faults applied to the
+  // the interval inputs); measurement_nan: faults applied to the
   // measurement; model_mismatch: a set-point move; stuck_then_jump: the
-  // plausibility stop. The runs in which every command arrived in time
-  // replay to the bit from log.csv's columns alone.
-  struct Case {
-    const char* file;
-    bool log_csv_alone;
-  };
-  for (const Case c : {Case{"scenarios/tip_disturbance.yaml", true}, Case{"scenarios/packet_loss.yaml", false},
-                       Case{"scenarios/independent_loss.yaml", false}, Case{"scenarios/burst_loss.yaml", false},
-                       Case{"scenarios/model_mismatch.yaml", true},
-                       Case{"scenarios/faults/measurement_nan_ekf.yaml", true},
-                       Case{"scenarios/faults/stuck_then_jump.yaml", true}}) {
-    const std::string file = c.file;
+  // plausibility stop. All from log.csv's columns.
+  for (const std::string file :
+       {"scenarios/tip_disturbance.yaml", "scenarios/packet_loss.yaml", "scenarios/independent_loss.yaml",
+        "scenarios/burst_loss.yaml", "scenarios/model_mismatch.yaml", "scenarios/faults/measurement_nan_ekf.yaml",
+        "scenarios/faults/stuck_then_jump.yaml"}) {
     SCOPED_TRACE(file);
     const Recorded rec = Record(file);
-    const std::vector<ReplayFrame> frames =
-        ReplayFramesOf(c.log_csv_alone ? Logged(rec.log) : LoggedWithEstimatorInputs(rec.log), rec.sc);
+    const std::vector<ReplayFrame> frames = ReplayFramesOf(Logged(rec.log), rec.sc);
     const ReplayResult r = Replay(rec.sc, frames, 0.0, DeadlineOnModelledClock(rec.sc, false));
     long stepped = 0, lost = 0, stopped = 0;
     for (const LoopSample& s : rec.log) {
@@ -90,6 +83,30 @@ TEST(Replay, ReproducesEveryCommandToTheBit) {
     if (file.find("stuck_then_jump") != std::string::npos) {
       EXPECT_GT(stopped, 0);
     }
+  }
+}
+
+// Without the interval inputs (a folder of the format before u_intervals)
+// the replay rebuilds them as the loop has them while every frame and
+// command arrives in time: a run without a loss still replays to the bit,
+// a run with losses agrees up to its first loss and differs after it.
+TEST(Replay, WithoutTheIntervalInputsItAgreesUpToTheFirstLoss) {
+  for (const std::string file : {"scenarios/tip_disturbance.yaml", "scenarios/packet_loss.yaml",
+                                 "scenarios/independent_loss.yaml", "scenarios/burst_loss.yaml"}) {
+    SCOPED_TRACE(file);
+    const Recorded rec = Record(file);
+    long first_loss = -1;
+    for (size_t i = 0; i < rec.log.size() && first_loss < 0; ++i) {
+      if (rec.log[i].frame_lost || rec.log[i].command_lost) first_loss = static_cast<long>(i);
+    }
+    const ReplayResult r =
+        Replay(rec.sc, ReplayFramesOf(LoggedWithoutIntervalInputs(rec.log), rec.sc), 0.0, false);
+    if (first_loss < 0) {
+      EXPECT_TRUE(r.pass());
+      continue;
+    }
+    EXPECT_FALSE(r.pass());
+    EXPECT_GT(r.first_beyond, first_loss);
   }
 }
 

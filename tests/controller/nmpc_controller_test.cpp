@@ -417,6 +417,41 @@ TEST_P(EachEstimator, ResetLeavesNothingOfEarlierSteps) {
   }
 }
 
+// The record keeps the interval inputs the step took (log.csv's
+// u_intervals): those given, clamped to the estimator's most; without any,
+// the step's own last two commands' mean (MeanInputOverInterval); and fed
+// back to a fresh controller with the same measurements they give the same
+// commands, which is what `testbench replay` relies on.
+TEST(NmpcController, TheRecordKeepsTheIntervalInputsItWasGiven) {
+  const NmpcConfig c = WithEstimator(Estimator::kEkf);
+  NmpcController ctl(Model(), c);
+  const ControlRecord first = ctl.Step(0.0, std::numbers::pi, 0.0);
+  ASSERT_EQ(first.intervals, 1);
+  EXPECT_EQ(first.u_intervals[0], MeanInputOverInterval(c, 0.0, 0.0));
+  const ControlRecord second = ctl.Step(0.001, 3.13, 0.0);
+  ASSERT_EQ(second.intervals, 1);
+  EXPECT_EQ(second.u_intervals[0], MeanInputOverInterval(c, 0.0, first.u));
+  AppliedInputs applied;
+  applied.intervals = kEkfMaxSamplesPredicted + 3;
+  for (int i = 0; i < kEkfMaxSamplesPredicted; ++i) applied.interval[static_cast<size_t>(i)] = 0.05 * i - 0.2;
+  applied.now = 0.1;
+  const ControlRecord third = ctl.Step(0.004, 3.1, 3 * c.sample_s, applied);
+  ASSERT_EQ(third.intervals, kEkfMaxSamplesPredicted);
+  EXPECT_TRUE(third.u_intervals == applied.interval);
+  EXPECT_EQ(third.u_in_force, applied.now);
+
+  NmpcController fresh(Model(), c);
+  const ControlRecord* records[] = {&first, &second, &third};
+  const double frames[][3] = {{0.0, std::numbers::pi, 0.0}, {0.001, 3.13, 0.0}, {0.004, 3.1, 3 * c.sample_s}};
+  for (size_t k = 0; k < 3; ++k) {
+    AppliedInputs given;
+    given.interval = records[k]->u_intervals;
+    given.intervals = records[k]->intervals;
+    given.now = records[k]->u_in_force;
+    EXPECT_EQ(fresh.Step(frames[k][0], frames[k][1], frames[k][2], given).u, records[k]->u) << k;
+  }
+}
+
 // The mean cart position and estimated bias over the last 2 s of 8 s of
 // balancing on the controller's own model driven by u + bias (the truth:
 // an input disturbance the controller is not told of), from a small tilt.

@@ -45,6 +45,9 @@ std::string ValidateNmpcConfig(const NmpcConfig& c) {
   if (!finite_pos(c.slack_l2)) return "slack_l2 must be positive";
   if (c.plan_inputs_sent < 1 || c.plan_inputs_sent > kMaxPlanInputsSent)
     return fmt::format("plan_inputs_sent {} outside [1, {}]", c.plan_inputs_sent, kMaxPlanInputsSent);
+  if (c.command_copies < 1 || c.command_copies > kMaxCommandCopies)
+    return fmt::format("command_copies {} outside [1, {}]", c.command_copies, kMaxCommandCopies);
+  if (!finite_pos(c.command_copy_spacing_s)) return "command_copy_spacing_s must be positive";
   if (!(c.delay_compensation_s >= 0.0 && c.delay_compensation_s < c.sample_s)) return "delay_compensation_s outside [0, sample_s)";
   if (!(c.feedback_angle_rad > 0.0 && c.feedback_angle_rad <= std::numbers::pi)) return "feedback_angle_rad outside (0, pi]";
   if (c.max_sqp_iterations < 1 || c.max_sqp_iterations > kMaxSqpIterations)

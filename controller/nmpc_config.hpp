@@ -76,6 +76,8 @@ struct EkfSettings {
 
 // The most plan inputs a command carries (wire::kMaxPlanInputs).
 inline constexpr int kMaxPlanInputsSent = 16;
+// The most times a COMMAND is sent (NmpcConfig::command_copies).
+inline constexpr int kMaxCommandCopies = 8;
 
 struct NmpcConfig {
   int horizon = 60;            // N
@@ -104,6 +106,15 @@ struct NmpcConfig {
   // buffer"). 1 sends the first input only. At most kMaxPlanInputsSent; a
   // shorter horizon sends all of its inputs.
   int plan_inputs_sent = 8;
+  // Each COMMAND goes out command_copies times: the copies are the same
+  // datagram (same seq, same bytes), sent command_copy_spacing_s apart
+  // while the controller waits for the next frame; the board applies the
+  // first to arrive and ignores the rest (docs/protocol.md, "Copies of a
+  // COMMAND"). 1 sends each once. A frame that arrives before a copy is
+  // due cancels the copies still to come, so copies spread past the
+  // sample are fewer copies, not late ones.
+  int command_copies = 2;
+  double command_copy_spacing_s = 0.002;
   WarmStart warm_start = WarmStart::kFeedback;
   double feedback_angle_rad = 0.6;
   int max_sqp_iterations = 4;   // 1 = real-time iteration; large = until converged

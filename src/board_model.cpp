@@ -140,6 +140,10 @@ Disposition BoardModel::Deliver(std::span<const std::uint8_t> datagram, Endpoint
 }
 
 Disposition BoardModel::Deliver(const wire::Message& message, Endpoint source, double t, std::uint64_t now_us) {
+  // A copy of the COMMAND in force leaves the motor's input as it is: the
+  // plant's interval is not split at its arrival, so that a run whose
+  // copies all find their COMMAND applied integrates as one without copies.
+  if (board_.IsCopy(message, source, now_us)) return board_.OnMessage(message, source, now_us);
   AdvancePlantTo(t);
   return board_.OnMessage(message, source, now_us);
 }

@@ -36,6 +36,7 @@ const char* DispositionName(Disposition disposition) {
     case Disposition::kIgnoredNotArmed: return "ignored_not_armed";
     case Disposition::kIgnoredWrongSource: return "ignored_wrong_source";
     case Disposition::kIgnoredStale: return "ignored_stale";
+    case Disposition::kCopy: return "copy";
     case Disposition::kIgnoredOutOfRange: return "ignored_out_of_range";
     case Disposition::kIgnoredFault: return "ignored_fault";
   }
@@ -136,13 +137,28 @@ std::uint32_t BoardState::status() const {
   return s;
 }
 
-void BoardState::RunWatchdog(std::uint64_t now_us) {
-  if (mode_ != BoardMode::kArmed) return;
+bool BoardState::WatchdogExpired(std::uint64_t now_us) const {
   const std::uint64_t elapsed = now_us > last_valid_us_ ? now_us - last_valid_us_ : 0;
-  if (elapsed >= info_.watchdog_us) {
+  return mode_ == BoardMode::kArmed && elapsed >= info_.watchdog_us;
+}
+
+void BoardState::RunWatchdog(std::uint64_t now_us) {
+  if (WatchdogExpired(now_us)) {
     Trip();
     ++counters_.watchdog_trips;
   }
+}
+
+bool BoardState::IsCopyOfCommandInForce(std::uint32_t seq, const wire::Command& command, Endpoint source) const {
+  return mode_ == BoardMode::kArmed && peer_.has_value() && *peer_ == source && applied_command_seq_ != 0 &&
+         seq == applied_command_seq_ && seq == last_seq_ && command == plan_;
+}
+
+bool BoardState::IsCopy(const wire::Message& message, Endpoint source, std::uint64_t now_us) const {
+  const auto* command = std::get_if<wire::Command>(&message.payload);
+  // An expired watchdog trips first (OnMessage), and the copy finds the
+  // board TRIPPED.
+  return command != nullptr && !WatchdogExpired(now_us) && IsCopyOfCommandInForce(message.seq, *command, source);
 }
 
 void BoardState::Trip() {
@@ -225,6 +241,10 @@ Disposition BoardState::OnCommand(std::uint32_t seq, const wire::Command& comman
   if (!peer_.has_value() || !(*peer_ == source)) {
     ++counters_.wrong_source;
     return Disposition::kIgnoredWrongSource;
+  }
+  if (IsCopyOfCommandInForce(seq, command, source)) {
+    ++counters_.copies;
+    return Disposition::kCopy;
   }
   if (seq <= last_seq_) {
     ++counters_.stale;

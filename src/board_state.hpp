@@ -20,6 +20,14 @@
 // j = a + K on PWM 0: the plan has run out. A plan arriving after tick j
 // starts at entry j - a (a late answer). The watchdog runs as before: it
 // trips T_wd after the last applied COMMAND, whatever the plan holds.
+//
+// Copies: a controller may send each COMMAND more than once, the same
+// datagram. A COMMAND whose seq and contents are those of the COMMAND in
+// force (the last applied one, its plan running or run out) is a copy: a
+// no-op, counted in BoardCounters::copies and not as ignored; it does not
+// restart the watchdog. A copy of a COMMAND that never arrived is newer
+// than the last accepted seq and applies as the COMMAND; one arriving
+// after a newer COMMAND is stale as before.
 
 #include <array>
 #include <cstdint>
@@ -60,6 +68,7 @@ enum class Disposition : std::uint8_t {
   kIgnoredNotArmed,     // COMMAND while DISARMED or TRIPPED
   kIgnoredWrongSource,  // COMMAND, or ARM while armed or tripped, from another address
   kIgnoredStale,        // seq not newer than the last accepted one from this address
+  kCopy,                // a copy of the COMMAND in force: a no-op
   kIgnoredOutOfRange,   // |PWM| above the board's limit
   kIgnoredFault,        // ARM while the fault input is active
 };
@@ -79,6 +88,7 @@ struct BoardCounters {
   std::uint64_t plan_steps = 0;      // ticks that moved to a later entry of the plan in force
   std::uint64_t plans_run_out = 0;   // plans that ran out (PWM 0 until the next COMMAND)
   std::uint64_t older_plans_refused = 0;  // COMMANDs not newer than the last accepted seq (also in stale)
+  std::uint64_t copies = 0;  // copies of the COMMAND in force (not ignored: a no-op)
   // What SENSOR_FRAME reports as commands_ignored and packets_rejected.
   std::uint64_t ignored() const { return not_armed + wrong_source + stale + out_of_range + fault_refused; }
   std::uint64_t rejected_total() const;
@@ -95,6 +105,9 @@ class BoardState {
   Disposition OnDatagram(std::span<const std::uint8_t> datagram, Endpoint source, std::uint64_t now_us);
   // One decoded message. Board times never decrease from call to call.
   Disposition OnMessage(const wire::Message& message, Endpoint source, std::uint64_t now_us);
+  // Whether OnMessage(message, source, now_us) would take it as a copy of
+  // the COMMAND in force (a no-op: the motor's input stays as it is).
+  bool IsCopy(const wire::Message& message, Endpoint source, std::uint64_t now_us) const;
   // Tick k at `now_us`: takes the hardware inputs, runs the watchdog and the
   // fault check, and returns SENSOR_FRAME k (seq k, k = 0, 1, ...) to send to
   // peer().
@@ -120,6 +133,9 @@ class BoardState {
   // Trips the board if the watchdog time has passed since the last applied
   // COMMAND (or the ARM).
   void RunWatchdog(std::uint64_t now_us);
+  bool WatchdogExpired(std::uint64_t now_us) const;
+  // `command` with `seq` from `source` is the COMMAND in force again.
+  bool IsCopyOfCommandInForce(std::uint32_t seq, const wire::Command& command, Endpoint source) const;
   void Trip();
   // No command in force: PWM 0, no plan.
   void ClearCommand();

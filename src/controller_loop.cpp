@@ -139,8 +139,15 @@ LoopEnd ControllerLoop::Run(FrameSink& sink, const std::atomic<bool>* stop) {
   wire::Message m;
   for (;;) {
     if (stop != nullptr && stop->load(std::memory_order_relaxed)) return LoopEnd::kStopRequested;
-    const ReceiveResult r = link_.Receive(m, deadline);
+    // A copy due before the silence deadline ends the wait first.
+    const bool copy_first = copies_left_ > 0 && copy_due_s_ < deadline;
+    const ReceiveResult r = link_.Receive(m, copy_first ? copy_due_s_ : deadline);
     if (r == ReceiveResult::kClosed) return LoopEnd::kLinkClosed;
+    if (r == ReceiveResult::kTimeout && copy_first) {
+      if (stop != nullptr && stop->load(std::memory_order_relaxed)) return LoopEnd::kStopRequested;
+      SendCopy();
+      continue;
+    }
     if (r == ReceiveResult::kTimeout) {
       // A stop request wakes the wait through the deadline check above.
       if (stop != nullptr && stop->load(std::memory_order_relaxed)) return LoopEnd::kStopRequested;
@@ -171,6 +178,7 @@ LoopEnd ControllerLoop::Run(FrameSink& sink, const std::atomic<bool>* stop) {
 void ControllerLoop::HandleFrame(const wire::Message& message, FrameSink& sink) {
   const double wall_in = WallSeconds();
   const auto& f = std::get<wire::SensorFrame>(message.payload);
+  copies_left_ = 0;  // this frame's answer supersedes the last one's copies
   FrameRecord& rec = record_;
   rec.seq = message.seq;
   rec.board_time_us = f.board_time_us;
@@ -314,7 +322,17 @@ void ControllerLoop::SendPlan(std::uint32_t frame_seq, FrameRecord& rec) {
   }
   rec.pwm = c.pwm[0];
   rec.command_seq = next_seq_;
+  copy_ = wire::Message{next_seq_, c};
   SendMessage(c);
+  copies_left_ = controller_.config().command_copies - 1;
+  copy_due_s_ = link_.Now() + controller_.config().command_copy_spacing_s;
+}
+
+void ControllerLoop::SendCopy() {
+  link_.Send(copy_);
+  ++counters_.command_copies;
+  --copies_left_;
+  copy_due_s_ += controller_.config().command_copy_spacing_s;
 }
 
 const ControllerLoop::SentPlan* ControllerLoop::KeptPlan(std::uint32_t seq) const {
@@ -449,6 +467,7 @@ void ControllerLoop::StopMotor(const wire::Message& message, double t_run, const
 }
 
 void ControllerLoop::Stop() {
+  copies_left_ = 0;
   if (have_frame_) SendMessage(wire::SingleCommand(last_frame_seq_, 0));
   SendMessage(wire::Disarm{});
 }

@@ -34,6 +34,13 @@
 // replayed by the board's rules from the plan in force at the previous
 // frame's tick and the one this frame reports (ReplayIntervals).
 //
+// Each COMMAND goes out controller.command_copies times, the same datagram
+// (the same seq and bytes): the first when the frame is handled, each
+// further copy controller.command_copy_spacing_s after the one before,
+// while the loop waits for the next frame (Run's wait ends at the copy's
+// time, then at the silence deadline). A frame handled before a copy is
+// due cancels the copies still to come: its answer supersedes them.
+//
 // Every frame's decoded measurement goes through the plausibility check
 // (src/plausibility.hpp) first: when it fails, the loop sends a COMMAND of 0
 // answering that frame, then DISARM, and from then on sends nothing and
@@ -124,6 +131,7 @@ struct ControllerLoopCounters {
   std::uint64_t other_messages = 0;  // BOARD_INFO outside the handshake
   std::uint64_t frames_before_start = 0;
   std::uint64_t commands = 0;
+  std::uint64_t command_copies = 0;  // copies sent beyond each COMMAND's first
   std::uint64_t rearms = 0;
   std::uint64_t tripped_frames = 0;
   std::uint64_t non_finite_measurements = 0;  // frames whose decoded p or theta was not finite
@@ -163,6 +171,8 @@ class ControllerLoop {
   // The frame that fails the plausibility check: a zero COMMAND, DISARM.
   void StopMotor(const wire::Message& message, double t_run, const PlausibilityVerdict& verdict, FrameRecord& rec);
   void SendMessage(const wire::Payload& payload);
+  // The next copy of the last plan sent (SendPlan), due now.
+  void SendCopy();
   // The COMMAND answering `frame_seq`: the plan's first K inputs (all of a
   // shorter horizon), u_0 the step's command; kept in sent_.
   void SendPlan(std::uint32_t frame_seq, FrameRecord& rec);
@@ -201,6 +211,11 @@ class ControllerLoop {
   std::uint32_t last_plan_index_ = 0;
   std::uint32_t last_status_ = 0;
   std::uint32_t last_answer_seq_ = 0;  // the COMMAND answering that frame; 0: none sent
+  // The copies of the last plan still to send, and when the next is due on
+  // the link's clock.
+  wire::Message copy_;
+  int copies_left_ = 0;
+  double copy_due_s_ = 0.0;
 
   NmpcController& controller_;
   DeviceLink& link_;

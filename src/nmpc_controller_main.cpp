@@ -71,6 +71,8 @@ struct Args {
   double silence_s = 0.5;
   std::size_t ring = 8192;
   std::optional<double> step_deadline_s;  // --step-deadline; none: StepDeadlineOf's default
+  std::optional<int> command_copies;          // --command-copies; none: the configuration's
+  std::optional<double> command_copy_spacing_s;  // --command-copy-spacing; none: the configuration's
 };
 
 // The step's deadline on the rig (docs/controller.md, "The step's
@@ -150,6 +152,13 @@ int RunController(const Args& a) {
   if (!(sc.controller.step_deadline_s < sc.controller.sample_s)) {
     throw nmpc::InputError({"--step-deadline", 0, 0},
                            fmt::format("{} s is not below the sample period {} s", sc.controller.step_deadline_s,
+                                       sc.controller.sample_s));
+  }
+  if (a.command_copies) sc.controller.command_copies = *a.command_copies;
+  if (a.command_copy_spacing_s) sc.controller.command_copy_spacing_s = *a.command_copy_spacing_s;
+  if (!(sc.controller.command_copy_spacing_s < sc.controller.sample_s)) {
+    throw nmpc::InputError({"--command-copy-spacing", 0, 0},
+                           fmt::format("{} s is not below the sample period {} s", sc.controller.command_copy_spacing_s,
                                        sc.controller.sample_s));
   }
   nmpc::Endpoint board;
@@ -304,7 +313,7 @@ int RunController(const Args& a) {
       {"deadline_monitor", deadline.ToJson(sample_s)},
       {"loop_counters",
        {{"frames", c.frames}, {"frames_missed", c.frames_missed}, {"stale_frames", c.stale_frames},
-        {"frames_before_start", c.frames_before_start}, {"commands", c.commands}, {"rearms", c.rearms},
+        {"frames_before_start", c.frames_before_start}, {"commands", c.commands}, {"command_copies", c.command_copies}, {"rearms", c.rearms},
         {"tripped_frames", c.tripped_frames}, {"non_finite_measurements", c.non_finite_measurements},
         {"stopped_frames", c.stopped_frames}}},
       {"link_counters",
@@ -399,6 +408,15 @@ int main(int argc, char** argv) {
                  "(default: the --config file's controller.step_deadline_s when above 0, else 0.010; "
                  "docs/controller.md, \"The step's deadline\")")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--command-copies", a.command_copies,
+                 "Send each COMMAND this many times, the same datagram --command-copy-spacing apart; the board "
+                 "applies the first to arrive (default: the --config file's controller.command_copies, else 2; "
+                 "docs/protocol.md, \"Copies of a COMMAND\")")
+      ->check(CLI::Range(1, nmpc::kMaxCommandCopies));
+  app.add_option("--command-copy-spacing", a.command_copy_spacing_s,
+                 "Seconds from one copy of a COMMAND to the next (default: the --config file's "
+                 "controller.command_copy_spacing_s, else 0.002)")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--no-figures", a.no_figures, "Skip response.png, timing.png and deadline.png");
   app.add_flag("--no-arm", a.no_arm, "Never ARM: watch the frames with the motor off (a first run)");
   try {

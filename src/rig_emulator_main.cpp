@@ -117,7 +117,7 @@ int RunEmulator(const Args& a) {
        {{"applied", b.applied}, {"ignored", b.ignored()}, {"rejected", b.rejected_total()},
         {"wrong_source", b.wrong_source}, {"stale", b.stale}, {"not_armed", b.not_armed},
         {"watchdog_trips", b.watchdog_trips}, {"plan_entries_used", b.plan_steps}, {"plans_run_out", b.plans_run_out},
-        {"older_plans_refused", b.older_plans_refused}}},
+        {"older_plans_refused", b.older_plans_refused}, {"copies", b.copies}}},
       {"link",
        {{"datagrams_in", r.datagrams_in}, {"datagrams_out", r.datagrams_out}, {"dropped_in", r.dropped_in},
         {"dropped_out", r.dropped_out}, {"duplicated", r.duplicated}, {"corrupted", r.corrupted},

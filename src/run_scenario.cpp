@@ -163,7 +163,8 @@ nlohmann::json BoardCountersJson(const BoardCounters& c) {
           {"watchdog_trips", c.watchdog_trips},
           {"plan_entries_used", c.plan_steps},
           {"plans_run_out", c.plans_run_out},
-          {"older_plans_refused", c.older_plans_refused}};
+          {"older_plans_refused", c.older_plans_refused},
+          {"copies", c.copies}};
 }
 
 RunOutcome RunScenario(const Scenario& sc, const std::string& out_dir, const ProgressFn& progress,

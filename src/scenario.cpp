@@ -417,6 +417,15 @@ const Fields<NmpcConfig>& ControllerFields() {
                              "K, the plan's inputs each COMMAND carries, which the board applies while commands "
                              "are lost (docs/protocol.md, \"The plan buffer\"); a shorter horizon sends all its "
                              "inputs; 1: the first input only"));
+    v.push_back(IntegerField("command_copies", &C::command_copies, 1, kMaxCommandCopies, "",
+                             "each COMMAND is sent this many times, the same datagram command_copy_spacing_s "
+                             "apart; the board applies the first to arrive (docs/protocol.md, \"Copies of a "
+                             "COMMAND\"); 1: once"));
+    v.push_back(NumberField<C>(
+        "command_copy_spacing_s", &C::command_copy_spacing_s,
+        NumberSpec{Range{}, [](const Scenario& sc) { return Range{0.0, sc.controller.sample_s, true, true}; },
+                   "(0, sample_s)"},
+        "s", "from one copy of a COMMAND to the next; a frame that arrives first cancels the copies still due"));
     v.push_back(ChoiceField<C>("warm_start", &C::warm_start, WarmStarts(), "see docs/controller.md"));
     v.push_back(NumberField<C>("feedback_angle_rad", &C::feedback_angle_rad,
                                Range{0.0, std::numbers::pi, true, false}, "rad",
@@ -518,7 +527,7 @@ const Fields<LinkDirection>& LinkDirectionFields() {
     v.push_back(NumberField<D>("jitter_s", &D::jitter_s, Closed(0.0, 1.0), "s", ""));
     v.push_back(NumberField<D>("loss_probability", &D::loss_probability, Range{0.0, 1.0, false, true}, "", ""));
     v.push_back(NumberField<D>("duplicate_probability", &D::duplicate_probability, Closed(0.0, 1.0), "",
-                               "the datagram arrives twice (the receiver drops the copy as stale)"));
+                               "the datagram arrives twice (the receiver ignores the second: a copy of the COMMAND in force, or a stale frame)"));
     v.push_back(NumberField<D>("reorder_probability", &D::reorder_probability, Closed(0.0, 1.0), "",
                                "the datagram is held back by reorder_delay_s, so later ones overtake it"));
     v.push_back(NumberField<D>("reorder_delay_s", &D::reorder_delay_s, Closed(0.0, 1.0), "s", ""));

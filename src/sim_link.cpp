@@ -35,14 +35,15 @@ SimulatedLink::SimulatedLink(const LinkConfig& config, std::uint64_t seed)
     : config_(Checked(config)),
       rng_(seed),
       impairment_rng_(seed ^ 0xC2B2AE3D27D4EB4FULL),
-      burst_rng_(seed ^ 0x9E3779B97F4A7C15ULL) {}
+      burst_rng_(seed ^ 0x9E3779B97F4A7C15ULL),
+      copy_rng_(seed ^ 0xD6E8FEB86659FD93ULL) {}
 
-double SimulatedLink::Draw(const LinkDirection& d, bool& bad) {
+double SimulatedLink::Draw(const LinkDirection& d, bool& bad, std::mt19937_64& rng, std::mt19937_64& burst_rng) {
   // Always draw the same number of variates, so that changing one
   // probability does not reshuffle every other random choice of the run.
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const double lost = unit(rng_);
-  const double j = unit(rng_);
+  const double lost = unit(rng);
+  const double j = unit(rng);
   double jitter = 0.0;
   switch (d.jitter) {
     case LinkDirection::Jitter::kNone: break;
@@ -51,7 +52,7 @@ double SimulatedLink::Draw(const LinkDirection& d, bool& bad) {
   }
   if (d.burst.enabled) {
     // The chain steps, then the packet is lost with its state's probability.
-    const double step = unit(burst_rng_), burst_lost = unit(burst_rng_);
+    const double step = unit(burst_rng), burst_lost = unit(burst_rng);
     bad = bad ? !(step < d.burst.p_bad_good) : step < d.burst.p_good_bad;
     if (bad) return burst_lost < d.burst.loss_in_bad ? -1.0 : d.latency_s + jitter;
   }
@@ -59,11 +60,11 @@ double SimulatedLink::Draw(const LinkDirection& d, bool& bad) {
   return d.latency_s + jitter;
 }
 
-Impairment SimulatedLink::DrawImpairment(const LinkDirection& d) {
+Impairment SimulatedLink::DrawImpairment(const LinkDirection& d, std::mt19937_64& rng) {
   // Four variates always, as above.
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const double dup = unit(impairment_rng_), hold = unit(impairment_rng_), corrupt = unit(impairment_rng_);
-  const auto bit = static_cast<std::uint32_t>(impairment_rng_());
+  const double dup = unit(rng), hold = unit(rng), corrupt = unit(rng);
+  const auto bit = static_cast<std::uint32_t>(rng());
   Impairment i;
   i.duplicate = dup < d.duplicate_probability;
   i.extra_delay_s = hold < d.reorder_probability ? d.reorder_delay_s : 0.0;

@@ -61,16 +61,24 @@ class SimulatedLink {
   // Delay of one packet, or a negative value when it is lost.
   double Uplink() { return Draw(config_.uplink, uplink_bad_); }
   double Downlink() { return Draw(config_.downlink, downlink_bad_); }
-  Impairment UplinkImpairment() { return DrawImpairment(config_.uplink); }
-  Impairment DownlinkImpairment() { return DrawImpairment(config_.downlink); }
+  Impairment UplinkImpairment() { return DrawImpairment(config_.uplink, impairment_rng_); }
+  Impairment DownlinkImpairment() { return DrawImpairment(config_.downlink, impairment_rng_); }
+  // A repeated COMMAND on the downlink (a copy): delay or loss, then its
+  // impairments, drawn from a stream of their own, so that a run with
+  // copies draws every other packet's variates as one without them. It
+  // steps the downlink's burst chain as any packet does.
+  double DownlinkCopy() { return Draw(config_.downlink, downlink_bad_, copy_rng_, copy_rng_); }
+  Impairment DownlinkCopyImpairment() { return DrawImpairment(config_.downlink, copy_rng_); }
 
  private:
-  double Draw(const LinkDirection& d, bool& bad);
-  Impairment DrawImpairment(const LinkDirection& d);
+  double Draw(const LinkDirection& d, bool& bad) { return Draw(d, bad, rng_, burst_rng_); }
+  static double Draw(const LinkDirection& d, bool& bad, std::mt19937_64& rng, std::mt19937_64& burst_rng);
+  static Impairment DrawImpairment(const LinkDirection& d, std::mt19937_64& rng);
   LinkConfig config_;
   std::mt19937_64 rng_;
   std::mt19937_64 impairment_rng_;
   std::mt19937_64 burst_rng_;
+  std::mt19937_64 copy_rng_;
   bool uplink_bad_ = false, downlink_bad_ = false;  // the chains start good
 };
 

@@ -174,6 +174,15 @@ double SimulatedBoard::ComputeDelay(double t_k) const {
 
 void SimulatedBoard::Send(const wire::Message& message) {
   if (closed_) return;
+  // The controller's seq only grows: a message with the last one's seq is
+  // a copy of it.
+  const bool copy = have_sent_ && message.seq == last_sent_seq_;
+  have_sent_ = true;
+  last_sent_seq_ = message.seq;
+  if (copy && next_tick_ > 0 && std::holds_alternative<wire::Command>(message.payload)) {
+    SendCopy(message);
+    return;
+  }
   if (next_tick_ == 0) {
     // The handshake, before the run's clock starts.
     DeliverToBoard(InFlight{0.0, order_++, message});
@@ -206,6 +215,32 @@ void SimulatedBoard::Send(const wire::Message& message) {
   }
   to_board_.push_back({r.t + loop, order_++, message, extra.corrupt, extra.bit});
   if (extra.duplicate) to_board_.push_back({r.t + loop, order_++, message, extra.corrupt, extra.bit});
+}
+
+}  // namespace nmpc
+
+namespace nmpc {
+
+void SimulatedBoard::SendCopy(const wire::Message& message) {
+  // It leaves at the controller's clock (the copy's time), with draws of
+  // its own (SimulatedLink::DownlinkCopy).
+  const double down = link_.DownlinkCopy();
+  const Impairment extra = link_.DownlinkCopyImpairment();
+  if (down < 0.0 || InBlackout(now_)) return;
+  const double arrival = now_ + down + extra.extra_delay_s;
+  to_board_.push_back({arrival, order_++, message, extra.corrupt, extra.bit});
+  if (extra.duplicate) to_board_.push_back({arrival, order_++, message, extra.corrupt, extra.bit});
+  // The truth of the frame it answers: the command reached the board when
+  // its first copy did (a corrupted one is rejected there).
+  const auto k = static_cast<size_t>(std::get<wire::Command>(message.payload).answers_sensor_seq);
+  if (extra.corrupt || k >= truth_.size()) return;
+  TruthRecord& r = truth_[k];
+  const double loop = arrival - r.t;
+  if (r.command_arrived && r.loop_delay_s <= loop) return;
+  r.command_lost = false;
+  r.command_arrived = true;
+  r.loop_delay_s = loop;
+  r.deadline_miss = loop > sample_s_;
 }
 
 }  // namespace nmpc

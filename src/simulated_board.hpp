@@ -16,6 +16,13 @@
 // count as lost frames (the controller's decoder would drop them). Messages sent before the first tick (the
 // handshake) reach the board at once: the run's clock starts after it.
 //
+// A COMMAND sent again with the last message's seq is a copy
+// (controller.command_copies): it leaves at the controller's clock, when the
+// loop sends it, and draws its own delay or loss, stepping the downlink's
+// burst chain as a packet (SimulatedLink::DownlinkCopy). The truth record of
+// the frame it answers counts the command as arrived at its first copy's
+// arrival, and as lost only when every copy was.
+//
 // Faults of the scenario (scenarios/faults/): a blackout loses every frame
 // of its ticks and every message the controller sends within it; a
 // compute_overrun replaces the compute delay of the frames of its ticks.
@@ -66,6 +73,8 @@ class SimulatedBoard final : public DeviceLink {
   double TickBoundary() const;
   void Tick();
   void DeliverToBoard(const InFlight& datagram);
+  // A copy of the last COMMAND sent (the same seq), leaving now.
+  void SendCopy(const wire::Message& message);
   // blackout: whether run time t is in one (everything sent then is lost).
   bool InBlackout(double t) const;
   // The compute delay of the answer to the frame of tick time t_k: a
@@ -89,6 +98,8 @@ class SimulatedBoard final : public DeviceLink {
   std::vector<Impairment> downlink_impairments_;
   std::vector<TruthRecord> truth_;
   long delivered_ = -1;  // the last frame handed to the controller
+  bool have_sent_ = false;
+  std::uint32_t last_sent_seq_ = 0;  // the seq of the controller's last message
   std::chrono::steady_clock::time_point delivered_wall_;
 };
 

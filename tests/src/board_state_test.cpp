@@ -3,7 +3,8 @@
 // through OnDatagram: ownership by source address, stale seqs, the watchdog
 // time plus at most one tick, no resume without ARM, DISARM from every
 // state, the counters, the PWM limit, the end switches and the fault input,
-// the plan buffer against hand-made schedules of arrivals and losses; then
+// the plan buffer against hand-made schedules of arrivals and losses, copies
+// of a COMMAND against one; then
 // invariants over random schedules, and no allocation.
 
 #include "src/board_state.hpp"
@@ -456,6 +457,81 @@ TEST(BoardState, PlanBufferRidesOutLostCommandsThenHoldsZero) {
   EXPECT_EQ(b.mode(), BoardMode::kTripped);
 }
 
+TEST(BoardState, ACopyOfTheCommandInForceIsANoOpAndAnOlderOneIsStale) {
+  // Each COMMAND sent twice, the copy 2 ms after the first; the watchdog
+  // long enough for the whole plan of 4.
+  BoardState b(Info(300000));
+  Send(b, Hello(0), kController, 0);
+  ASSERT_EQ(Send(b, Arm(1), kController, 0), Disposition::kArmed);
+  ExpectFrame(b, 0, {0, 0, 0});
+  // Both copies arrive: the second changes nothing and is no stale seq.
+  ASSERT_EQ(Send(b, PlanCmd(2, 0, 4, 100), kController, 3000), Disposition::kApplied);
+  EXPECT_EQ(Send(b, PlanCmd(2, 0, 4, 100), kController, 5000), Disposition::kCopy);
+  EXPECT_EQ(b.pwm_applied(), 100);
+  ExpectFrame(b, 1, {100, 2, 0});
+  // The first of COMMAND 3 is lost, its copy arrives and applies.
+  ASSERT_EQ(Send(b, PlanCmd(3, 1, 4, 200), kController, kPeriodUs + 5000), Disposition::kApplied);
+  ExpectFrame(b, 2, {200, 3, 0});
+  // Both copies of the answer to frame 2 lost: the plan moves on, and a
+  // copy of plan 3 arriving late (after tick 3) leaves its entry 2 alone.
+  ExpectFrame(b, 3, {202, 3, 2});
+  EXPECT_EQ(Send(b, PlanCmd(3, 1, 4, 200), kController, 3 * kPeriodUs + 9000), Disposition::kCopy);
+  EXPECT_EQ(b.pwm_applied(), 202);
+  ExpectFrame(b, 4, {203, 3, 3});
+  ExpectFrame(b, 5, {0, 3, 4});
+  // A copy of a plan that has run out is still a copy: 0 stays.
+  EXPECT_EQ(Send(b, PlanCmd(3, 1, 4, 200), kController, 5 * kPeriodUs + 1000), Disposition::kCopy);
+  EXPECT_EQ(b.pwm_applied(), 0);
+  // COMMAND 5 (answering frame 5) arrives before a late copy of COMMAND 4
+  // (answering frame 4, its first lost): a copy arriving after a newer
+  // COMMAND is stale, as is one of COMMAND 3 now.
+  ASSERT_EQ(Send(b, PlanCmd(5, 5, 4, 500), kController, 5 * kPeriodUs + 3000), Disposition::kApplied);
+  EXPECT_EQ(Send(b, PlanCmd(4, 4, 4, 400), kController, 5 * kPeriodUs + 4000), Disposition::kIgnoredStale);
+  EXPECT_EQ(Send(b, PlanCmd(3, 1, 4, 200), kController, 5 * kPeriodUs + 4500), Disposition::kIgnoredStale);
+  // The same seq with other contents is no copy of it.
+  EXPECT_EQ(Send(b, PlanCmd(5, 5, 4, 501), kController, 5 * kPeriodUs + 5000), Disposition::kIgnoredStale);
+  EXPECT_EQ(b.pwm_applied(), 500);
+  ExpectFrame(b, 6, {500, 5, 0});
+  EXPECT_EQ(b.counters().copies, 3u);
+  EXPECT_EQ(b.counters().applied, 3u);
+  EXPECT_EQ(b.counters().stale, 3u);
+  EXPECT_EQ(b.counters().older_plans_refused, 3u);
+  EXPECT_EQ(b.counters().ignored(), 3u);  // copies are not ignored commands
+  // A copy does not restart the watchdog: 300 ms after COMMAND 5's arrival
+  // (t = 128 ms) the board trips however many copies came since.
+  for (std::uint64_t k = 7; k <= 17; ++k) {
+    EXPECT_EQ(Send(b, PlanCmd(5, 5, 4, 500), kController, k * kPeriodUs + 1000), Disposition::kCopy) << k;
+    // The plan moves on as if no copy had come: entries 2 and 3, then 0.
+    const auto entry = static_cast<std::uint32_t>(std::min<std::uint64_t>(k - 5, 4));
+    ExpectFrame(b, k, {entry < 4 ? 500 + static_cast<std::int32_t>(entry) : 0, 5, entry});
+  }
+  ExpectFrame(b, 18, {0, 0, 0}, 1);
+  EXPECT_EQ(b.mode(), BoardMode::kTripped);
+  // Tripped, a copy is a COMMAND while not armed; after the re-ARM (a newer
+  // seq) it is stale.
+  EXPECT_EQ(Send(b, PlanCmd(5, 5, 4, 500), kController, 18 * kPeriodUs + 1000), Disposition::kIgnoredNotArmed);
+  ASSERT_EQ(Send(b, Arm(6), kController, 18 * kPeriodUs + 2000), Disposition::kArmed);
+  EXPECT_EQ(Send(b, PlanCmd(5, 5, 4, 500), kController, 18 * kPeriodUs + 3000), Disposition::kIgnoredStale);
+  EXPECT_EQ(b.pwm_applied(), 0);
+}
+
+TEST(BoardState, IsCopyPredictsWhatOnMessageDoes) {
+  BoardState b(Info(300000));
+  Send(b, Hello(0), kController, 0);
+  ASSERT_EQ(Send(b, Arm(1), kController, 0), Disposition::kArmed);
+  b.Tick(0, {});
+  const Message plan = PlanCmd(2, 0, 4, 100);
+  EXPECT_FALSE(b.IsCopy(plan, kController, 3000));  // not applied yet
+  ASSERT_EQ(b.OnMessage(plan, kController, 3000), Disposition::kApplied);
+  EXPECT_TRUE(b.IsCopy(plan, kController, 5000));
+  EXPECT_FALSE(b.IsCopy(plan, kOtherPort, 5000));  // another source
+  EXPECT_FALSE(b.IsCopy(PlanCmd(2, 0, 4, 101), kController, 5000));
+  EXPECT_FALSE(b.IsCopy(Arm(2), kController, 5000));
+  // Once the watchdog time has passed, OnMessage trips first.
+  EXPECT_FALSE(b.IsCopy(plan, kController, 303000));
+  EXPECT_EQ(b.OnMessage(plan, kController, 303000), Disposition::kIgnoredNotArmed);
+}
+
 TEST(BoardState, APlanOfOneInputHoldsZeroAfterOneMissedAnswer) {
   BoardState b = ArmedBoard();
   ExpectFrame(b, 0, {0, 0, 0});
@@ -504,7 +580,7 @@ TEST(BoardState, KeepsItsInvariantsOverRandomSchedules) {
     BoardState b(Info());
     std::uint64_t t = 0, next_tick = 0, last_armed_or_applied = 0;
     std::uint32_t seq[3] = {1, 1, 1};
-    std::uint64_t datagrams = 0, accepted = 0;
+    std::uint64_t datagrams = 0, accepted = 0, copies = 0;
     Message last_applied;
     std::uint32_t frames = 0;
     for (int step = 0; step < 400; ++step) {
@@ -559,9 +635,15 @@ TEST(BoardState, KeepsItsInvariantsOverRandomSchedules) {
         c.plan_length = length;
         for (std::uint32_t i = 0; i < length; ++i)
           c.pwm[i] = static_cast<std::int32_t>(rng() % (i == 0 ? 20001 : 16401)) - (i == 0 ? 10000 : 8200);
-        const Message m{s, c};
+        // Sometimes a copy of the last applied COMMAND instead.
+        const bool again = rng() % 6 == 0 && last_applied.seq != 0;
+        const Message m = again ? last_applied : Message{s, c};
         d = Send(b, m, sources[who], t);
         if (d == Disposition::kApplied) last_applied = m;
+        if (d == Disposition::kCopy) {
+          ASSERT_TRUE(again);
+          ++copies;
+        }
       }
       ++datagrams;
       if (d == Disposition::kArmed || d == Disposition::kApplied) last_armed_or_applied = t;
@@ -578,7 +660,8 @@ TEST(BoardState, KeepsItsInvariantsOverRandomSchedules) {
       ASSERT_LE(std::abs(static_cast<std::int64_t>(b.pwm_applied())), std::int64_t{kPwmLimit});
     }
     const BoardCounters& c = b.counters();
-    ASSERT_EQ(accepted + c.ignored() + c.rejected_total(), datagrams);
+    ASSERT_EQ(c.copies, copies);
+    ASSERT_EQ(accepted + c.ignored() + c.rejected_total() + c.copies, datagrams);
   }
 }
 

@@ -78,6 +78,10 @@ TEST(ClosedLoop, TheEstimatorPredictsWithTheInputsTheMotorHad) {
   sc.link.downlink.burst = BurstLoss{true, 0.0625, 0.25, 1.0};
   sc.watchdog_timeout_s = 0.15;
   sc.rearm_after_frames = 1;
+  // Each COMMAND once: a copy applied in place of its lost first arrives a
+  // spacing later than the controller assumes (it cannot tell which copy
+  // came), and this test's truth is the arrival the controller assumes.
+  sc.controller.command_copies = 1;
   NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
   const std::vector<LoopSample> log = RunScenarioLoop(sc, controller);
   ASSERT_EQ(log.size(), 320u);
@@ -109,6 +113,55 @@ TEST(ClosedLoop, TheEstimatorPredictsWithTheInputsTheMotorHad) {
   EXPECT_GT(after_lost_command, 20);
   EXPECT_GT(trips, 0);
   EXPECT_GT(compared, checked);
+}
+
+// A copy of a COMMAND whose first was lost reaches the board and is
+// applied; copies that find their COMMAND applied change nothing. The first
+// COMMAND answering frame 20 (t = 0.5 s) leaves at 0.503 s (2 ms up, 1 ms
+// compute) into a 1 ms blackout (no tick in it); its copy leaves 2 ms
+// later, after it, and arrives 2 ms after that.
+TEST(ClosedLoop, ACopyArrivingWhenTheFirstWasLostIsApplied) {
+  Scenario sc = LoadScenario("scenarios/tip_disturbance.yaml");
+  sc.duration_s = 1.0;
+  sc.initial_state[kTheta] = 0.15;  // the motor is driven: each sample's input differs
+  sc.compute_delay_s = 0.001;
+  sc.link = LinkConfig{};
+  sc.link.uplink.latency_s = 0.002;
+  sc.link.downlink.latency_s = 0.002;
+  ScenarioEvent blackout;
+  blackout.kind = ScenarioEvent::Kind::kBlackout;
+  blackout.t_s = 0.5025;
+  blackout.duration_s = 0.001;
+  sc.events.push_back(blackout);
+  sc.controller.command_copy_spacing_s = 0.002;
+  auto run = [&](int copies) {
+    sc.controller.command_copies = copies;
+    NmpcController controller(DeriveLumpedConstants(sc.parameters), sc.controller);
+    return RunScenarioLoop(sc, controller);
+  };
+  const std::vector<LoopSample> once = run(1), twice = run(2);
+  ASSERT_EQ(once.size(), 40u);
+  ASSERT_EQ(twice.size(), 40u);
+  EXPECT_TRUE(once[20].command_lost);
+  EXPECT_FALSE(once[20].command_arrived);
+  EXPECT_FALSE(twice[20].command_lost);
+  ASSERT_TRUE(twice[20].command_arrived);
+  EXPECT_NEAR(twice[20].loop_delay_s, 0.007, 1e-9);
+  // Before the loss the two runs are the same to the bit: every copy found
+  // its COMMAND applied and did not split the plant's interval.
+  for (size_t k = 0; k <= 20; ++k) {
+    EXPECT_EQ(once[k].x_true, twice[k].x_true) << "sample " << k;
+    EXPECT_EQ(once[k].control.u, twice[k].control.u) << "sample " << k;
+  }
+  // With one copy the board rode out the loss on plan 19's entry 1, with
+  // two it applied the answer to frame 20: the motors differ from then on.
+  EXPECT_NE(once[21].x_true, twice[21].x_true);
+  for (size_t k = 0; k < 40; ++k) {
+    if (k != 20) {
+      EXPECT_FALSE(once[k].command_lost) << "sample " << k;
+    }
+    EXPECT_FALSE(twice[k].command_lost) << "sample " << k;
+  }
 }
 
 TEST(ClosedLoop, FixedDelayRunsAreBitIdentical) {

@@ -153,6 +153,113 @@ TEST(ControllerLoopHandshake, ABoardOfThisVersionGetsNoProbe) {
 // controller gets the inputs the board applied, looked up in the plans sent
 // and replayed by the board's rules: checked against a twin controller
 // stepped by hand with the inputs this test reads off its own schedule.
+// A board whose frames arrive at scripted times on a virtual clock that
+// honours the loop's deadlines: what the loop sends, and when.
+class TimedLink final : public DeviceLink {
+ public:
+  double Now() override { return now_; }
+  ReceiveResult Receive(wire::Message& out, double deadline_s) override {
+    if (script_.empty() || script_.front().first > deadline_s) {
+      if (script_.empty() && deadline_s >= end_s) return ReceiveResult::kClosed;
+      now_ = std::max(now_, deadline_s);
+      return ReceiveResult::kTimeout;
+    }
+    now_ = std::max(now_, script_.front().first);
+    out = script_.front().second;
+    script_.pop_front();
+    return ReceiveResult::kMessage;
+  }
+  void Send(const wire::Message& m) override {
+    // The step takes no time on this clock: the answer leaves on arrival.
+    sent.push_back({now_, m});
+    if (std::holds_alternative<wire::Hello>(m.payload)) script_.push_front({now_, {m.seq, info}});
+  }
+  void Frame(double at_s, std::uint32_t seq) {
+    wire::SensorFrame f;
+    f.board_time_us = 25000ull * seq;
+    f.status = wire::kStatusArmed;
+    script_.push_back({at_s, {seq, f}});
+  }
+  std::vector<std::pair<double, wire::Message>> Commands() const {
+    std::vector<std::pair<double, wire::Message>> v;
+    for (const auto& s : sent)
+      if (std::holds_alternative<wire::Command>(s.second.payload)) v.push_back(s);
+    return v;
+  }
+  wire::BoardInfo info{7, 25000, 100000, 4096, 4096, 10000, 10000, 0};
+  double end_s = 1.0;  // after the script, the link closes at the first wait past this
+  std::vector<std::pair<double, wire::Message>> sent;
+
+ private:
+  std::deque<std::pair<double, wire::Message>> script_;
+  double now_ = 0.0;
+};
+
+std::vector<std::uint8_t> Bytes(const wire::Message& m) {
+  wire::DatagramBuffer buf{};
+  const std::size_t n = wire::Encode(m, buf);
+  return {buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n)};
+}
+
+TEST(ControllerLoop, SendsEachCommandsCopiesAtTheirTimesUnlessANewerFrameComesFirst) {
+  NmpcConfig config;
+  config.command_copies = 3;
+  config.command_copy_spacing_s = 0.004;
+  NmpcController controller(DeriveLumpedConstants(PhysicalParameters{}), config);
+  TimedLink link;
+  ControllerLoopOptions options;
+  options.decoders = {QuadratureEncoder(4096, 0.03), QuadratureEncoder(4096)};
+  ControllerLoop loop(controller, link, options);
+  loop.Connect();
+  loop.Arm();
+  // Frame 0 at 0.101 s: copies at 0.105 and 0.109. Frame 1 at 0.126 s, and
+  // frame 2 at 0.128 s, before frame 1's first copy is due at 0.130.
+  link.Frame(0.101, 0);
+  link.Frame(0.126, 1);
+  link.Frame(0.128, 2);
+  link.end_s = 0.2;
+  VectorFrameSink sink;
+  EXPECT_EQ(loop.Run(sink), LoopEnd::kLinkClosed);
+  const auto commands = link.Commands();
+  ASSERT_EQ(commands.size(), 7u);
+  const double expected_times[] = {0.101, 0.105, 0.109, 0.126, 0.128, 0.132, 0.136};
+  const std::uint32_t answers[] = {0, 0, 0, 1, 2, 2, 2};
+  for (std::size_t i = 0; i < commands.size(); ++i) {
+    EXPECT_NEAR(commands[i].first, expected_times[i], 1e-12) << i;
+    EXPECT_EQ(std::get<wire::Command>(commands[i].second.payload).answers_sensor_seq, answers[i]) << i;
+  }
+  // A copy is the same datagram: the same seq and the same bytes.
+  for (const std::size_t i : {1u, 2u, 5u, 6u}) {
+    EXPECT_EQ(commands[i].second.seq, commands[i - 1].second.seq) << i;
+    EXPECT_EQ(Bytes(commands[i].second), Bytes(commands[i - 1].second)) << i;
+  }
+  EXPECT_LT(commands[2].second.seq, commands[3].second.seq);
+  EXPECT_LT(commands[3].second.seq, commands[4].second.seq);
+  EXPECT_EQ(loop.counters().commands, 3u);
+  EXPECT_EQ(loop.counters().command_copies, 4u);
+}
+
+TEST(ControllerLoop, OneCopySendsEachCommandOnce) {
+  NmpcConfig config;
+  config.command_copies = 1;
+  NmpcController controller(DeriveLumpedConstants(PhysicalParameters{}), config);
+  TimedLink link;
+  ControllerLoopOptions options;
+  options.decoders = {QuadratureEncoder(4096, 0.03), QuadratureEncoder(4096)};
+  ControllerLoop loop(controller, link, options);
+  loop.Connect();
+  loop.Arm();
+  link.Frame(0.101, 0);
+  link.Frame(0.126, 1);
+  VectorFrameSink sink;
+  loop.Run(sink);
+  const auto commands = link.Commands();
+  ASSERT_EQ(commands.size(), 2u);
+  EXPECT_NEAR(commands[0].first, 0.101, 1e-12);
+  EXPECT_NEAR(commands[1].first, 0.126, 1e-12);
+  EXPECT_EQ(loop.counters().command_copies, 0u);
+}
+
 TEST(ControllerLoop, SendsThePlanAndStepsWithTheInputsTheBoardApplied) {
   NmpcConfig config;
   config.plan_inputs_sent = 5;

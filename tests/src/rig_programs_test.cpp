@@ -317,9 +317,9 @@ TEST(RigEmulator, DuplicatedAndReorderedCommandsAreAppliedOnceAndNeverOutOfOrder
   EXPECT_GT(emu["link"]["held_back"].get<long>(), 0) << emu.dump(2);
   EXPECT_GE(emu["link"]["duplicated"].get<long>(), c.commands);
   // Every command reached the board twice: at most one copy applied, the
-  // other (and any overtaken original) dropped as stale.
+  // other a copy of the COMMAND in force (a no-op) or, overtaken, stale.
   EXPECT_LE(emu["board"]["applied"].get<long>(), c.commands + 1 + c.rearms) << emu.dump(2);  // + the ARMs
-  EXPECT_GE(emu["board"]["stale"].get<long>(), c.commands) << emu.dump(2);
+  EXPECT_GE(emu["board"]["stale"].get<long>() + emu["board"]["copies"].get<long>(), c.commands) << emu.dump(2);
   EXPECT_EQ(emu["board"]["rejected"].get<long>(), 0);
 }
 

@@ -167,13 +167,15 @@ TEST(ControllerLoopOverUdp, DuplicatedOldCorruptedAndForeignFramesAreNeverAnswer
   f.Start();
   UdpSocket other(kAnyLoopback);
   using V = std::vector<std::uint32_t>;
-  EXPECT_EQ(Answers(f.Step(Frame(1))), V{1});
-  EXPECT_EQ(Answers(f.Step(Frame(2))), V{2});
+  // Each answer twice: the COMMAND and its copy 2 ms later (the default
+  // controller.command_copies), the same datagram.
+  EXPECT_EQ(Answers(f.Step(Frame(1))), (V{1, 1}));
+  EXPECT_EQ(Answers(f.Step(Frame(2))), (V{2, 2}));
   EXPECT_EQ(Answers(f.Step(Frame(2))), V{});  // a duplicate
   EXPECT_EQ(Answers(f.Step(Frame(1))), V{});  // reordered: older than the newest handled
   EXPECT_EQ(Answers(f.Step(Frame(3), 70)), V{});  // one bit flipped
   EXPECT_EQ(Answers(f.Step(Frame(3), -1, &other)), V{});  // well formed, from another port
-  EXPECT_EQ(Answers(f.Step(Frame(5))), V{5});  // 3 and 4 count as lost
+  EXPECT_EQ(Answers(f.Step(Frame(5))), (V{5, 5}));  // 3 and 4 count as lost
   f.Join();
   EXPECT_EQ(f.end, LoopEnd::kBoardSilent);
   ASSERT_EQ(f.sink.records.size(), 3u);

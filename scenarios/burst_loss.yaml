@@ -1,14 +1,18 @@
 # Balancing through a link that loses commands in bursts: a Gilbert-Elliott
 # channel on the downlink (link.downlink.burst) that enters its bad state
-# with probability 1/16 a command and leaves it with 1/4, losing every
-# command there: bursts of 4 lost commands on average, 20 % of them lost
-# (0.0625 / (0.0625 + 0.25)). Each command carries the next 8 inputs of its
-# plan, which the board applies through a burst (docs/protocol.md, "The plan
+# with probability 1/16 a packet and leaves it with 1/4, losing every
+# packet there: bursts of 4 lost packets on average, 20 % of them lost
+# (0.0625 / (0.0625 + 0.25)). The chain steps once a packet, and each
+# command goes out twice (controller.command_copies, the default), so a
+# burst is 2 lost samples on average; p_good_bad: 0.03125, p_bad_good:
+# 0.125 make it 4. Each command carries the next 8 inputs of its plan,
+# which the board applies through a burst (docs/protocol.md, "The plan
 # buffer"); the watchdog is the default, one period past the plan's end
 # (225 ms = (8 + 1) Delta), and the controller re-arms a tripped board on
-# the first frame that reports it. A
-# 1.0 N tip push at 1 s makes the loss matter. Seed 1 passes; over seeds
-# 1-12, 11 pass (docs/controller.md, "Lost commands").
+# the first frame that reports it. A 1.0 N tip push at 1 s makes the loss
+# matter. Seed 1 passes; over seeds 1-12, 12 pass as shipped and with
+# bursts of 4 samples, 11 with one copy (docs/controller.md, "Lost
+# commands").
 name: burst_loss
 description: balancing with bursts of 4 lost commands (mean), 20 % of them, and a 1.0 N tip push, 8-input plans
 seed: 1

@@ -4,10 +4,13 @@
 # (controller.plan_inputs_sent, the default), which the board applies while
 # answers are missing (docs/protocol.md, "The plan buffer"); the frames
 # report which input is in force, and the controller's estimator and delay
-# compensation use it. The watchdog is the default, one period past the
+# compensation use it. Each command goes out twice, 2 ms apart
+# (controller.command_copies, the default), so an answer is lost with
+# 9 % instead of 30 %. The watchdog is the default, one period past the
 # plan's end (225 ms = (8 + 1) Delta); the controller re-arms a tripped
 # board on the first frame that reports it. A 1.0 N tip push at 1 s makes
-# the loss matter.
+# the loss matter. Over seeds 1-12, 12 pass (11 with one copy;
+# docs/controller.md, "Lost commands").
 name: independent_loss
 description: balancing with 30 % independent loss each way and a 1.0 N tip push, 8-input plans
 seed: 21

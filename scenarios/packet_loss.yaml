@@ -1,9 +1,10 @@
 # Balancing through a lossy link: 5 % of the sensor frames and 5 % of the
 # commands are lost, seeded; the mean loop delay (5 ms) is compensated, without
 # which the balance turns oscillatory. A lost frame skips a control step (the next
-# estimate differences over 2 Delta); after a lost command the board goes on
-# with the last one's plan (docs/protocol.md, "The plan buffer"); four lost in
-# a row trip the board's watchdog (0.1 s), and the controller re-arms
+# estimate differences over 2 Delta); each command goes out twice
+# (controller.command_copies), and after a lost one (both copies) the board
+# goes on with the last one's plan (docs/protocol.md, "The plan buffer");
+# four lost in a row trip the board's watchdog (0.1 s), and the controller re-arms
 # it on the first frame that reports the trip. A tip push at 1 s makes the loss
 # matter.
 name: packet_loss

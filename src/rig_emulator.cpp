@@ -105,6 +105,7 @@ void RigEmulator::ReadSocket(double now) {
     const Impairment extra = link_.DownlinkImpairment();
     if (delay < 0.0) {
       ++report_.dropped_in;
+      MarkCommandLost({buffer.data(), *n});
       continue;
     }
     Pending p;
@@ -167,10 +168,23 @@ void RigEmulator::Deliver(const Pending& p) {
   if (i >= report_.truth.size()) return;
   TruthRecord& r = report_.truth[i];
   if (r.loop_delay_s != 0.0) return;  // a copy
+  r.command_lost = false;             // a copy of one the link dropped
   const double tick = run_t0_ + r.t;
   r.loop_delay_s = p.due - tick;
   r.deadline_miss = r.loop_delay_s > sc_.controller.sample_s;
   if (frame_sent_[i] >= 0.0) r.compute_delay_s = p.received - frame_sent_[i];
+}
+
+void RigEmulator::MarkCommandLost(std::span<const std::uint8_t> bytes) {
+  // The truth of the frame a dropped COMMAND answers, as in virtual time:
+  // lost until a copy of it reaches the board (Deliver).
+  wire::Message m;
+  if (!started_ || wire::Decode(bytes, m) != wire::DecodeStatus::kOk) return;
+  if (!std::holds_alternative<wire::Command>(m.payload)) return;
+  const std::uint32_t i = std::get<wire::Command>(m.payload).answers_sensor_seq - run_first_seq_;
+  if (i >= report_.truth.size()) return;
+  TruthRecord& r = report_.truth[i];
+  if (r.loop_delay_s == 0.0) r.command_lost = true;
 }
 
 void RigEmulator::Tick(double deadline, double now) {

@@ -19,6 +19,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "plant/encoder.hpp"
@@ -75,6 +76,8 @@ class RigEmulator {
   // Through the uplink's model; false when the frame is lost or corrupted.
   bool SendToController(const wire::Message& m, Endpoint to, double now);
   void Deliver(const Pending& p);
+  // A COMMAND the downlink's model dropped: its frame's command_lost.
+  void MarkCommandLost(std::span<const std::uint8_t> bytes);
   void Tick(double deadline, double now);
   double RunTime(double t) const;
   std::uint64_t BoardMicros(double t) const;

@@ -17,6 +17,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -321,6 +322,37 @@ TEST(RigEmulator, DuplicatedAndReorderedCommandsAreAppliedOnceAndNeverOutOfOrder
   EXPECT_LE(emu["board"]["applied"].get<long>(), c.commands + 1 + c.rearms) << emu.dump(2);  // + the ARMs
   EXPECT_GE(emu["board"]["stale"].get<long>() + emu["board"]["copies"].get<long>(), c.commands) << emu.dump(2);
   EXPECT_EQ(emu["board"]["rejected"].get<long>(), 0);
+}
+
+TEST(RigEmulator, ACommandTheLinkDropsIsLostInTheTruth) {
+  FakeController c;
+  const nlohmann::json emu = RunEmulatorAgainst("drop", {"link.downlink.loss_probability=0.3"}, c);
+  ASSERT_FALSE(emu.is_null());
+  // The independent record: a COMMAND the board applied shows as the
+  // command in force in the next frame (no latency, one command a frame).
+  std::map<std::uint32_t, bool> seen;
+  for (const wire::SensorFrame& f : c.frames) seen[f.applied_command_seq] = true;
+  long never_applied = 0;
+  for (const auto& [seq, pwm] : c.pwm_by_seq) never_applied += seen.count(seq) == 0;
+  // The emulator's truth: the frames whose answer the downlink dropped.
+  std::ifstream truth(fs::temp_directory_path() /
+                      ("nmpc-rig-test-drop-" + std::to_string(getpid())) / "emulator" / "truth.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(truth, line));
+  std::vector<std::string> head;
+  for (std::stringstream ss(line); std::getline(ss, line, ',');) head.push_back(line);
+  const auto column = static_cast<std::size_t>(std::find(head.begin(), head.end(), "command_lost") - head.begin());
+  ASSERT_LT(column, head.size());
+  long lost = 0;
+  while (std::getline(truth, line)) {
+    std::vector<std::string> cells;
+    for (std::stringstream ss(line); std::getline(ss, line, ',');) cells.push_back(line);
+    ASSERT_GT(cells.size(), column);
+    lost += cells[column] == "1";
+  }
+  EXPECT_GT(lost, 10) << emu.dump(2);
+  // The last command or two may go out after the last frame recorded.
+  EXPECT_NEAR(static_cast<double>(lost), static_cast<double>(never_applied), 2.0) << emu.dump(2);
 }
 
 TEST(RigEmulator, CorruptedDatagramsAreRejectedAndCounted) {

@@ -217,10 +217,6 @@ void SimulatedBoard::Send(const wire::Message& message) {
   if (extra.duplicate) to_board_.push_back({r.t + loop, order_++, message, extra.corrupt, extra.bit});
 }
 
-}  // namespace nmpc
-
-namespace nmpc {
-
 void SimulatedBoard::SendCopy(const wire::Message& message) {
   // It leaves at the controller's clock (the copy's time), with draws of
   // its own (SimulatedLink::DownlinkCopy).
